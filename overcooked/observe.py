@@ -54,15 +54,17 @@ def _static_planes(layout: Layout) -> np.ndarray:
 
 
 @cache
-def _agent_plane_index(batch: int, n_agents: int, channels: int, cells: int) -> tuple[np.ndarray, np.ndarray]:
+def _agent_plane_index(
+    batch: int, views: int, n_agents: int, channels: int, cells: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Flat base offsets into a (B, E, C, N) array for the position and orientation planes.
 
-    Returns (position base, orientation base), each (B, E, K): ego E, teammate rank K.
+    Returns (position base, orientation base), each (B, E, K): view E, agent rank K.
     """
     b = np.arange(batch)[:, None, None]
-    e = np.arange(n_agents)[None, :, None]
+    e = np.arange(views)[None, :, None]
     k = np.arange(n_agents)[None, None, :]
-    row = (b * n_agents + e) * channels
+    row = (b * views + e) * channels
     return (row + k) * cells, (row + n_agents + 4 * k) * cells
 
 
@@ -108,7 +110,7 @@ def _encode(layout: Layout, state: State, rules: RulesConfig, egocentric: bool) 
     obs = np.zeros((b, views, c, n), dtype=np.uint8)
     obs[:, :, 5 * a:] = shared_planes(layout, state, rules)[:, None]
     order = _ego_order(a, egocentric)[:views]  # (E, K)
-    pos_base, orient_base = _agent_plane_index(b, views, c, n)
+    pos_base, orient_base = _agent_plane_index(b, views, a, c, n)
     cells = state.cell[:, order]  # (B, E, K)
     flat = obs.reshape(-1)
     flat[pos_base + cells] = 1

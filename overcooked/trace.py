@@ -108,7 +108,7 @@ def read_trace(path: str | Path) -> Trace:
 def first_difference(expected: Any, actual: Any, where: str = "state") -> tuple[str, Any, Any] | None:
     """The path of the first differing leaf of two JSON values, with both values, or None."""
     if isinstance(expected, dict) and isinstance(actual, dict):
-        for key in expected.keys() | actual.keys():
+        for key in [*expected, *(k for k in actual if k not in expected)]:
             found = first_difference(expected.get(key), actual.get(key), f"{where}.{key}")
             if found:
                 return found

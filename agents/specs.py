@@ -1,0 +1,81 @@
+"""Agent specs: one grammar for CLIs, REST and study configs.
+
+* `greedy`, `random` - the scripted agents;
+* a path to a policy directory (holding `meta.json`) - a trained policy, loaded by the loader registered
+  for its `method` (trained-policy loaders arrive with the training core);
+* `package.module:ClassName` - bring your own agent: the class is imported and instantiated without
+  arguments and must provide `reset(...)` and `act(history)`.
+
+Examples:
+    >>> type(load_agent("greedy")).__name__
+    'GreedyAgent'
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from agents.policy import Agent
+from agents.scripted import GreedyAgent, RandomAgent
+
+
+class AgentSpecError(ValueError):
+    """An agent spec that names nothing loadable; the message names the spec."""
+
+
+SCRIPTED: dict[str, Callable[[], Agent]] = {"greedy": GreedyAgent, "random": RandomAgent}
+POLICY_LOADERS: dict[str, Callable[[Path], Agent]] = {}
+"""Loaders of trained-policy directories by their meta.json `method`."""
+
+
+def load_agent(spec: str) -> Agent:
+    """Build the agent a spec names, or raise `AgentSpecError` saying why it cannot."""
+    if not isinstance(spec, str) or not spec.strip():
+        raise AgentSpecError(f"agent spec must be a non-empty string, got {spec!r}")
+    if spec in SCRIPTED:
+        return SCRIPTED[spec]()
+    if ":" in spec and not Path(spec).exists():
+        return _load_class(spec)
+    path = Path(spec)
+    if path.is_dir():
+        return _load_directory(spec, path)
+    known = ", ".join(sorted(SCRIPTED))
+    raise AgentSpecError(
+        f"unknown agent spec {spec!r}: expected one of {known}, a policy directory, or package.module:ClassName"
+    )
+
+
+def _load_class(spec: str) -> Agent:
+    module_name, _, class_name = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise AgentSpecError(f"agent spec {spec!r}: cannot import module {module_name!r}: {error}") from error
+    cls = getattr(module, class_name, None)
+    if cls is None:
+        raise AgentSpecError(f"agent spec {spec!r}: module {module_name!r} has no attribute {class_name!r}")
+    try:
+        agent = cls()
+    except Exception as error:
+        raise AgentSpecError(f"agent spec {spec!r}: {class_name}() failed: {error}") from error
+    if not isinstance(agent, Agent):
+        raise AgentSpecError(f"agent spec {spec!r}: {class_name} has no reset(...) and act(history) methods")
+    return agent
+
+
+def _load_directory(spec: str, path: Path) -> Agent:
+    meta_path = path / "meta.json"
+    if not meta_path.is_file():
+        raise AgentSpecError(f"agent spec {spec!r}: directory has no meta.json, so it is not a policy")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as error:
+        raise AgentSpecError(f"agent spec {spec!r}: meta.json is not valid JSON: {error}") from error
+    method = meta.get("method") if isinstance(meta, dict) else None
+    if method not in POLICY_LOADERS:
+        known = ", ".join(sorted(POLICY_LOADERS)) or "none yet"
+        raise AgentSpecError(f"agent spec {spec!r}: no loader for policy method {method!r} (known: {known})")
+    return POLICY_LOADERS[method](path)
