@@ -27,7 +27,9 @@ class GameResult:
     history: History
 
 
-def play_game(layout: Layout, agents: Sequence[Agent], *, rules: RulesConfig | None = None, seed: int = 0) -> GameResult:
+def play_game(
+    layout: Layout, agents: Sequence[Agent], *, rules: RulesConfig | None = None, seed: int = 0
+) -> GameResult:
     """Reset every agent for its seat, then play `rules.horizon` steps."""
     rules = rules or RulesConfig()
     if len(agents) != layout.n_agents:

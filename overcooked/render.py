@@ -25,7 +25,8 @@ def render_text(layout: Layout, state: State, rules: RulesConfig | None = None, 
     for (x, y), onions, tick in zip(layout.pot_pos, state.pot_onions[game], state.pot_tick[game], strict=True):
         rows[y][x] = "P" + ("!" if tick >= cook_time else str(int(onions)))
     legend = []
-    for seat, (cell, facing, held) in enumerate(zip(state.cell[game], state.facing[game], state.held[game], strict=True)):
+    agents = zip(state.cell[game], state.facing[game], state.held[game], strict=True)
+    for seat, (cell, facing, held) in enumerate(agents):
         rows[cell // w][cell % w] = f"{seat}{_FACING_CHAR[facing]}"
         if held:
             legend.append(f"{seat}:{Item(int(held)).name.lower()}")

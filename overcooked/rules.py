@@ -53,7 +53,7 @@ def rules_from_mdp_params(params: dict[str, Any], *, horizon: int = 400) -> Rule
             continue
         if key == "old_dynamics":
             if value is not True:
-                raise UnsupportedRulesError("old_dynamics must be true: new dynamics (cook on interact) are not supported")
+                raise UnsupportedRulesError("old_dynamics must be true: new dynamics (cook on interact) unsupported")
         elif key == "start_all_orders":
             orders = [sorted(order.get("ingredients", [])) for order in value]
             if orders not in ([], [_ONION_SOUP]):  # [] means every recipe counts

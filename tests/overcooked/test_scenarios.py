@@ -11,7 +11,7 @@ from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot, to_snapshot
 from overcooked.state import reset
 
-N, S, E, W, STAY, I = (int(a) for a in Action)
+N, S, E, W, STAY, I = (int(a) for a in Action)  # noqa: E741
 RULES = RulesConfig()
 TINY = parse_layout(["XXPXX", "O1 2O", "XDXSX"], name="tiny")
 
