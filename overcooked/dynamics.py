@@ -175,15 +175,17 @@ def interact(layout: Layout, state: State, actions: np.ndarray, rules: RulesConf
     pots_in_use = (state.pot_onions > 0).sum(axis=1) if a == 2 else None
     faced = state.cell + layout.move_offset[state.facing]  # facing 0..3 shares the action's offset
     interacting = actions == Action.INTERACT
+    # The part of each agent's table key fixed before the loop: the faced tile (or "not interacting").
     tiles = np.where(interacting, layout.terrain_flat[faced], _NOT_INTERACTING)
+    tile_keys = tiles * (len(Item) ** 2 * _POT_CATEGORIES)
     pots = pot_rows[:, None] + layout.cell_pot[faced]
     cells = cell_rows[:, None] + faced
     for i in range(a):
         cell_i, pot_i = cells[:, i], pots[:, i]
         on_cell = counter_flat[cell_i]
         onions, tick = onions_flat[pot_i], tick_flat[pot_i]
-        category = (onions >= 3).astype(np.int64) + (tick >= rules.cook_time)
-        key = ((tiles[:, i] * len(Item) + held[:, i]) * len(Item) + on_cell) * _POT_CATEGORIES + category
+        category = (onions >= 3) + (tick >= rules.cook_time).astype(np.int64)
+        key = tile_keys[:, i] + held[:, i] * (len(Item) * _POT_CATEGORIES) + on_cell * _POT_CATEGORIES + category
         code = _CODE[key]
         codes[:, i] = code
         if pots_in_use is not None:

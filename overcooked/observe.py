@@ -21,7 +21,7 @@ from functools import cache
 
 import numpy as np
 
-from overcooked.enums import Item, Tile
+from overcooked.enums import Tile
 from overcooked.layouts import Layout
 from overcooked.rules import RulesConfig
 from overcooked.state import State
@@ -33,10 +33,12 @@ SHARED_PLANES = (
 )
 _P = {name: i for i, name in enumerate(SHARED_PLANES)}
 _URGENCY_STEPS = 40
-# Plane (and value) where a held item shows at its holder's cell; NOTHING writes 0 to a plane that is
-# always 0 on floor cells, so it needs no mask.
-_HELD_PLANE = np.array([_P["onions"], _P["onions"], _P["dishes"], _P["onions_in_soup"]], dtype=np.int64)
-_HELD_VALUE = np.array([0, 1, 1, 3], dtype=np.uint8)
+# What a loose or held item adds to the planes `_ITEM_PLANES` (a soup outside a pot is a done 3-onion soup).
+_ITEM_PLANES = np.array([_P["onions_in_soup"], _P["soup_done"], _P["dishes"], _P["onions"]], dtype=np.int64)
+_ITEM_VALUES = np.array([[0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 1, 0], [3, 1, 0, 0]], dtype=np.uint8)  # by Item
+_POT_PLANES = np.array(
+    [_P["onions_in_pot"], _P["onions_in_soup"], _P["soup_cook_time_remaining"], _P["soup_done"]], dtype=np.int64
+)
 
 
 def grid_channels(n_agents: int) -> int:
@@ -81,24 +83,16 @@ def shared_planes(layout: Layout, state: State, rules: RulesConfig) -> np.ndarra
     b, n = state.batch_size, layout.height * layout.width
     out = np.zeros((b, len(SHARED_PLANES), n), dtype=np.uint8)
     out[:, :6] = _static_planes(layout)
-    counter = state.counter
-    out[:, _P["onions"]] = counter == Item.ONION
-    out[:, _P["dishes"]] = counter == Item.DISH
-    soup = counter == Item.SOUP
-    out[:, _P["onions_in_soup"]] = soup * np.uint8(3)
-    out[:, _P["soup_done"]] = soup
+    out[:, _ITEM_PLANES] = _ITEM_VALUES[state.counter].transpose(0, 2, 1)
+    # Held items sit on their holders' floor cells, where no loose item can be: plain assignment.
     flat = out.reshape(-1)
-    rows = np.arange(b)[:, None] * (len(SHARED_PLANES) * n)
-    held = state.held.astype(np.int64)
-    flat[rows + _HELD_PLANE[held] * n + state.cell] = _HELD_VALUE[held]
-    flat[rows + _P["soup_done"] * n + state.cell] |= (held == Item.SOUP).astype(np.uint8)
-    pots = layout.pot_pos[:, 1] * layout.width + layout.pot_pos[:, 0]
+    rows = np.arange(b)[:, None, None] * (len(SHARED_PLANES) * n)
+    flat[rows + _ITEM_PLANES * n + state.cell[:, :, None]] = _ITEM_VALUES[state.held]
     onions, tick = state.pot_onions, state.pot_tick
-    idle = tick < 0
-    out[:, _P["onions_in_pot"], pots] = onions * idle
-    out[:, _P["onions_in_soup"], pots] = onions * ~idle
-    out[:, _P["soup_cook_time_remaining"], pots] = (rules.cook_time - tick) * ~idle
-    out[:, _P["soup_done"], pots] = tick >= rules.cook_time
+    busy = tick >= 0
+    pot_values = np.stack([onions * ~busy, onions * busy, (rules.cook_time - tick) * busy, tick >= rules.cook_time], 1)
+    pots = layout.pot_pos[:, 1] * layout.width + layout.pot_pos[:, 0]
+    out[:, _POT_PLANES[:, None], pots[None, :]] = pot_values
     out[:, _P["urgency"]] = (rules.horizon - state.t < _URGENCY_STEPS)[:, None]
     return out
 
