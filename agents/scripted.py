@@ -41,7 +41,7 @@ _UNREACHABLE = 10**6
 _CONFLICT_COST = 6  # path cost of entering a reserved cell or move: take a detour unless it is much longer
 _BLOCK_COST = 20  # path cost, per step, of a cell whose seat cannot get out of the way
 _OBSTACLE_COST = 2  # path cost, per step, of standing where an unpredictable teammate stands
-_DISTRUST = 0.4  # a teammate whose average prediction error exceeds this is treated as an obstacle
+_DISTRUST = 6  # a teammate who did not do as predicted this often in the last 10 steps is treated as an obstacle
 _DISH_LEAD = 8  # steps before a soup is ready when fetching its dish comes before loading onions
 _STUCK_STEPS = 4  # steps without moving, short of the goal, before random moves are tried
 _URGENT, _BUSY, _WAITING, _IDLE = range(4)  # planning ranks: a soup on its way first, idle seats last
@@ -108,7 +108,7 @@ class GreedyAgent:
         self.adj = {c: [n for n in (c - w, c + w, c + 1, c - 1) if n in floor] + [c] for c in floor}
         self.step_action = {-w: Action.NORTH, w: Action.SOUTH, 1: Action.EAST, -1: Action.WEST}
         self.dist_cache: dict[tuple[int, frozenset[Pos]], list[int]] = {}
-        self.error = [0.0] * n_agents
+        self.misses = [deque[bool](maxlen=10) for _ in range(n_agents)]
         self.predicted: dict[int, int] = {}
         self.last_pos: Pos | None = None
         self.still = 0
@@ -135,16 +135,14 @@ class GreedyAgent:
         snap = history.snapshots[-1]
         if history.actions:
             for seat, action in self.predicted.items():
-                miss = float(history.actions[-1][seat] != action)
-                self.error[seat] = 0.8 * self.error[seat] + 0.2 * miss
+                self.misses[seat].append(history.actions[-1][seat] != action)
         kitchen = self._kitchen(snap)
         players = snap["players"]
         cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
-        ranked = [s for s in range(self.n_agents) if s == self.seat or self.error[s] <= _DISTRUST]
-        wants = {s: self._goals(kitchen, s) for s in ranked}
-        ranked.sort(key=lambda s: (wants[s][1], s))
-        obstacles = {cells[s] for s in range(self.n_agents) if s not in wants}
-        actions = self._coordinate(players, ranked, wants, obstacles)
+        wants = {s: self._goals(kitchen, s) for s in range(self.n_agents)}
+        trusted = [s for s in range(self.n_agents) if s == self.seat or sum(self.misses[s]) < _DISTRUST]
+        ranked = sorted(trusted, key=lambda s: (wants[s][1], s))
+        actions = self._coordinate(players, ranked, [s for s in wants if s not in trusted], wants)
         self.predicted = {seat: int(action) for seat, action in actions.items() if seat != self.seat}
         action = actions[self.seat]
         pos: Pos = (players[self.seat]["pos"][0], players[self.seat]["pos"][1])
@@ -156,26 +154,30 @@ class GreedyAgent:
         return int(action)
 
     def _coordinate(
-        self, players: list[dict[str, Any]], ranked: list[int], wants: dict[int, tuple[set[Pos], int]],
-        obstacles: set[int],
+        self, players: list[dict[str, Any]], ranked: list[int], others: list[int],
+        wants: dict[int, tuple[set[Pos], int]],
     ) -> dict[int, Action]:
-        """Next actions of the ranked seats, from the first of these plans in which no seat clashes.
+        """Next actions of all seats, from the first of these plans in which no ranked seat clashes.
+
+        The `others` (unpredictable seats) are obstacles to the ranked ones, and planned last only to
+        predict them.
 
         1. Plan in rank order. 2. If a seat cannot keep out of a higher plan's way, plan it just above
         that seat. 3. Else plan in rank order again, the higher plans avoiding the clashing seat's cell.
         Failing all, the plan with the fewest clashing seats.
         """
         cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
-        actions, clashes = self._plan_all(players, ranked, wants, obstacles, set())
+        obstacles = {cells[s] for s in others}
+        actions, clashes = self._plan_all(players, ranked + others, wants, obstacles, set())
         if not clashes:
             return actions
         seat, above = clashes[0]
         swapped = [s for s in ranked if s != seat]
         swapped.insert(swapped.index(above), seat)
         tries = [(actions, clashes)]
-        tries.append(self._plan_all(players, swapped, wants, obstacles, set()))
+        tries.append(self._plan_all(players, swapped + others, wants, obstacles, set()))
         if tries[-1][1]:
-            tries.append(self._plan_all(players, ranked, wants, obstacles, {cells[seat]}))
+            tries.append(self._plan_all(players, ranked + others, wants, obstacles, {cells[seat]}))
         return min(tries, key=lambda attempt: len(attempt[1]))[0]
 
     def _plan_all(
@@ -190,10 +192,11 @@ class GreedyAgent:
         clashes: list[tuple[int, int]] = []
         for rank, seat in enumerate(order):
             below = {cells[s] for s in order[rank + 1:]} | obstacles
-            avoid = dict.fromkeys(obstacles, _OBSTACLE_COST) | dict.fromkeys(blocking - {cells[seat]}, _BLOCK_COST)
+            avoid = dict.fromkeys(obstacles, _OBSTACLE_COST) | dict.fromkeys(blocking, _BLOCK_COST)
+            avoid.pop(cells[seat], None)
             action, path = self._plan(players[seat], wants[seat][0], reserved, moves, below, avoid)
             above = self._clash(path, reserved, moves)
-            if above is not None:
+            if above is not None and cells[seat] not in obstacles:
                 clashes.append((seat, above))
             actions[seat] = action
             self._reserve(seat, path, reserved, moves)

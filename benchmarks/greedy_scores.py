@@ -32,8 +32,8 @@ def main() -> None:
     args = parser.parse_args()
     start = time.perf_counter()
     for name, layout in layouts().items():
-        team = layout.n_agents
-        results = [play_game(layout, [GreedyAgent() for _ in range(team)], seed=s) for s in range(args.seeds)]
+        seats = layout.n_agents
+        results = [play_game(layout, [GreedyAgent() for _ in range(seats)], seed=s) for s in range(args.seeds)]
         print(f"{name:26} deliveries {[r.deliveries for r in results]} scores {[r.score for r in results]}")
     if args.mixed:
         for name, layout in layouts().items():
