@@ -337,6 +337,10 @@ class GreedyAgent:
                     and any((c % self.width + dx, c // self.width + dy) in goals for dx, dy in _MOVES.values())
                 )
             dist = self.dist_cache[key]
+            walls = {c for c, cost in avoid.items() if cost >= _BLOCK_COST}
+            if walls:  # plan around a seat that cannot get out of the way, as if it were a wall
+                detour = self._distances((c for c in self.adj if dist[c] == 0 and c not in walls), walls)
+                dist = detour if detour[start] < _UNREACHABLE else dist
         else:
             horizon = range(1, self.window + 1)
             if all(t * self.cells + start not in reserved for t in horizon):
@@ -352,8 +356,8 @@ class GreedyAgent:
             return next(a for a, (dx, dy) in _MOVES.items() if (x + dx, y + dy) in goals), path  # turn to it
         return Action.STAY, path
 
-    def _distances(self, sources: Iterable[int]) -> list[int]:
-        """Steps from every floor cell to the nearest of `sources`, ignoring teammates."""
+    def _distances(self, sources: Iterable[int], walls: set[int] | None = None) -> list[int]:
+        """Steps from every floor cell to the nearest of `sources`, ignoring teammates, not through `walls`."""
         dist = [_UNREACHABLE] * self.cells
         queue = deque(sources)
         for cell in queue:
@@ -361,7 +365,7 @@ class GreedyAgent:
         while queue:
             cell = queue.popleft()
             for nxt in self.adj[cell]:
-                if dist[nxt] == _UNREACHABLE:
+                if dist[nxt] == _UNREACHABLE and not (walls and nxt in walls):
                     dist[nxt] = dist[cell] + 1
                     queue.append(nxt)
         return dist
