@@ -1,22 +1,25 @@
 """Scripted agents: `random`, and `greedy` (fetch onion -> pot -> dish -> soup -> serve, with hand-offs).
 
-The greedy agent works at any seat of any layout. It divides the floor into connected regions; two
-regions are linked by a counter both can reach. For each station kind (onion dispenser, pot, dish
-dispenser, serving cell) it knows how many hand-offs separate every region from that kind. An item
-that its holder's region cannot take to its destination goes onto a free counter shared with a region
-one hand-off closer (one counter of each hand-off stays free for the way back, except for a soup); an
-item lying on a counter is picked up only by the region closest to its destination, so items flow one
-way and never ping-pong. What a seat wants is a pure function of the snapshot, so every greedy seat can
-work out what every other one wants.
+The greedy agent works at any seat of any layout. Wants: the floor splits into connected regions, linked
+by counters both sides reach; for each station kind every region knows how many hand-offs away it is.
+An item its holder's region cannot take to its destination goes onto a free counter shared with a region
+one hand-off closer (one such counter stays free where items also come the other way); an item on a
+counter is taken only by the region closest to its destination, so items never ping-pong. A seat with
+empty hands takes a soup to serve, else a dish for a soup that is due, else onions the pots still take,
+else a dish for a later soup; a held item that is not needed now is put down when that frees the hands
+for something that is. What a seat wants is a pure function of the snapshot.
 
-Navigation is prioritized planning in space and time: seats are ranked (busy before waiting before
-idle, then by seat), and each plans a path over the next `window` steps that keeps out of the cells and
-moves reserved by the plans ranked above it; a seat ranked below is only avoided on the first step, and
-must clear any cell a higher plan enters one step before it is entered. Every seat computes the plans
-ranked above its own, exactly as their owners do, so a team of greedy agents moves without collisions
-and agrees on a direction in rings. A teammate whose actions keep differing from its predicted plan
-(a person, or a random agent) is left out of the ranking and treated as an obstacle. A seat that has
-not moved for a while short of its goal tries seeded random moves.
+Moves: prioritized planning in space and time. Seats are ranked (a soup on its way, busy, waiting, idle,
+then by seat); each plans the next `window` steps around the cells and moves reserved by the plans
+above it, avoids the seats below it on the first step, and clears any cell a higher plan enters a step
+early. When a seat is held up by one above it, two more team plans are tried (that seat planned just
+above the other; or the higher seats planning around it as a wall) and the cheapest, weighted by rank,
+is played; stepping back to the cell just left costs a little, so plans do not flip. Every seat works
+out the whole team's plan, exactly as its teammates do, so greedy teams move without collisions and
+pass each other in rings and corridors. A teammate that keeps acting otherwise (a person, a random
+agent) is left out of the ranking and planned around as a wall; stations it stands in front of are not
+counted on, and idle seats give it room. A seat stuck short of its goal for a while tries seeded random
+moves. Team plans are memoized, so greedy teammates in one process compute each step's plan once.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import heapq
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -34,17 +37,32 @@ from overcooked.enums import Action, Tile
 from overcooked.layouts import Layout, floor_regions, region_tiles
 
 Pos = tuple[int, int]
+Wants = dict[int, tuple[set[Pos], int]]  # seat -> (tiles it wants to interact with, rank)
 _MOVES = {Action.NORTH: (0, -1), Action.SOUTH: (0, 1), Action.EAST: (1, 0), Action.WEST: (-1, 0)}
 _ORIENT_VECTOR = [(0, -1), (0, 1), (1, 0), (-1, 0)]
 _KINDS = {"onion": Tile.ONION_DISPENSER, "dish": Tile.DISH_DISPENSER, "pot": Tile.POT, "serve": Tile.SERVING}
 _UNREACHABLE = 10**6
-_CONFLICT_COST = 6  # path cost of entering a reserved cell or move: take a detour unless it is much longer
+_CONFLICT_COST = 30  # path cost of entering a reserved cell or move
+_REVERSE_COST = 4  # path cost of stepping back to the cell left on the last step
+_HELD_UP = 5  # steps a plan takes over a free path before other team plans are tried
 _BLOCK_COST = 20  # path cost, per step, of a cell whose seat cannot get out of the way
-_OBSTACLE_COST = 2  # path cost, per step, of standing where an unpredictable teammate stands
-_DISTRUST = 6  # a teammate who did not do as predicted this often in the last 10 steps is treated as an obstacle
+_DISTRUST = 6  # a teammate who did not move as predicted this often in the last 10 times is an obstacle
 _DISH_LEAD = 8  # steps before a soup is ready when fetching its dish comes before loading onions
 _STUCK_STEPS = 4  # steps without moving, short of the goal, before random moves are tried
 _URGENT, _BUSY, _WAITING, _IDLE = range(4)  # planning ranks: a soup on its way first, idle seats last
+_RANK_WEIGHT = (2.0, 1.0, 0.2, 0.1)  # what a step of a seat's time is worth, by rank, in team plan costs
+
+_TEAM_PLANS: dict[tuple[Any, ...], tuple[Wants, dict[int, Action]]] = {}
+"""Team plans by everything they are computed from, so that greedy teammates in one process plan a step once."""
+
+
+def _state_key(snap: dict[str, Any]) -> tuple[Any, ...]:
+    """What a team plan reads from a snapshot, hashable."""
+    return (
+        tuple((p["pos"][0], p["pos"][1], p["orient"], p["held"] and p["held"]["name"]) for p in snap["players"]),
+        tuple((o["pos"][0], o["pos"][1], o["name"]) for o in snap["counter_objects"]),
+        tuple((p["status"], p["num_onions"], p["cooking_tick"]) for p in snap["pots"]),
+    )
 
 
 class RandomAgent:
@@ -57,22 +75,39 @@ class RandomAgent:
         return int(self.rng.integers(len(Action)))
 
 
+class _Plan(NamedTuple):
+    """One seat's plan: next action, cell at each step, cost, cost over a free path, seat in its way."""
+
+    action: Action
+    path: list[int]
+    cost: int
+    delay: int
+    blocker: int | None
+
+
+@dataclass
+class _TeamPlan:
+    """Every seat's next action and plan, the rank-weighted cost, and (seat, seat in its way) if one is held up."""
+
+    actions: dict[int, Action]
+    plans: dict[int, _Plan]
+    cost: float
+    held_up: tuple[int, int] | None
+
+
 @dataclass(frozen=True)
 class _Kitchen:
-    """What every seat's decision reads from one snapshot."""
+    """What every seat's wants read from one snapshot."""
 
     held: list[str | None]
     regions: list[int]
     loose: dict[Pos, str]
+    blocked: set[Pos]  # tiles that cannot be used: unpredictable seats stand on all their access cells
     pots: dict[Pos, dict[str, Any]]
-    onions_wanted: int
-    """Onions the pots that are not full still take."""
-    busy: int
-    """Pots cooking or ready: each needs a dish."""
-    urgent: int
-    """Pots ready or about to be: each needs a dish now."""
-    soon: int
-    """Pots one onion short of cooking: each will need a dish."""
+    onions_wanted: int  # onions the pots that are not full still take
+    busy: int  # pots cooking or ready: each needs a dish
+    urgent: int  # pots ready or about to be: each needs a dish now
+    soon: int  # pots one onion short: each will need a dish
 
     def carried(self, name: str, but: int) -> int:
         """Items `name` held by seats other than `but`."""
@@ -94,33 +129,35 @@ class GreedyAgent:
         self.layout, self.seat, self.n_agents = layout, seat, n_agents
         self.rng = np.random.default_rng(seed)
         self.labels = floor_regions(layout)
-        regions = int(self.labels.max()) + 1
-        self.tiles = [region_tiles(layout, self.labels, r) for r in range(regions)]
+        self.tiles = [region_tiles(layout, self.labels, r) for r in range(int(self.labels.max()) + 1)]
+        self.tile_cells = {t: {(int(x), int(y)) for y, x in np.argwhere(layout.terrain == t)} for t in Tile}
         self.counter_regions: dict[Pos, set[int]] = {}
         for r, tiles in enumerate(self.tiles):
-            for x, y in tiles:
-                if layout.terrain[y, x] == Tile.COUNTER:
-                    self.counter_regions.setdefault((x, y), set()).add(r)
+            for spot in tiles & self.tile_cells[Tile.COUNTER]:
+                self.counter_regions.setdefault(spot, set()).add(r)
         self.hops = {kind: self._hops(tile) for kind, tile in _KINDS.items()}
         w = self.width = layout.width
         self.cells = layout.width * layout.height
         floor = {int(c) for c in np.flatnonzero(layout.is_floor)}
         self.adj = {c: [n for n in (c - w, c + w, c + 1, c - 1) if n in floor] + [c] for c in floor}
         self.step_action = {-w: Action.NORTH, w: Action.SOUTH, 1: Action.EAST, -1: Action.WEST}
+        self.access = {  # the floor cells from which each tile can be used
+            (x, y): [c for c in (y * w + x - w, y * w + x + w, y * w + x + 1, y * w + x - 1) if c in floor]
+            for tiles in self.tiles for x, y in tiles
+        }
         self.dist_cache: dict[tuple[int, frozenset[Pos]], list[int]] = {}
         self.misses = [deque[bool](maxlen=10) for _ in range(n_agents)]
         self.predicted: dict[int, int] = {}
-        self.last_pos: Pos | None = None
+        self.came_from: list[int] = []
+        self.last_pos = -1
         self.still = 0
 
     def _hops(self, kind: Tile) -> list[int]:
         """Hand-offs from each region to the nearest region that touches a tile of `kind`."""
         hops = [_UNREACHABLE] * len(self.tiles)
-        queue: deque[int] = deque()
-        for r, tiles in enumerate(self.tiles):
-            if any(self.layout.terrain[y, x] == kind for x, y in tiles):
-                hops[r] = 0
-                queue.append(r)
+        queue = deque(r for r, tiles in enumerate(self.tiles) if tiles & self.tile_cells[kind])
+        for r in queue:
+            hops[r] = 0
         while queue:
             r = queue.popleft()
             for regions in self.counter_regions.values():
@@ -135,84 +172,48 @@ class GreedyAgent:
         snap = history.snapshots[-1]
         if history.actions:
             for seat, action in self.predicted.items():
-                self.misses[seat].append(history.actions[-1][seat] != action)
-        kitchen = self._kitchen(snap)
+                if action != Action.STAY:  # staying put as predicted tells little: a seat that never moves matches
+                    self.misses[seat].append(history.actions[-1][seat] != action)
         players = snap["players"]
         cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
-        wants = {s: self._goals(kitchen, s) for s in range(self.n_agents)}
-        trusted = [s for s in range(self.n_agents) if s == self.seat or sum(self.misses[s]) < _DISTRUST]
-        ranked = sorted(trusted, key=lambda s: (wants[s][1], s))
-        actions = self._coordinate(players, ranked, [s for s in wants if s not in trusted], wants)
+        before = history.snapshots[-2]["players"] if len(history.snapshots) > 1 else players
+        self.came_from = [p["pos"][1] * self.width + p["pos"][0] for p in before]
+        trusted = tuple(s for s in range(self.n_agents) if s == self.seat or sum(self.misses[s]) < _DISTRUST)
+        key = (type(self), self.layout.grid, self.window, tuple(self.came_from), trusted, _state_key(snap))
+        team = _TEAM_PLANS.get(key)
+        if team is None:
+            kitchen = self._kitchen(snap, {cells[s] for s in range(self.n_agents) if s not in trusted})
+            wants = {s: self._goals(kitchen, s) for s in range(self.n_agents)}
+            ranked = sorted(trusted, key=lambda s: (wants[s][1], s))
+            team = wants, self._coordinate(players, ranked, [s for s in wants if s not in trusted], wants)
+            if len(_TEAM_PLANS) > 64:
+                _TEAM_PLANS.clear()
+            _TEAM_PLANS[key] = team
+        wants, actions = team
         self.predicted = {seat: int(action) for seat, action in actions.items() if seat != self.seat}
-        action = actions[self.seat]
-        pos: Pos = (players[self.seat]["pos"][0], players[self.seat]["pos"][1])
+        action, cell = actions[self.seat], cells[self.seat]
         waiting = action in (Action.STAY, *_MOVES) and bool(wants[self.seat][0])
-        self.still = self.still + 1 if pos == self.last_pos and waiting else 0
-        self.last_pos = pos
+        self.still = self.still + 1 if cell == self.last_pos and waiting else 0
+        self.last_pos = cell
         if self.still > _STUCK_STEPS and self.rng.random() < self.random_move_prob:
-            return int(self._random_move(cells[self.seat], set(cells)))
+            free = [c for c in self.adj[cell] if c not in cells]
+            if free:
+                return int(self.step_action[free[int(self.rng.integers(len(free)))] - cell])
         return int(action)
 
-    def _coordinate(
-        self, players: list[dict[str, Any]], ranked: list[int], others: list[int],
-        wants: dict[int, tuple[set[Pos], int]],
-    ) -> dict[int, Action]:
-        """Next actions of all seats, from the first of these plans in which no ranked seat clashes.
-
-        The `others` (unpredictable seats) are obstacles to the ranked ones, and planned last only to
-        predict them.
-
-        1. Plan in rank order. 2. If a seat cannot keep out of a higher plan's way, plan it just above
-        that seat. 3. Else plan in rank order again, the higher plans avoiding the clashing seat's cell.
-        Failing all, the plan with the fewest clashing seats.
-        """
-        cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
-        obstacles = {cells[s] for s in others}
-        actions, clashes = self._plan_all(players, ranked + others, wants, obstacles, set())
-        if not clashes:
-            return actions
-        seat, above = clashes[0]
-        swapped = [s for s in ranked if s != seat]
-        swapped.insert(swapped.index(above), seat)
-        tries = [(actions, clashes)]
-        tries.append(self._plan_all(players, swapped + others, wants, obstacles, set()))
-        if tries[-1][1]:
-            tries.append(self._plan_all(players, ranked + others, wants, obstacles, {cells[seat]}))
-        return min(tries, key=lambda attempt: len(attempt[1]))[0]
-
-    def _plan_all(
-        self, players: list[dict[str, Any]], order: list[int], wants: dict[int, tuple[set[Pos], int]],
-        obstacles: set[int], blocking: set[int],
-    ) -> tuple[dict[int, Action], list[tuple[int, int]]]:
-        """Every seat's next action, planned in `order`, and (seat, the higher seat it runs into) per clash."""
-        cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
-        reserved: dict[int, int] = {}
-        moves: dict[int, int] = {}
-        actions: dict[int, Action] = {}
-        clashes: list[tuple[int, int]] = []
-        for rank, seat in enumerate(order):
-            below = {cells[s] for s in order[rank + 1:]} | obstacles
-            avoid = dict.fromkeys(obstacles, _OBSTACLE_COST) | dict.fromkeys(blocking, _BLOCK_COST)
-            avoid.pop(cells[seat], None)
-            action, path = self._plan(players[seat], wants[seat][0], reserved, moves, below, avoid)
-            above = self._clash(path, reserved, moves)
-            if above is not None and cells[seat] not in obstacles:
-                clashes.append((seat, above))
-            actions[seat] = action
-            self._reserve(seat, path, reserved, moves)
-        return actions, clashes
-
-    def _kitchen(self, snap: dict[str, Any]) -> _Kitchen:
-        players = snap["players"]
-        open_pots = [p for p in snap["pots"] if p["status"] in ("empty", "idle")]
+    def _kitchen(self, snap: dict[str, Any], obstacles: set[int]) -> _Kitchen:
+        players, pots = snap["players"], snap["pots"]
+        blocked = {t for t, cells in self.access.items() if obstacles.issuperset(cells)} if obstacles else set()
+        open_pots = [p for p in pots if p["status"] in ("empty", "idle")]
         return _Kitchen(
             held=[p["held"]["name"] if p["held"] else None for p in players],
             regions=[int(self.labels[p["pos"][1], p["pos"][0]]) for p in players],
             loose={(o["pos"][0], o["pos"][1]): o["name"] for o in snap["counter_objects"]},
-            pots={(p["pos"][0], p["pos"][1]): p for p in snap["pots"]},
+            blocked=blocked,
+            pots={(p["pos"][0], p["pos"][1]): p for p in pots},
             onions_wanted=sum(3 - p["num_onions"] for p in open_pots),
-            busy=sum(p["status"] in ("cooking", "ready") for p in snap["pots"]),
-            urgent=sum(p["status"] == "ready" or (p["cook_time_remaining"] or 99) <= _DISH_LEAD for p in snap["pots"]),
+            busy=sum(p["status"] in ("cooking", "ready") for p in pots),
+            urgent=sum(p["status"] == "ready" or (p["cook_time_remaining"] or 99) <= _DISH_LEAD for p in pots),
             soon=sum(p["num_onions"] == 2 for p in open_pots),
         )
 
@@ -220,26 +221,26 @@ class GreedyAgent:
         """The tiles `seat` wants to interact with now, and its rank (`_URGENT` .. `_IDLE`)."""
         held, region = k.held[seat], k.regions[seat]
         if held == "soup":
-            goals = self._deliver_or_pass(region, "serve", k.loose)
+            goals = self._deliver_or_pass(k, region, "serve")
             return goals, _URGENT if goals else _IDLE
         if held is not None and self.hops["pot"][region] > 0:
-            goals = self._deliver_or_pass(region, "pot", k.loose)
+            goals = self._deliver_or_pass(k, region, "pot")
             return goals, _BUSY if goals else _IDLE
-        pots = {q: p for q, p in k.pots.items() if q in self.tiles[region]}
+        pots = {q: p for q, p in k.pots.items() if q in self.tiles[region] and q not in k.blocked}
         if held == "onion":
             open_pots = {q: p["num_onions"] for q, p in pots.items() if p["status"] in ("empty", "idle")}
             if open_pots:
                 most = max(open_pots.values())
                 return {q for q, n in open_pots.items() if n == most}, _BUSY
-            if k.urgent > k.supplied("dish") and self.hops["dish"][region] == 0:
-                return self._drop_spots(region, k.loose), _BUSY  # put the onion down to fetch a dish
+            if self._empty_handed_goals(k, seat, holding="onion")[1] in ("dish", "soup"):
+                return self._drop_spots(k, region), _BUSY  # the pots are full: free the hands
             return set(pots), _WAITING
         if held == "dish":
             ready = {q for q, p in pots.items() if p["status"] == "ready"}
             if ready:
                 return ready, _URGENT
             if self._empty_handed_goals(k, seat, holding="dish")[1] in ("onion", "soup"):
-                return self._drop_spots(region, k.loose), _BUSY  # no soup is due: free the hands
+                return self._drop_spots(k, region), _BUSY  # no soup is due: free the hands
             cooking = {q for q, p in pots.items() if p["status"] == "cooking"}
             return cooking or {q for q, p in pots.items() if p["num_onions"] > 0} or set(pots), _WAITING
         goals = self._empty_handed_goals(k, seat)[0]
@@ -251,7 +252,7 @@ class GreedyAgent:
         Order: a soup to serve; a dish for a soup that is due; onions for the pots; a dish for a later soup.
         """
         region = k.regions[seat]
-        reach = self.tiles[region]
+        reach = self.tiles[region] - k.blocked
 
         def loose(name: str, destination: str) -> set[Pos]:
             return {
@@ -270,91 +271,157 @@ class GreedyAgent:
             if (dishes or holding == "dish") and demand > k.carried("dish", seat):
                 return dishes, "dish"
             if can_dish and demand > k.supplied("dish"):
-                return self._stations(reach, Tile.DISH_DISPENSER), "dish"
+                return reach & self.tile_cells[Tile.DISH_DISPENSER], "dish"
             if demand == k.urgent:
                 onions = loose("onion", "pot")
                 if onions and k.onions_wanted > k.carried("onion", seat):
                     return onions, "onion"
                 if can_pot and self.hops["onion"][region] == 0 and k.onions_wanted > k.supplied("onion"):
-                    return self._stations(reach, Tile.ONION_DISPENSER), "onion"
+                    return reach & self.tile_cells[Tile.ONION_DISPENSER], "onion"
         return set(), None
 
     def _closest(self, region: int, spot: Pos, kind: str) -> bool:
         hops = self.hops[kind]
-        best = min(hops[r] for r in self.counter_regions[spot])
-        return hops[region] == best < _UNREACHABLE
+        return hops[region] == min(hops[r] for r in self.counter_regions[spot]) < _UNREACHABLE
 
-    def _deliver_or_pass(self, region: int, kind: str, loose: dict[Pos, str]) -> set[Pos]:
+    def _deliver_or_pass(self, k: _Kitchen, region: int, kind: str) -> set[Pos]:
         """Tiles of `kind` if this region reaches them, else free counters toward a closer region.
 
         Where items also come the other way over those counters, a pass other than a soup leaves one free.
         """
         hops = self.hops[kind]
         if hops[region] == 0:
-            return self._stations(self.tiles[region], _KINDS[kind])
+            return (self.tiles[region] - k.blocked) & self.tile_cells[_KINDS[kind]]
         if hops[region] == _UNREACHABLE:
             return set()
         closer = {r for r in range(len(self.tiles)) if hops[r] == hops[region] - 1}
         free = {
             spot for spot, regions in self.counter_regions.items()
-            if region in regions and spot not in loose and regions & closer
+            if region in regions and spot not in k.loose and spot not in k.blocked and regions & closer
         }
         back = any(self.hops[d][region] + 1 == self.hops[d][r] for d in ("pot", "serve") for r in closer)
         return free if kind == "serve" or not back or len(free) > 1 else set()
 
-    def _drop_spots(self, region: int, loose: dict[Pos, str]) -> set[Pos]:
+    def _drop_spots(self, k: _Kitchen, region: int) -> set[Pos]:
         """Free counters to put an item down on: this region's own ones, else shared ones but the last."""
-        free = {q for q in self._stations(self.tiles[region], Tile.COUNTER) if q not in loose}
+        free = {q for q in (self.tiles[region] - k.blocked) & self.tile_cells[Tile.COUNTER] if q not in k.loose}
         private = {q for q in free if self.counter_regions[q] == {region}}
         return private or (free if len(free) > 1 else set())
 
-    def _stations(self, reach: set[Pos], tile: Tile) -> set[Pos]:
-        return {(x, y) for x, y in reach if self.layout.terrain[y, x] == tile}
+    def _coordinate(
+        self, players: list[dict[str, Any]], ranked: list[int], others: list[int], wants: Wants
+    ) -> dict[int, Action]:
+        """Next actions of all seats: the cheapest of up to three team plans.
+
+        1. Plan in rank order. If a seat is held up by a higher seat in its way, also try: 2. the held-up
+        seat planned just above that seat; 3. rank order, the higher seats planning around the held-up
+        seat as if it were a wall. The `others` (unpredictable seats) are obstacles to the ranked ones,
+        and are planned last only to predict them.
+        """
+        cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
+        obstacles = {cells[s] for s in others}
+        first = self._plan_all(players, ranked + others, wants, obstacles, set())
+        if first.held_up is None:
+            return first.actions
+        seat, above = first.held_up
+        swapped = [s for s in ranked if s != seat]
+        swapped.insert(swapped.index(above), seat)
+        same = {s: first.plans[s] for s in ranked[:ranked.index(above)]}  # planned as before the swap
+        tries = [first, self._plan_all(players, swapped + others, wants, obstacles, set(), same)]
+        if tries[1].held_up is not None or tries[1].cost >= first.cost:
+            tries.append(self._plan_all(players, ranked + others, wants, obstacles, {cells[seat]}))
+        return min(tries, key=lambda team: team.cost).actions
+
+    def _plan_all(
+        self, players: list[dict[str, Any]], order: list[int], wants: Wants, obstacles: set[int], blocking: set[int],
+        reuse: dict[int, _Plan] | None = None,
+    ) -> _TeamPlan:
+        """Every seat's plan, in `order` (taken from `reuse` where given); the seat most held up, and by whom."""
+        cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
+        reserved: dict[int, int] = {}
+        moves: dict[int, int] = {}
+        team = _TeamPlan({}, {}, 0.0, None)
+        worst = _HELD_UP
+        for i, seat in enumerate(order):
+            plan = reuse.get(seat) if reuse else None
+            if plan is None:
+                first_step = dict.fromkeys([cells[s] for s in order[i + 1:]] + list(obstacles), _CONFLICT_COST)
+                if self.came_from[seat] != cells[seat]:  # turning back costs a little, so that plans do not flip
+                    first_step.setdefault(self.came_from[seat], _REVERSE_COST)
+                avoid = dict.fromkeys(obstacles | blocking, _BLOCK_COST)
+                avoid.pop(cells[seat], None)
+                plan = self._plan(players[seat], wants[seat][0], reserved, moves, first_step, avoid)
+            team.actions[seat], team.plans[seat] = plan.action, plan
+            self._reserve(seat, plan.path, reserved, moves)
+            if cells[seat] not in obstacles:
+                rank = wants[seat][1]
+                team.cost += plan.cost * _RANK_WEIGHT[rank]
+                if rank < _WAITING and plan.delay > worst and plan.blocker is not None:
+                    worst, team.held_up = plan.delay, (seat, plan.blocker)
+        return team
 
     def _plan(
         self, player: dict[str, Any], goals: set[Pos], reserved: dict[int, int], moves: dict[int, int],
-        below: set[int], avoid: dict[int, int],
-    ) -> tuple[Action, list[int]]:
-        """One seat's next action and its cells over the window, given the plans ranked above it.
+        first_step: dict[int, int], avoid: dict[int, int],
+    ) -> _Plan:
+        """One seat's plan over the window, given the plans ranked above it.
 
         Args:
             player: The seat's snapshot entry.
             goals: Tiles it wants to interact with (none: it only keeps out of the way).
             reserved: `t * cells + cell` held by higher plans, to the seat holding it.
             moves: `(t * cells + from) * cells + to` moves of higher plans between t and t + 1, to the seat.
-            below: Cells of seats ranked below (or unpredictable), avoided on the first step.
-            avoid: Cost per step of standing on a cell: where unpredictable seats or blocked seats stand.
+            first_step: Extra cost of a cell on the first step: where seats ranked below (or unpredictable)
+                stand, and where the seat came from.
+            avoid: Cost per step of standing on a cell: where unpredictable seats, or seats that cannot get out
+                of the way, stand (planned around as walls where that leaves a way).
         """
         x, y = player["pos"]
-        start, region = y * self.width + x, int(self.labels[y, x])
+        start, region, w, n = y * self.width + x, int(self.labels[y, x]), self.width, self.cells
         if goals:
             key = (region, frozenset(goals))
             if key not in self.dist_cache:
                 if len(self.dist_cache) > 512:
                     self.dist_cache.clear()
                 self.dist_cache[key] = self._distances(
-                    c for c in self.adj if self.labels[c // self.width, c % self.width] == region
-                    and any((c % self.width + dx, c // self.width + dy) in goals for dx, dy in _MOVES.values())
+                    c for c in self.adj if self.labels[c // w, c % w] == region
+                    and any((c % w + dx, c // w + dy) in goals for dx, dy in _MOVES.values())
                 )
             dist = self.dist_cache[key]
-            walls = {c for c, cost in avoid.items() if cost >= _BLOCK_COST}
-            if walls:  # plan around a seat that cannot get out of the way, as if it were a wall
+            walls = set(avoid)
+            if walls:  # plan around seats that cannot get out of the way, as if they were walls
                 detour = self._distances((c for c in self.adj if dist[c] == 0 and c not in walls), walls)
                 dist = detour if detour[start] < _UNREACHABLE else dist
-        else:
+        else:  # keep out of the higher plans' way, and give unpredictable seats room
             horizon = range(1, self.window + 1)
-            if all(t * self.cells + start not in reserved for t in horizon):
-                return Action.STAY, [start] * (self.window + 1)
-            dist = self._distances(c for c in self.adj if all(t * self.cells + c not in reserved for t in horizon))
-        path = self._search(start, dist, reserved, moves, below, avoid)
+            crowded = {c for cell in avoid for c in self.adj[cell]}
+            safe = [c for c in self.adj if c not in crowded and all(t * n + c not in reserved for t in horizon)]
+            if start in safe:
+                return _Plan(Action.STAY, [start] * (self.window + 1), 0, 0, None)
+            dist = self._distances(safe)
+        path, cost = self._search(start, dist, reserved, moves, first_step, avoid)
+        delay = cost - dist[start] if goals else 0
+        blocker = self._in_the_way(start, dist, reserved) if delay > _HELD_UP else None
         if path[1] != start:
-            return self.step_action[path[1] - start], path
+            return _Plan(self.step_action[path[1] - start], path, cost, delay, blocker)
+        action = Action.STAY
         if goals and dist[start] == 0:
-            for goal in goals:
-                if (goal[0] - x, goal[1] - y) == _ORIENT_VECTOR[player["orient"]]:
-                    return Action.INTERACT, path
-            return next(a for a, (dx, dy) in _MOVES.items() if (x + dx, y + dy) in goals), path  # turn to it
-        return Action.STAY, path
+            dx, dy = _ORIENT_VECTOR[player["orient"]]
+            turns = [a for a, (ax, ay) in _MOVES.items() if (x + ax, y + ay) in goals]
+            action = Action.INTERACT if (x + dx, y + dy) in goals else turns[0]
+        return _Plan(action, path, cost, delay, blocker)
+
+    def _in_the_way(self, start: int, dist: list[int], reserved: dict[int, int]) -> int | None:
+        """The first higher seat met on a shortest path to the goal, whenever it is met."""
+        n, cell = self.cells, start
+        for _ in range(self.window):
+            for t in range(1, self.window + 1):
+                if t * n + cell in reserved:
+                    return reserved[t * n + cell]
+            if dist[cell] == 0:
+                break
+            cell = min(self.adj[cell], key=lambda c: dist[c])
+        return None
 
     def _distances(self, sources: Iterable[int], walls: set[int] | None = None) -> list[int]:
         """Steps from every floor cell to the nearest of `sources`, ignoring teammates, not through `walls`."""
@@ -371,51 +438,43 @@ class GreedyAgent:
         return dist
 
     def _search(
-        self, start: int, dist: list[int], reserved: dict[int, int], moves: dict[int, int], below: set[int],
-        avoid: dict[int, int],
-    ) -> list[int]:
-        """A* over (cell, step) to a goal cell free on the next step, or to the window's end; the cells per step."""
-        n, window = self.cells, self.window
+        self, start: int, dist: list[int], reserved: dict[int, int], moves: dict[int, int],
+        first_step: dict[int, int], avoid: dict[int, int],
+    ) -> tuple[list[int], int]:
+        """A* over (cell, step) to a goal cell free on the next step, or to the window's end: cells per step, cost."""
+        n, window, adj, push, pop = self.cells, self.window, self.adj, heapq.heappush, heapq.heappop
         best = {start: 0}
         parent: dict[int, int] = {}
         queue = [(dist[start], dist[start], start)]
         while queue:
-            f, h, key = heapq.heappop(queue)
-            t, cell = divmod(key, n)
+            f, h, key = pop(queue)
             cost = f - h
             if cost > best[key]:
                 continue
-            if t == window or (h == 0 and (t + 1) * n + cell not in reserved):
+            t, cell = divmod(key, n)
+            if t == window or (h == 0 and key + n not in reserved):
                 break
-            for nxt in self.adj[cell]:
-                if dist[nxt] >= _UNREACHABLE:
+            for nxt in adj[cell]:
+                to_go = dist[nxt]
+                if to_go >= _UNREACHABLE:
                     continue
                 nxt_key = key + n - cell + nxt
-                step = 1 + (_CONFLICT_COST if nxt_key in reserved else 0)
-                if nxt != cell and ((t * n + nxt) * n + cell in moves or (t == 0 and nxt in below)):
-                    step += _CONFLICT_COST
-                step += avoid.get(nxt, 0)
-                if cost + step < best.get(nxt_key, _UNREACHABLE):
-                    best[nxt_key] = cost + step
+                step = cost + 1 + (_CONFLICT_COST if nxt_key in reserved else 0) + (avoid.get(nxt, 0) if avoid else 0)
+                if nxt != cell:
+                    if moves and (t * n + nxt) * n + cell in moves:
+                        step += _CONFLICT_COST
+                    if t == 0:
+                        step += first_step.get(nxt, 0)
+                if step < best.get(nxt_key, _UNREACHABLE):
+                    best[nxt_key] = step
                     parent[nxt_key] = key
-                    heapq.heappush(queue, (cost + step + dist[nxt], dist[nxt], nxt_key))
+                    push(queue, (step + to_go, to_go, nxt_key))
         path = [cell]
         while key in parent:
             key = parent[key]
             path.append(key % n)
         path.reverse()
-        return path + [cell] * (window + 1 - len(path))
-
-    def _clash(self, path: list[int], reserved: dict[int, int], moves: dict[int, int]) -> int | None:
-        """The higher seat whose reserved cell or move a path runs into first, if any."""
-        n = self.cells
-        for t, (a, b) in enumerate(zip(path, path[1:], strict=False)):
-            owner = reserved.get((t + 1) * n + b)
-            if owner is None and a != b:
-                owner = moves.get((t * n + b) * n + a)
-            if owner is not None:
-                return owner
-        return None
+        return path + [cell] * (window + 1 - len(path)), f
 
     def _reserve(self, seat: int, path: list[int], reserved: dict[int, int], moves: dict[int, int]) -> None:
         """Add a planned path; its cell two steps ahead is also held one step earlier, to be cleared in time."""
@@ -424,10 +483,3 @@ class GreedyAgent:
         reserved.update((t * n + cell, seat) for t, cell in enumerate(path) if t > 0)
         steps = enumerate(zip(path, path[1:], strict=False))
         moves.update(((t * n + a) * n + b, seat) for t, (a, b) in steps if a != b)
-
-    def _random_move(self, cell: int, occupied: set[int]) -> Action:
-        """A seeded random step into a free floor cell (STAY if there is none)."""
-        free = [nxt for nxt in self.adj[cell] if nxt != cell and nxt not in occupied]
-        if not free:
-            return Action.STAY
-        return self.step_action[free[int(self.rng.integers(len(free)))] - cell]
