@@ -191,7 +191,8 @@ def interact(layout: Layout, state: State, actions: np.ndarray, rules: RulesConf
         if pots_in_use is not None:
             is_dish = code == Interaction.DISH_FROM_DISPENSER
             if is_dish.any():  # evaluated before agent i holds the dish, as in the reference
-                useful[:, i] = is_dish & _dish_pickup_useful(counter, held, pots_in_use)
+                games = np.flatnonzero(is_dish)  # only these games need the (costly) row reductions
+                useful[games, i] = _dish_pickup_useful(counter[games], held[games], pots_in_use[games])
         held[:, i] = _NEW_HELD[key]
         counter_flat[cell_i] = _NEW_ON_CELL[key]
         onions_flat[pot_i] = onions + _ADDED_ONIONS[key]
@@ -206,6 +207,13 @@ def _dish_pickup_useful(counter: np.ndarray, held: np.ndarray, pots_in_use: np.n
     return no_counter_dish & ((held == Item.DISH).sum(axis=1) < pots_in_use)
 
 
+@cache
+def _pairs(n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """Seat indices (i, j) of every pair i < j."""
+    first, second = np.triu_indices(n_agents, k=1)
+    return first.astype(np.int64), second.astype(np.int64)
+
+
 def move(layout: Layout, state: State, actions: np.ndarray) -> tuple[State, np.ndarray]:
     """Move all agents at once; any same-cell or swap collision reverts every agent (as overcooked-ai).
 
@@ -215,11 +223,13 @@ def move(layout: Layout, state: State, actions: np.ndarray) -> tuple[State, np.n
     is_move = actions < Action.STAY
     target = cell + layout.move_offset[actions]
     target = np.where(layout.is_floor[target], target, cell)
-    a = cell.shape[1]
-    if a > 1:
-        same = target[:, :, None] == target[:, None, :]
-        swap = (target[:, :, None] == cell[:, None, :]) & (cell[:, :, None] == target[:, None, :])
-        collide = ((same | swap) & ~np.eye(a, dtype=bool)).any(axis=(1, 2))
+    first, second = _pairs(cell.shape[1])
+    if len(first):
+        t_i, t_j, c_i, c_j = target[:, first], target[:, second], cell[:, first], cell[:, second]
+        hits = (t_i == t_j) | ((t_i == c_j) & (c_i == t_j))  # (B, pairs): same cell or swap
+        collide = hits[:, 0]
+        for k in range(1, hits.shape[1]):  # a loop over pairs, not games: reductions over a tiny axis are slow
+            collide = collide | hits[:, k]
         target = np.where(collide[:, None], cell, target)
     facing = np.where(is_move, actions, state.facing)
     return replace(state, cell=target, facing=facing), is_move & (target == cell)

@@ -21,7 +21,7 @@ from functools import cache
 
 import numpy as np
 
-from overcooked.enums import Tile
+from overcooked.enums import Item, Tile
 from overcooked.layouts import Layout
 from overcooked.rules import RulesConfig
 from overcooked.state import State
@@ -83,7 +83,12 @@ def shared_planes(layout: Layout, state: State, rules: RulesConfig) -> np.ndarra
     b, n = state.batch_size, layout.height * layout.width
     out = np.zeros((b, len(SHARED_PLANES), n), dtype=np.uint8)
     out[:, :6] = _static_planes(layout)
-    out[:, _ITEM_PLANES] = _ITEM_VALUES[state.counter].transpose(0, 2, 1)
+    counter = state.counter  # comparisons, not a table gather: the gather is ~10x slower at large B
+    out[:, _P["onions"]] = counter == Item.ONION
+    out[:, _P["dishes"]] = counter == Item.DISH
+    soup = counter == Item.SOUP
+    out[:, _P["soup_done"]] = soup
+    np.multiply(soup, 3, out=out[:, _P["onions_in_soup"]], casting="unsafe")
     # Held items sit on their holders' floor cells, where no loose item can be: plain assignment.
     flat = out.reshape(-1)
     rows = np.arange(b)[:, None, None] * (len(SHARED_PLANES) * n)
@@ -101,7 +106,8 @@ def _encode(layout: Layout, state: State, rules: RulesConfig, egocentric: bool) 
     b, a = state.cell.shape
     n, c = layout.height * layout.width, grid_channels(a)
     views = a if egocentric else 1
-    obs = np.zeros((b, views, c, n), dtype=np.uint8)
+    obs = np.empty((b, views, c, n), dtype=np.uint8)
+    obs[:, :, : 5 * a] = 0  # the shared planes below overwrite the rest: no full memset
     obs[:, :, 5 * a:] = shared_planes(layout, state, rules)[:, None]
     order = _ego_order(a, egocentric)[:views]  # (E, K)
     pos_base, orient_base = _agent_plane_index(b, views, a, c, n)
