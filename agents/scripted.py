@@ -9,48 +9,34 @@ empty hands takes a soup to serve, else a dish for a soup that is due, else onio
 else a dish for a later soup; a held item that is not needed now is put down when that frees the hands
 for something that is. What a seat wants is a pure function of the snapshot.
 
-Moves: prioritized planning in space and time. Seats are ranked (a soup on its way, busy, waiting, idle,
-then by seat); each plans the next `window` steps around the cells and moves reserved by the plans
-above it, avoids the seats below it on the first step, and clears any cell a higher plan enters a step
-early. When a seat is held up by one above it, two more team plans are tried (that seat planned just
-above the other; or the higher seats planning around it as a wall) and the cheapest, weighted by rank,
-is played; stepping back to the cell just left costs a little, so plans do not flip. Every seat works
-out the whole team's plan, exactly as its teammates do, so greedy teams move without collisions and
-pass each other in rings and corridors. A teammate that keeps acting otherwise (a person, a random
-agent) is left out of the ranking and planned around as a wall; stations it stands in front of are not
-counted on, and idle seats give it room. A seat stuck short of its goal for a while tries seeded random
-moves. Team plans are memoized, so greedy teammates in one process compute each step's plan once.
+Moves: every seat works out the whole team's next moves, exactly as its teammates do, with the
+space-time planner of `agents.planning`, from every seat's goals and rank (a soup on its way, busy,
+waiting, idle), so greedy teams move without collisions and pass each other in rings and corridors. A
+teammate that keeps acting otherwise (a person, a random agent) is left out of the ranking and planned
+around as a wall; stations it stands in front of are not counted on, and idle seats give it room. A seat
+stuck short of its goal for a while tries seeded random moves. Team plans are memoized, so greedy
+teammates in one process compute each step's plan once.
 """
 
 from __future__ import annotations
 
-import heapq
 from collections import deque
-from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
+from agents.planning import BUSY, IDLE, MOVES, URGENT, WAITING, Planner, Pos, SeatState
 from agents.policy import History
 from overcooked.enums import Action, Tile
 from overcooked.layouts import Layout, floor_regions, region_tiles
 
-Pos = tuple[int, int]
-Wants = dict[int, tuple[set[Pos], int]]  # seat -> (tiles it wants to interact with, rank)
-_MOVES = {Action.NORTH: (0, -1), Action.SOUTH: (0, 1), Action.EAST: (1, 0), Action.WEST: (-1, 0)}
-_ORIENT_VECTOR = [(0, -1), (0, 1), (1, 0), (-1, 0)]
+Wants = dict[int, tuple[set[Pos], int]]  # seat -> (tiles it wants to interact with, planning rank)
 _KINDS = {"onion": Tile.ONION_DISPENSER, "dish": Tile.DISH_DISPENSER, "pot": Tile.POT, "serve": Tile.SERVING}
-_UNREACHABLE = 10**6
-_CONFLICT_COST = 30  # path cost of entering a reserved cell or move
-_REVERSE_COST = 4  # path cost of stepping back to the cell left on the last step
-_HELD_UP = 5  # steps a plan takes over a free path before other team plans are tried
-_BLOCK_COST = 20  # path cost, per step, of a cell whose seat cannot get out of the way
+_UNREACHABLE = 10**6  # hand-offs to a station kind a region cannot get items to
 _DISTRUST = 6  # a teammate who did not move as predicted this often in the last 10 times is an obstacle
 _DISH_LEAD = 8  # steps before a soup is ready when fetching its dish comes before loading onions
 _STUCK_STEPS = 4  # steps without moving, short of the goal, before random moves are tried
-_URGENT, _BUSY, _WAITING, _IDLE = range(4)  # planning ranks: a soup on its way first, idle seats last
-_RANK_WEIGHT = (2.0, 1.0, 0.2, 0.1)  # what a step of a seat's time is worth, by rank, in team plan costs
 
 _TEAM_PLANS: dict[tuple[Any, ...], tuple[Wants, dict[int, Action]]] = {}
 """Team plans by everything they are computed from, so that greedy teammates in one process plan a step once."""
@@ -73,26 +59,6 @@ class RandomAgent:
 
     def act(self, history: History) -> int:
         return int(self.rng.integers(len(Action)))
-
-
-class _Plan(NamedTuple):
-    """One seat's plan: next action, cell at each step, cost, cost over a free path, seat in its way."""
-
-    action: Action
-    path: list[int]
-    cost: int
-    delay: int
-    blocker: int | None
-
-
-@dataclass
-class _TeamPlan:
-    """Every seat's next action and plan, the rank-weighted cost, and (seat, seat in its way) if one is held up."""
-
-    actions: dict[int, Action]
-    plans: dict[int, _Plan]
-    cost: float
-    held_up: tuple[int, int] | None
 
 
 @dataclass(frozen=True)
@@ -136,16 +102,12 @@ class GreedyAgent:
             for spot in tiles & self.tile_cells[Tile.COUNTER]:
                 self.counter_regions.setdefault(spot, set()).add(r)
         self.hops = {kind: self._hops(tile) for kind, tile in _KINDS.items()}
-        w = self.width = layout.width
-        self.cells = layout.width * layout.height
-        floor = {int(c) for c in np.flatnonzero(layout.is_floor)}
-        self.adj = {c: [n for n in (c - w, c + w, c + 1, c - 1) if n in floor] + [c] for c in floor}
-        self.step_action = {-w: Action.NORTH, w: Action.SOUTH, 1: Action.EAST, -1: Action.WEST}
+        self.planner = Planner(layout, self.window)
+        w, floor = layout.width, self.planner.adj
         self.access = {  # the floor cells from which each tile can be used
             (x, y): [c for c in (y * w + x - w, y * w + x + w, y * w + x + 1, y * w + x - 1) if c in floor]
             for tiles in self.tiles for x, y in tiles
         }
-        self.dist_cache: dict[tuple[int, frozenset[Pos]], list[int]] = {}
         self.misses = [deque[bool](maxlen=10) for _ in range(n_agents)]
         self.predicted: dict[int, int] = {}
         self.came_from: list[int] = []
@@ -174,31 +136,34 @@ class GreedyAgent:
             for seat, action in self.predicted.items():
                 if action != Action.STAY:  # staying put as predicted tells little: a seat that never moves matches
                     self.misses[seat].append(history.actions[-1][seat] != action)
-        players = snap["players"]
-        cells = [p["pos"][1] * self.width + p["pos"][0] for p in players]
+        players, planner = snap["players"], self.planner
+        cells = [planner.cell(p["pos"]) for p in players]
         before = history.snapshots[-2]["players"] if len(history.snapshots) > 1 else players
-        self.came_from = [p["pos"][1] * self.width + p["pos"][0] for p in before]
+        self.came_from = [planner.cell(p["pos"]) for p in before]
         trusted = tuple(s for s in range(self.n_agents) if s == self.seat or sum(self.misses[s]) < _DISTRUST)
         key = (type(self), self.layout.grid, self.window, tuple(self.came_from), trusted, _state_key(snap))
         team = _TEAM_PLANS.get(key)
         if team is None:
             kitchen = self._kitchen(snap, {cells[s] for s in range(self.n_agents) if s not in trusted})
             wants = {s: self._goals(kitchen, s) for s in range(self.n_agents)}
-            ranked = sorted(trusted, key=lambda s: (wants[s][1], s))
-            team = wants, self._coordinate(players, ranked, [s for s in wants if s not in trusted], wants)
+            seats = [
+                SeatState((p["pos"][0], p["pos"][1]), p["orient"], self.came_from[s], *wants[s])
+                for s, p in enumerate(players)
+            ]
+            team = wants, planner.plan_team(seats, unpredictable=[s for s in wants if s not in trusted])
             if len(_TEAM_PLANS) > 64:
                 _TEAM_PLANS.clear()
             _TEAM_PLANS[key] = team
         wants, actions = team
         self.predicted = {seat: int(action) for seat, action in actions.items() if seat != self.seat}
         action, cell = actions[self.seat], cells[self.seat]
-        waiting = action in (Action.STAY, *_MOVES) and bool(wants[self.seat][0])
+        waiting = action in (Action.STAY, *MOVES) and bool(wants[self.seat][0])
         self.still = self.still + 1 if cell == self.last_pos and waiting else 0
         self.last_pos = cell
         if self.still > _STUCK_STEPS and self.rng.random() < self.random_move_prob:
-            free = [c for c in self.adj[cell] if c not in cells]
+            free = [c for c in planner.adj[cell] if c not in cells]
             if free:
-                return int(self.step_action[free[int(self.rng.integers(len(free)))] - cell])
+                return int(planner.step_action[free[int(self.rng.integers(len(free)))] - cell])
         return int(action)
 
     def _kitchen(self, snap: dict[str, Any], obstacles: set[int]) -> _Kitchen:
@@ -218,33 +183,33 @@ class GreedyAgent:
         )
 
     def _goals(self, k: _Kitchen, seat: int) -> tuple[set[Pos], int]:
-        """The tiles `seat` wants to interact with now, and its rank (`_URGENT` .. `_IDLE`)."""
+        """The tiles `seat` wants to interact with now, and its rank (`URGENT` .. `IDLE`)."""
         held, region = k.held[seat], k.regions[seat]
         if held == "soup":
             goals = self._deliver_or_pass(k, region, "serve")
-            return goals, _URGENT if goals else _IDLE
+            return goals, URGENT if goals else IDLE
         if held is not None and self.hops["pot"][region] > 0:
             goals = self._deliver_or_pass(k, region, "pot")
-            return goals, _BUSY if goals else _IDLE
+            return goals, BUSY if goals else IDLE
         pots = {q: p for q, p in k.pots.items() if q in self.tiles[region] and q not in k.blocked}
         if held == "onion":
             open_pots = {q: p["num_onions"] for q, p in pots.items() if p["status"] in ("empty", "idle")}
             if open_pots:
                 most = max(open_pots.values())
-                return {q for q, n in open_pots.items() if n == most}, _BUSY
+                return {q for q, n in open_pots.items() if n == most}, BUSY
             if self._empty_handed_goals(k, seat, holding="onion")[1] in ("dish", "soup"):
-                return self._drop_spots(k, region), _BUSY  # the pots are full: free the hands
-            return set(pots), _WAITING
+                return self._drop_spots(k, region), BUSY  # the pots are full: free the hands
+            return set(pots), WAITING
         if held == "dish":
             ready = {q for q, p in pots.items() if p["status"] == "ready"}
             if ready:
-                return ready, _URGENT
+                return ready, URGENT
             if self._empty_handed_goals(k, seat, holding="dish")[1] in ("onion", "soup"):
-                return self._drop_spots(k, region), _BUSY  # no soup is due: free the hands
+                return self._drop_spots(k, region), BUSY  # no soup is due: free the hands
             cooking = {q for q, p in pots.items() if p["status"] == "cooking"}
-            return cooking or {q for q, p in pots.items() if p["num_onions"] > 0} or set(pots), _WAITING
+            return cooking or {q for q, p in pots.items() if p["num_onions"] > 0} or set(pots), WAITING
         goals = self._empty_handed_goals(k, seat)[0]
-        return goals, _BUSY if goals else _IDLE
+        return goals, BUSY if goals else IDLE
 
     def _empty_handed_goals(self, k: _Kitchen, seat: int, holding: str | None = None) -> tuple[set[Pos], str | None]:
         """What `seat` fetches with empty hands, and its kind; `holding`: an item it holds, as if put down nearby.

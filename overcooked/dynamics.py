@@ -163,24 +163,28 @@ def step(layout: Layout, state: State, actions: np.ndarray, rules: RulesConfig) 
 def interact(layout: Layout, state: State, actions: np.ndarray, rules: RulesConfig) -> tuple[State, Events]:
     """Resolve INTERACTs in agent order on the state as changed by lower-indexed agents (as overcooked-ai)."""
     b, a = state.cell.shape
+    interacting = actions == Action.INTERACT
+    codes = np.zeros((b, a), dtype=np.int8)  # Interaction.NONE
+    useful = np.zeros((b, a), dtype=bool)
+    if not interacting.any():  # nothing to resolve; arrays are never written, so the state can be shared
+        return state, Events(interaction=codes, move_blocked=np.zeros((b, a), dtype=bool), useful_dish_pickup=useful)
     n, p = layout.height * layout.width, layout.n_pots
     held = state.held.copy()
     counter = state.counter.copy()
     pot_onions, pot_tick = state.pot_onions.copy(), state.pot_tick.copy()
     counter_flat, onions_flat, tick_flat = counter.reshape(-1), pot_onions.reshape(-1), pot_tick.reshape(-1)
     cell_rows, pot_rows = _row_offsets(b, n), _row_offsets(b, p)
-    codes = np.empty((b, a), dtype=np.int8)
-    useful = np.zeros((b, a), dtype=bool)
     # The reference computes pot states once, before any interact, for the dish-pickup predicate.
     pots_in_use = (state.pot_onions > 0).sum(axis=1) if a == 2 else None
     faced = state.cell + layout.move_offset[state.facing]  # facing 0..3 shares the action's offset
-    interacting = actions == Action.INTERACT
     # The part of each agent's table key fixed before the loop: the faced tile (or "not interacting").
     tiles = np.where(interacting, layout.terrain_flat[faced], _NOT_INTERACTING)
     tile_keys = tiles * (len(Item) ** 2 * _POT_CATEGORIES)
     pots = pot_rows[:, None] + layout.cell_pot[faced]
     cells = cell_rows[:, None] + faced
     for i in range(a):
+        if not interacting[:, i].any():  # common with one game: this agent changes nothing
+            continue
         cell_i, pot_i = cells[:, i], pots[:, i]
         on_cell = counter_flat[cell_i]
         onions, tick = onions_flat[pot_i], tick_flat[pot_i]

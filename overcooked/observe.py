@@ -78,27 +78,45 @@ def _ego_order(n_agents: int, egocentric: bool) -> np.ndarray:
     return (np.arange(n_agents)[:, None] + np.arange(n_agents)[None, :]) % n_agents
 
 
+@cache
+def _held_index(batch: int, cells: int) -> np.ndarray:
+    """(B, 1, 4) flat offsets of the item planes of each game in a (B, 16, N) array."""
+    rows = np.arange(batch)[:, None, None] * (len(SHARED_PLANES) * cells)
+    return rows + _ITEM_PLANES * cells
+
+
+@cache
+def _pot_index(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """(4, 1) planes and (1, P) flat cells addressing the pot planes at every pot."""
+    pots = layout.pot_pos[:, 1] * layout.width + layout.pot_pos[:, 0]
+    return _POT_PLANES[:, None], pots[None, :]
+
+
 def shared_planes(layout: Layout, state: State, rules: RulesConfig) -> np.ndarray:
-    """(B, 16, N) uint8: the planes every agent sees identically."""
+    """(B, 16, N) uint8: the planes every agent sees identically.
+
+    Planes that are all zero in every game of the batch are skipped, which matters for one game.
+    """
     b, n = state.batch_size, layout.height * layout.width
     out = np.zeros((b, len(SHARED_PLANES), n), dtype=np.uint8)
     out[:, :6] = _static_planes(layout)
-    counter = state.counter  # comparisons, not a table gather: the gather is ~10x slower at large B
-    out[:, _P["onions"]] = counter == Item.ONION
-    out[:, _P["dishes"]] = counter == Item.DISH
-    soup = counter == Item.SOUP
-    out[:, _P["soup_done"]] = soup
-    np.multiply(soup, 3, out=out[:, _P["onions_in_soup"]], casting="unsafe")
-    # Held items sit on their holders' floor cells, where no loose item can be: plain assignment.
-    flat = out.reshape(-1)
-    rows = np.arange(b)[:, None, None] * (len(SHARED_PLANES) * n)
-    flat[rows + _ITEM_PLANES * n + state.cell[:, :, None]] = _ITEM_VALUES[state.held]
+    counter = state.counter
+    if counter.any():  # comparisons, not a table gather: the gather is ~10x slower at large B
+        out[:, _P["onions"]] = counter == Item.ONION
+        out[:, _P["dishes"]] = counter == Item.DISH
+        soup = counter == Item.SOUP
+        out[:, _P["soup_done"]] = soup
+        np.multiply(soup, 3, out=out[:, _P["onions_in_soup"]], casting="unsafe")
+    if state.held.any():  # held items sit on their holders' floor cells, where no loose item can be
+        out.reshape(-1)[_held_index(b, n) + state.cell[:, :, None]] = _ITEM_VALUES[state.held]
     onions, tick = state.pot_onions, state.pot_tick
-    busy = tick >= 0
-    pot_values = np.stack([onions * ~busy, onions * busy, (rules.cook_time - tick) * busy, tick >= rules.cook_time], 1)
-    pots = layout.pot_pos[:, 1] * layout.width + layout.pot_pos[:, 0]
-    out[:, _POT_PLANES[:, None], pots[None, :]] = pot_values
-    out[:, _P["urgency"]] = (rules.horizon - state.t < _URGENCY_STEPS)[:, None]
+    if onions.any():
+        busy = tick >= 0
+        values = np.stack([onions * ~busy, onions * busy, (rules.cook_time - tick) * busy, tick >= rules.cook_time], 1)
+        out[(slice(None), *_pot_index(layout))] = values
+    urgent = rules.horizon - state.t < _URGENCY_STEPS
+    if urgent.any():
+        out[:, _P["urgency"]] = urgent[:, None]
     return out
 
 
