@@ -1,0 +1,67 @@
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+import training.mappo as mappo
+from training.mappo import PRESETS, train
+from training.tracking import read_metrics
+
+SMOKE = PRESETS["smoke"][1]
+
+
+def smoke(tmp_path, name, **changes):
+    return dataclasses.replace(SMOKE, run_dir=str(tmp_path / name), **changes)
+
+
+def test_smoke_run_writes_config_metrics_and_checkpoints(tmp_path):
+    result = train(smoke(tmp_path, "a"))
+    run = result.run_dir
+    assert (run / "config.json").exists() and (run / "checkpoint.pt").exists() and (run / "done.json").exists()
+    rows = read_metrics(run / "metrics.csv")
+    assert [int(r["update"]) for r in rows] == list(range(1, SMOKE.updates + 1))
+    assert sorted(p.name for p in (run / "snapshots").iterdir())[0] == "update_00000.pt"
+
+
+def test_same_seed_gives_the_same_first_update(tmp_path):
+    a = train(smoke(tmp_path, "a", total_env_steps=200)).metrics[0]
+    b = train(smoke(tmp_path, "b", total_env_steps=200)).metrics[0]
+    c = train(smoke(tmp_path, "c", total_env_steps=200, seed=1)).metrics[0]
+    assert a["policy_loss"] == b["policy_loss"] and a["value_loss"] == b["value_loss"]
+    assert a["policy_loss"] != c["policy_loss"]
+
+
+def test_a_killed_run_resumes_to_the_same_result(tmp_path, monkeypatch):
+    config = smoke(tmp_path, "whole", teams=2, mep_lambda=0.01)
+    whole = train(config)
+    killed = dataclasses.replace(config, run_dir=str(tmp_path / "killed"))
+    real_update = mappo.update
+    calls = {"n": 0}
+
+    def dying_update(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:  # checkpoints are written after every update in smoke: this kills update 3
+            raise KeyboardInterrupt
+        return real_update(*args, **kwargs)
+
+    monkeypatch.setattr(mappo, "update", dying_update)
+    with pytest.raises(KeyboardInterrupt):
+        train(killed)
+    monkeypatch.setattr(mappo, "update", real_update)
+    resumed = train(killed)
+    for a, b in zip(whole.population.actors.parameters(), resumed.population.actors.parameters(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    rows_whole = read_metrics(whole.run_dir / "metrics.csv")
+    rows_resumed = read_metrics(resumed.run_dir / "metrics.csv")
+    keys = ["update", "env_steps", "policy_loss", "value_loss", "entropy"]
+    assert [[r[k] for k in keys] for r in rows_whole] == [[r[k] for k in keys] for r in rows_resumed]
+
+
+def test_self_play_improves_over_the_initial_policy(tmp_path):
+    config = dataclasses.replace(PRESETS["study"][1], layout="cramped_room", num_games=16, total_env_steps=192_000,
+                                 run_dir=str(tmp_path / "learn"), progress=False, checkpoint_every=100)
+    rows = train(config).metrics
+    first = np.mean([r["score"] for r in rows[:3]])
+    last = np.mean([r["score"] for r in rows[-3:]])
+    assert last > first + 10

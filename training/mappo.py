@@ -1,0 +1,419 @@
+"""MAPPO self-play for a population of K teams held as stacked weights: `python -m training.mappo`.
+
+CTDE: each seat of each team has its own actor on that seat's ego observation (`encode_vector`, no
+seat index); each team has a centralized critic on the global state (`encode_global_vector`) with one
+value head per seat. All K teams step together (team k plays its own `num_games` games), and all K*A
+actors are one `StackedMLP`, so a forward pass serves the whole population. With `mep_lambda > 0`
+every seat-i actor also gets MEP's population-entropy bonus -lambda * log max(mean_k pi_k(a|o), eps).
+
+Reward: r_env of a step is the team total (every agent's sparse + shaped), the same for each agent;
+intrinsic terms are per agent and never enter the logged score.
+
+Horizon: episodes end by time limit at 400 steps and are **not bootstrapped**. The observations carry
+t / horizon, so the time limit is part of the state and the horizon is a true terminal of that MDP;
+bootstrapping from the (reset) next state would leak value across episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import tyro
+from tqdm import tqdm
+
+from agents.networks import StackedMLP
+from overcooked.env import VectorEnv
+from overcooked.layouts import get_layout
+from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
+from overcooked.rules import RulesConfig
+from training.gae import compute_gae
+from training.ppo import ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
+from training.tracking import MetricsLog, write_config
+
+N_ACTIONS = 6
+
+
+@dataclass(frozen=True)
+class MappoConfig:
+    """MAPPO self-play of a population of teams."""
+
+    layout: str = "forced_coordination"
+    """Shipped layout name."""
+    seed: int = 0
+    """Seed of initial weights and action sampling."""
+    teams: int = 1
+    """K teams trained side by side as stacked weights."""
+    num_games: int = 32
+    """Games per team per rollout."""
+    rollout_steps: int = 400
+    """Steps collected per game before each update [steps]."""
+    total_env_steps: int = 2_000_000
+    """Training budget per team [env-steps]."""
+    hidden: int = 64
+    """Width of each of the two hidden layers of actors and critics."""
+    lr: float = 1e-3
+    epochs: int = 4
+    """PPO epochs per update."""
+    minibatch: int = 1024
+    """Samples per member per minibatch."""
+    clip: float = 0.2
+    value_clip: float = 0.2
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    entropy_start: float = 0.1
+    """Entropy coefficient at the start; decays linearly to `entropy_end`."""
+    entropy_end: float = 0.01
+    max_grad_norm: float = 0.5
+    target_kl: float = 0.02
+    """Stop the epochs of an update once the mean approximate KL exceeds this."""
+    huber_delta: float = 10.0
+    mep_lambda: float = 0.0
+    """Population-entropy bonus weight (MEP); 0 trains plain self-play."""
+    mep_eps: float = 1e-8
+    run_dir: str = "runs/mappo"
+    """Checkpoints, config.json and metrics.csv go here."""
+    checkpoint_every: int = 10
+    """Updates between training checkpoints."""
+    snapshot_every: int = 10
+    """Updates between weight snapshots kept for FCP (initial and final are always kept)."""
+    device: str = "cpu"
+    """cpu or cuda."""
+    threads: int = 2
+    """torch CPU threads."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
+
+    @property
+    def samples_per_update(self) -> int:
+        return self.num_games * self.rollout_steps
+
+    @property
+    def updates(self) -> int:
+        return max(1, self.total_env_steps // self.samples_per_update)
+
+
+@dataclass
+class Population:
+    """Learnable parts: K*A actors and K critics, with their optimiser and value normalisers."""
+
+    actors: StackedMLP
+    critics: StackedMLP
+    optimizer: torch.optim.Optimizer
+    value_norm: ValueNorm
+
+
+@dataclass
+class Rollout:
+    """One rollout, every tensor laid out (T, M, B, ...) with M = K*A members (team-major)."""
+
+    obs: torch.Tensor
+    global_obs: torch.Tensor
+    """(T, K, B, G)."""
+    actions: torch.Tensor
+    logp: torch.Tensor
+    values: torch.Tensor
+    """(T, M, B) denormalised value estimates."""
+    rewards: torch.Tensor
+    dones: torch.Tensor
+    next_values: torch.Tensor
+    """(M, B)."""
+    scores: list[float]
+    deliveries: list[float]
+
+
+def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_size: int) -> Population:
+    torch.manual_seed(config.seed)
+    members = config.teams * n_agents
+    actors = StackedMLP(members, [obs_size, config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
+    critics = StackedMLP(config.teams, [global_size, config.hidden, config.hidden, n_agents], out_gain=1.0)
+    actors.to(config.device)
+    critics.to(config.device)
+    optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
+    return Population(actors, critics, optimizer, ValueNorm(members))
+
+
+def _to_members(x: np.ndarray, teams: int) -> torch.Tensor:
+    """(K*B, A, ...) -> (K*A, B, ...)."""
+    kb, a = x.shape[:2]
+    x = x.reshape(teams, kb // teams, a, *x.shape[2:]).swapaxes(1, 2)
+    return torch.from_numpy(np.ascontiguousarray(x.reshape(teams * a, kb // teams, *x.shape[3:])))
+
+
+def _global_obs(env: VectorEnv, teams: int) -> torch.Tensor:
+    """(K, B, G) critic inputs of the current state."""
+    glob = encode_global_vector(env.layout, env.state, env.rules)
+    return torch.from_numpy(glob.reshape(teams, -1, glob.shape[-1]))
+
+
+@dataclass
+class EpisodeTracker:
+    """Running team score and deliveries of every game, to report finished episodes."""
+
+    score: np.ndarray
+    deliveries: np.ndarray
+
+    @classmethod
+    def zeros(cls, games: int) -> EpisodeTracker:
+        return cls(np.zeros(games), np.zeros(games))
+
+
+def _critic_values(pop: Population, global_obs: torch.Tensor, n_agents: int) -> torch.Tensor:
+    """Normalised values (K, B, G) -> (M, B)."""
+    v = pop.critics(global_obs)  # (K, B, A)
+    return v.permute(0, 2, 1).reshape(-1, v.shape[1])
+
+
+def _mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams: int, n_agents: int,
+               eps: float) -> torch.Tensor:
+    """-log max(mean_k pi_k(a|o), eps) with pi_k the seat's actor of every team k, per member: (M, B)."""
+    b, f = obs.shape[1], obs.shape[2]
+    by_seat = obs.reshape(teams, n_agents, b, f).transpose(0, 1).reshape(n_agents, teams * b, f)
+    taken = actions.reshape(teams, n_agents, b).transpose(0, 1).reshape(n_agents, teams * b)
+    inputs = by_seat.unsqueeze(0).expand(teams, -1, -1, -1).reshape(teams * n_agents, teams * b, f)
+    probs = torch.softmax(pop.actors(inputs), dim=-1)  # member (k, seat) on every team's seat obs
+    picked = probs.gather(-1, taken.repeat(teams, 1).unsqueeze(-1)).squeeze(-1)
+    mean = picked.reshape(teams, n_agents, teams * b).mean(dim=0)  # (A, K*B)
+    bonus = -torch.log(mean.clamp(min=eps))
+    return bonus.reshape(n_agents, teams, b).transpose(0, 1).reshape(teams * n_agents, b)
+
+
+def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: torch.Generator,
+            episodes: EpisodeTracker, timing: dict[str, float]) -> Rollout:
+    """Play `rollout_steps` steps of every team's games with the current actors."""
+    layout, rules, k = env.layout, env.rules, config.teams
+    a = layout.n_agents
+    obs_l, glob_l, act_l, logp_l, val_l, rew_l, done_l = [], [], [], [], [], [], []
+    scores: list[float] = []
+    deliveries: list[float] = []
+    running, running_deliveries = episodes.score, episodes.deliveries
+    for _ in range(config.rollout_steps):
+        began = time.perf_counter()
+        obs = _to_members(encode_vector(layout, env.state, rules), k)
+        glob = _global_obs(env, k)
+        mid = time.perf_counter()
+        with torch.no_grad():
+            logits = pop.actors(obs)
+            actions = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
+            actions = actions.reshape(logits.shape[:2])
+            logp = torch.log_softmax(logits, -1).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+            values = pop.value_norm.denormalize(_critic_values(pop, glob, a))
+            bonus = _mep_bonus(pop, obs, actions, k, a, config.mep_eps) if config.mep_lambda else None
+        joint = actions.reshape(k, a, -1).transpose(1, 2).reshape(-1, a).numpy()
+        after = time.perf_counter()
+        out = env.step(joint)
+        done_at = time.perf_counter()
+        team = out.rewards.team_total.astype(np.float32)  # (K*B,)
+        running += team
+        running_deliveries += out.events.soup_delivered.sum(axis=1)
+        if out.truncated.any():
+            scores.extend(running[out.truncated].tolist())
+            deliveries.extend(running_deliveries[out.truncated].tolist())
+            running[out.truncated] = 0
+            running_deliveries[out.truncated] = 0
+        reward = torch.from_numpy(team.reshape(k, 1, -1)).expand(k, a, -1).reshape(k * a, -1)
+        if bonus is not None:
+            reward = reward + config.mep_lambda * bonus
+        done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).expand(k, a, -1)
+        obs_l.append(obs)
+        glob_l.append(glob)
+        act_l.append(actions)
+        logp_l.append(logp)
+        val_l.append(values)
+        rew_l.append(reward)
+        done_l.append(done.reshape(k * a, -1))
+        timing["env"] += (mid - began) + (done_at - after)
+        timing["inference"] += after - mid
+    with torch.no_grad():
+        next_values = pop.value_norm.denormalize(_critic_values(pop, _global_obs(env, k), a))
+    return Rollout(
+        obs=torch.stack(obs_l), global_obs=torch.stack(glob_l), actions=torch.stack(act_l), logp=torch.stack(logp_l),
+        values=torch.stack(val_l), rewards=torch.stack(rew_l), dones=torch.stack(done_l), next_values=next_values,
+        scores=scores, deliveries=deliveries,
+    )
+
+
+def update(config: MappoConfig, pop: Population, rollout: Rollout, entropy_coef: float,
+           generator: torch.Generator, n_agents: int) -> dict[str, float]:
+    """PPO epochs over the rollout; every member trains on its own samples with the same minibatch indices."""
+    advantages, returns = compute_gae(rollout.rewards, rollout.values, rollout.next_values, rollout.dones,
+                                      config.gamma, config.gae_lambda)
+    t, m, b = rollout.rewards.shape
+    k = config.teams
+
+    def flat(x: torch.Tensor) -> torch.Tensor:  # (T, M, B, ...) -> (M, T*B, ...)
+        return x.transpose(0, 1).reshape(m, t * b, *x.shape[3:])
+
+    obs, actions, old_logp = flat(rollout.obs), flat(rollout.actions), flat(rollout.logp)
+    adv, ret = flat(advantages), flat(returns)
+    adv = (adv - adv.mean(dim=1, keepdim=True)) / (adv.std(dim=1, keepdim=True) + 1e-8)
+    pop.value_norm.update(ret)
+    ret_n = pop.value_norm.normalize(ret)
+    old_v = pop.value_norm.normalize(flat(rollout.values))
+    glob = rollout.global_obs.transpose(0, 1).reshape(k, t * b, -1)
+    n = t * b
+    size = min(config.minibatch, n)
+    stats = {"policy_loss": 0.0, "value_loss": 0.0, "entropy": 0.0, "approx_kl": 0.0}
+    batches, epochs_run = 0, 0
+    for _ in range(config.epochs):
+        epochs_run += 1
+        order = torch.randperm(n, generator=generator)
+        kls = []
+        for start in range(0, n - size + 1, size):
+            idx = order[start : start + size]
+            logits = pop.actors(obs[:, idx])
+            log_probs = torch.log_softmax(logits, -1)
+            logp = log_probs.gather(-1, actions[:, idx].unsqueeze(-1)).squeeze(-1)
+            entropy = -(log_probs.exp() * log_probs).sum(-1).mean(dim=-1)
+            values = _critic_values(pop, glob[:, idx], n_agents)
+            p_loss = policy_loss(logp, old_logp[:, idx], adv[:, idx], config.clip)
+            v_loss = value_loss(values, old_v[:, idx], ret_n[:, idx], config.value_clip, config.huber_delta)
+            loss = (p_loss + 0.5 * v_loss - entropy_coef * entropy).sum()
+            pop.optimizer.zero_grad()
+            loss.backward()
+            clip_grad_norm_per_member(list(pop.actors.parameters()), config.max_grad_norm)
+            clip_grad_norm_per_member(list(pop.critics.parameters()), config.max_grad_norm)
+            pop.optimizer.step()
+            kl = approx_kl(logp.detach(), old_logp[:, idx]).mean().item()
+            kls.append(kl)
+            stats["policy_loss"] += p_loss.mean().item()
+            stats["value_loss"] += v_loss.mean().item()
+            stats["entropy"] += entropy.mean().item()
+            stats["approx_kl"] += kl
+            batches += 1
+        if config.target_kl and np.mean(kls) > config.target_kl:
+            break
+    return {**{key: value / max(batches, 1) for key, value in stats.items()}, "epochs": epochs_run}
+
+
+@dataclass
+class Result:
+    """What `train` returns."""
+
+    run_dir: Path
+    population: Population
+    metrics: list[dict[str, float]]
+
+
+def _checkpoint_path(run_dir: Path) -> Path:
+    return run_dir / "checkpoint.pt"
+
+
+def save_checkpoint(run_dir: Path, pop: Population, env: VectorEnv, generator: torch.Generator,
+                    episodes: EpisodeTracker, counters: dict[str, float]) -> None:
+    """Everything needed to continue exactly: weights, optimiser, value norm, RNG, env state, counters."""
+    state = {name: getattr(env.state, name) for name in ("cell", "facing", "held", "counter", "pot_onions",
+                                                          "pot_tick", "t")}
+    payload = {
+        "actors": pop.actors.state_dict(), "critics": pop.critics.state_dict(),
+        "optimizer": pop.optimizer.state_dict(), "value_norm": pop.value_norm.state_dict(),
+        "generator": generator.get_state(), "env_state": state,
+        "episodes": (episodes.score, episodes.deliveries),
+        "counters": counters,
+    }
+    tmp = _checkpoint_path(run_dir).with_suffix(".tmp")
+    torch.save(payload, tmp)
+    tmp.replace(_checkpoint_path(run_dir))  # atomic: a kill mid-save leaves the previous checkpoint
+
+
+def _restore(run_dir: Path, pop: Population, env: VectorEnv, generator: torch.Generator,
+             episodes: EpisodeTracker) -> dict[str, float]:
+    from overcooked.state import State
+
+    payload = torch.load(_checkpoint_path(run_dir), weights_only=False)
+    pop.actors.load_state_dict(payload["actors"])
+    pop.critics.load_state_dict(payload["critics"])
+    pop.optimizer.load_state_dict(payload["optimizer"])
+    pop.value_norm.load_state_dict(payload["value_norm"])
+    generator.set_state(payload["generator"])
+    env.state = State(**payload["env_state"])
+    episodes.score, episodes.deliveries = payload["episodes"]
+    return payload["counters"]
+
+
+def save_snapshot(run_dir: Path, pop: Population, update_index: int, score: float) -> None:
+    """Keep the actors of this update (for FCP's initial / middle / final partners)."""
+    folder = run_dir / "snapshots"
+    folder.mkdir(exist_ok=True)
+    torch.save({"actors": pop.actors.state_dict(), "update": update_index, "score": score},
+               folder / f"update_{update_index:05d}.pt")
+
+
+def train(config: MappoConfig) -> Result:
+    """Train (or resume, when `run_dir` holds a checkpoint) and return the population."""
+    torch.set_num_threads(config.threads)
+    layout = get_layout(config.layout)
+    rules = RulesConfig()
+    run_dir = Path(config.run_dir)
+    env = VectorEnv(layout, config.num_games * config.teams, rules, encoding="none")
+    episodes = EpisodeTracker.zeros(env.num_games)
+    pop = build_population(config, layout.n_agents, vector_size(layout), global_vector_size(layout))
+    generator = torch.Generator().manual_seed(config.seed)
+    counters: dict[str, float] = {"update": 0, "env_steps": 0, "wall_time": 0.0}
+    resuming = _checkpoint_path(run_dir).exists()
+    if resuming:
+        counters = _restore(run_dir, pop, env, generator, episodes)
+    else:
+        write_config(run_dir, config, seed=config.seed, layout_agents=layout.n_agents,
+                     obs_encoder="vector", obs_size=vector_size(layout))
+        save_snapshot(run_dir, pop, 0, float("nan"))
+    log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if resuming else None)
+    metrics: list[dict[str, float]] = []
+    bar = tqdm(total=config.updates, initial=int(counters["update"]), disable=not config.progress,
+               desc=f"{config.layout} x{config.teams}", unit="upd")
+    while counters["update"] < config.updates:
+        began = time.perf_counter()
+        timing = {"env": 0.0, "inference": 0.0}
+        progress = counters["update"] / max(config.updates - 1, 1)
+        entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
+        rollout = collect(config, env, pop, generator, episodes, timing)
+        mid = time.perf_counter()
+        stats = update(config, pop, rollout, entropy, generator, layout.n_agents)
+        elapsed = time.perf_counter() - began
+        counters["update"] += 1
+        counters["env_steps"] += config.samples_per_update
+        counters["wall_time"] += elapsed
+        steps = config.samples_per_update * config.teams
+        row = {
+            "update": int(counters["update"]), "env_steps": int(counters["env_steps"]),
+            "score": float(np.mean(rollout.scores)) if rollout.scores else float("nan"),
+            "deliveries": float(np.mean(rollout.deliveries)) if rollout.deliveries else float("nan"),
+            "entropy_coef": entropy, **stats, "env_steps_per_s": steps / elapsed,
+            "share_env": timing["env"] / elapsed, "share_inference": timing["inference"] / elapsed,
+            "share_update": (time.perf_counter() - mid) / elapsed, "wall_time": counters["wall_time"],
+        }
+        log.append(row)
+        metrics.append(row)
+        bar.update(1)
+        bar.set_postfix(score=f"{row['score']:.1f}", sps=f"{row['env_steps_per_s']:.0f}")
+        done = counters["update"] >= config.updates
+        if done or int(counters["update"]) % config.snapshot_every == 0:
+            save_snapshot(run_dir, pop, int(counters["update"]), row["score"])
+        if done or int(counters["update"]) % config.checkpoint_every == 0:
+            save_checkpoint(run_dir, pop, env, generator, episodes, counters)
+    bar.close()
+    (run_dir / "done.json").write_text(json.dumps({"updates": counters["update"], "env_steps": counters["env_steps"],
+                                                   "wall_time": counters["wall_time"]}) + "\n")
+    return Result(run_dir=run_dir, population=pop, metrics=metrics)
+
+
+PRESETS = {
+    "smoke": ("seconds on CPU; used by tests", MappoConfig(
+        layout="cramped_room", num_games=4, rollout_steps=50, total_env_steps=800, hidden=16, minibatch=100,
+        epochs=2, run_dir="runs/smoke", progress=False, checkpoint_every=1, snapshot_every=2)),
+    "study": ("2 CPU cores: compact inputs, 2x64 MLPs, lr 1e-3, 4 epochs of 1024-sample minibatches, "
+              "entropy 0.1 -> 0.01 (cramped_room SP reaches ~330 in 1M steps)",
+              MappoConfig()),
+    "paper": ("the paper's Table 3 literally", MappoConfig(
+        lr=1e-4, epochs=6, minibatch=1024, clip=0.15, gamma=0.99, gae_lambda=0.95, entropy_start=0.05,
+        entropy_end=0.05, max_grad_norm=0.5, target_kl=0.025, num_games=64, rollout_steps=1024,
+        total_env_steps=30_000_000)),
+}
+
+
+if __name__ == "__main__":
+    train(tyro.extras.overridable_config_cli(PRESETS))
