@@ -42,6 +42,15 @@ class StackedMLP(nn.Module):
                 x = torch.tanh(x)
         return x
 
+    def forward_members(self, index: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        """Apply member `index[j]` to `x[j]`: (J,) and (J, N, in) -> (J, N, out); members may repeat."""
+        last = len(self.weights) - 1
+        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
+            x = torch.baddbmm(bias[index], x, weight[index])
+            if i < last:
+                x = torch.tanh(x)
+        return x
+
     def member(self, k: int) -> dict[str, torch.Tensor]:
         """The weights of one member, as a plain state dict (for export)."""
         return {

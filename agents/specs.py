@@ -2,7 +2,7 @@
 
 * `greedy`, `random` - the scripted agents;
 * a path to a policy directory (holding `meta.json`) - a trained policy, loaded by the loader registered
-  for its `method` (trained-policy loaders arrive with the training core);
+  for its `method` (sp, fcp, mep: `agents.checkpoints`);
 * `package.module:ClassName` - bring your own agent: the class is imported and instantiated without
   arguments and must provide `reset(...)` and `act(history)`.
 
@@ -27,7 +27,13 @@ class AgentSpecError(ValueError):
 
 
 SCRIPTED: dict[str, Callable[[], Agent]] = {"greedy": GreedyAgent, "random": RandomAgent}
-POLICY_LOADERS: dict[str, Callable[[Path], Agent]] = {}
+def _load_mlp_policy(path: Path) -> Agent:
+    from agents.checkpoints import load_policy  # torch is imported only when a trained policy is asked for
+
+    return load_policy(path)
+
+
+POLICY_LOADERS: dict[str, Callable[[Path], Agent]] = {method: _load_mlp_policy for method in ("sp", "fcp", "mep")}
 """Loaders of trained-policy directories by their meta.json `method`."""
 
 
@@ -78,4 +84,7 @@ def _load_directory(spec: str, path: Path) -> Agent:
     if method not in POLICY_LOADERS:
         known = ", ".join(sorted(POLICY_LOADERS)) or "none yet"
         raise AgentSpecError(f"agent spec {spec!r}: no loader for policy method {method!r} (known: {known})")
-    return POLICY_LOADERS[method](path)
+    try:
+        return POLICY_LOADERS[method](path)
+    except ValueError as error:  # PolicyError and friends: corrupt, truncated or mismatched
+        raise AgentSpecError(f"agent spec {spec!r}: {error}") from error

@@ -190,6 +190,10 @@ def _counter_cells(layout: Layout) -> np.ndarray:
     return np.array(cells, dtype=np.int64)
 
 
+VECTOR_ENCODER_VERSION = 1
+"""Bumped whenever `encode_vector`'s features change, so stored policies can refuse a mismatch."""
+
+
 def vector_size(layout: Layout) -> int:
     """Length F of `encode_vector`'s per-agent feature vector."""
     return 9 * layout.n_agents + 5 * layout.n_pots + 3 * len(_counter_cells(layout)) + 4 + 2

@@ -1,0 +1,131 @@
+"""Deployable policy directories: `meta.json` + safetensors weights + a model card.
+
+    agents/zoo/<layout>/<method>[-<tag>]/
+        meta.json          method, layout, n_agents, encoder name/version/size, preset, budget, seeds,
+                           evaluation scores, "seats" (which actor plays which seat), sha256 of each file
+        actor.safetensors  one MLP per key prefix ("any." for a seat-agnostic best response,
+                           "seat0." ... for per-seat self-play actors)
+        README.md          how it was made and how well it plays
+
+`load_policy` checks every hash and shape before anything plays, so a corrupt, truncated or mismatched
+(layout, agent count, encoder version) policy fails with `PolicyError` naming the problem. This module
+does not import `training`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+from agents.networks import StackedMLP
+from agents.policy import History
+from overcooked.layouts import Layout
+from overcooked.observe import VECTOR_ENCODER_VERSION, encode_vector, vector_size
+from overcooked.rules import RulesConfig
+from overcooked.snapshot import from_snapshot
+
+FORMAT_VERSION = 1
+WEIGHTS_FILE = "actor.safetensors"
+
+
+class PolicyError(ValueError):
+    """A policy directory that cannot be played; the message names the directory and the problem."""
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def save_policy(directory: Path, actors: dict[str, dict[str, torch.Tensor]], meta: dict[str, Any],
+                card: str) -> None:
+    """Write a policy directory. `actors` maps a prefix ("any" or "seat0", ...) to one MLP's weights."""
+    directory.mkdir(parents=True, exist_ok=True)
+    tensors = {f"{prefix}.{name}": t.contiguous() for prefix, member in actors.items() for name, t in member.items()}
+    save_file(tensors, str(directory / WEIGHTS_FILE))
+    meta = {**meta, "format": FORMAT_VERSION, "actors": sorted(actors),
+            "sha256": {WEIGHTS_FILE: sha256(directory / WEIGHTS_FILE)}}
+    (directory / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+    (directory / "README.md").write_text(card)
+
+
+def read_meta(directory: Path) -> dict[str, Any]:
+    try:
+        meta = json.loads((directory / "meta.json").read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise PolicyError(f"{directory}: unreadable meta.json: {error}") from error
+    for key in ("method", "layout", "n_agents", "encoder", "actors", "sha256"):
+        if key not in meta:
+            raise PolicyError(f"{directory}: meta.json lacks {key!r}")
+    return meta
+
+
+def load_actors(directory: Path) -> tuple[dict[str, Any], dict[str, StackedMLP]]:
+    """Verify and load a policy directory's meta and actors (each a one-member StackedMLP)."""
+    meta = read_meta(directory)
+    encoder = meta["encoder"]
+    if encoder.get("name") != "vector" or encoder.get("version") != VECTOR_ENCODER_VERSION:
+        raise PolicyError(f"{directory}: encoder {encoder} does not match this engine's vector encoder "
+                          f"version {VECTOR_ENCODER_VERSION}")
+    for name, digest in meta["sha256"].items():
+        path = directory / name
+        if not path.is_file():
+            raise PolicyError(f"{directory}: missing weight file {name}")
+        if sha256(path) != digest:
+            raise PolicyError(f"{directory}: {name} is corrupt or truncated (sha256 mismatch)")
+    try:
+        tensors = load_file(str(directory / WEIGHTS_FILE))
+    except (SafetensorError, OSError) as error:
+        raise PolicyError(f"{directory}: cannot read {WEIGHTS_FILE}: {error}") from error
+    actors = {}
+    for prefix in meta["actors"]:
+        member = {key.split(".", 1)[1]: t for key, t in tensors.items() if key.startswith(prefix + ".")}
+        if not member or member["weight_0"].shape[0] != encoder.get("size"):
+            raise PolicyError(f"{directory}: actor {prefix!r} is missing or does not take {encoder.get('size')} inputs")
+        actors[prefix] = StackedMLP.from_members([member])
+    return meta, actors
+
+
+class MLPPolicyAgent:
+    """A trained actor played through the agent interface: snapshot -> vector features -> sampled action."""
+
+    def __init__(self, directory: Path, deterministic: bool = False) -> None:
+        self.directory = directory
+        self.meta, self.actors = load_actors(directory)
+        self.deterministic = deterministic
+        self.rules = RulesConfig()
+
+    def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int) -> None:
+        if layout.name != self.meta["layout"] or n_agents != self.meta["n_agents"]:
+            raise PolicyError(
+                f"{self.directory}: trained for {self.meta['layout']!r} with {self.meta['n_agents']} agents, "
+                f"asked to play {layout.name!r} with {n_agents}"
+            )
+        if vector_size(layout) != self.meta["encoder"]["size"]:
+            raise PolicyError(f"{self.directory}: layout {layout.name!r} gives {vector_size(layout)} features, "
+                              f"the policy takes {self.meta['encoder']['size']}")
+        prefix = "any" if "any" in self.actors else f"seat{seat}"
+        if prefix not in self.actors:
+            raise PolicyError(f"{self.directory}: no actor for seat {seat} (has {sorted(self.actors)})")
+        self.actor, self.layout, self.seat = self.actors[prefix], layout, seat
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def act(self, history: History) -> int:
+        state = from_snapshot(self.layout, history.snapshots[-1], self.rules)
+        obs = encode_vector(self.layout, state, self.rules)[0, self.seat]
+        with torch.no_grad():
+            logits = self.actor(torch.from_numpy(np.ascontiguousarray(obs))[None, None])[0, 0]
+        if self.deterministic:
+            return int(logits.argmax())
+        return int(torch.multinomial(torch.softmax(logits, -1), 1, generator=self.generator))
+
+
+def load_policy(directory: Path) -> MLPPolicyAgent:
+    """The `agents.specs` loader for trained MLP policies."""
+    return MLPPolicyAgent(directory)

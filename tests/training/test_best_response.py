@@ -1,0 +1,88 @@
+import dataclasses
+import json
+
+import pytest
+import torch
+
+from agents.match import play_game
+from agents.specs import AgentSpecError, load_agent
+from overcooked.layouts import LAYOUTS
+from training.best_response import BestResponseConfig, load_pool, train
+from training.export import ExportConfig, export
+from training.mappo import PRESETS
+from training.mappo import train as train_mappo
+
+
+@pytest.fixture(scope="module")
+def sp_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("sp") / "run"
+    config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(run), teams=3, total_env_steps=1200)
+    train_mappo(config)
+    return run
+
+
+def test_fcp_pool_holds_initial_middle_and_final_of_each_team(sp_run):
+    pool = load_pool(sp_run, "fcp", teams=2, n_agents=2)
+    labels = [entry.split(":")[1].split("@")[0] for entry in pool.entries]
+    assert labels == ["initial"] * 2 + ["middle"] * 2 + ["final"] * 2
+    assert pool.actors.members == 6 * 2
+    with pytest.raises(ValueError, match="pool_teams=5"):
+        load_pool(sp_run, "fcp", teams=5, n_agents=2)
+
+
+@pytest.mark.parametrize("prioritized", [False, True])
+def test_best_response_trains_and_resumes(sp_run, tmp_path, prioritized):
+    config = BestResponseConfig(pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=2,
+                                run_dir=str(tmp_path / "br"), progress=False, checkpoint_every=1,
+                                prioritized=prioritized)
+    run, actors, metrics = train(config)
+    assert len(metrics) == 600 // (3 * 2 * 50)
+    again = dataclasses.replace(config, total_env_steps=1200)
+    _, more, rows = train(again)  # continues from the checkpoint
+    assert [int(r["update"]) for r in rows] == [3, 4]
+    assert json.loads((run / "config.json").read_text())["pool_entries"] == ["team0:final", "team1:final",
+                                                                            "team2:final"]
+
+
+def test_exported_policies_load_play_and_refuse_damage(sp_run, tmp_path):
+    out = export(ExportConfig(run=str(sp_run), out=str(tmp_path / "zoo" / "sp"), episodes=1))
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["method"] == "sp" and meta["actors"] == ["seat0", "seat1"]
+    assert set(meta["evaluation"]["partners"]) == {"itself", "greedy", "random"}
+    layout = LAYOUTS["cramped_room"]
+    result = play_game(layout, [load_agent(str(out)), load_agent("greedy")], seed=1)
+    assert len(result.history.actions) == 400
+    with pytest.raises(ValueError, match="trained for 'cramped_room'"):
+        play_game(LAYOUTS["forced_coordination"], [load_agent(str(out)), load_agent("greedy")])
+    weights = out / "actor.safetensors"
+    data = weights.read_bytes()
+    weights.write_bytes(data[: len(data) // 2])
+    with pytest.raises(AgentSpecError, match="corrupt or truncated"):
+        load_agent(str(out))
+    weights.write_bytes(data)
+    meta["encoder"]["version"] = 99
+    (out / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(AgentSpecError, match="encoder"):
+        load_agent(str(out))
+    meta["encoder"]["version"] = 1
+    (out / "meta.json").write_text(json.dumps(meta))
+    weights.unlink()
+    with pytest.raises(AgentSpecError, match="missing weight file"):
+        load_agent(str(out))
+
+
+def test_forward_members_equals_stacked_forward():
+    from agents.networks import StackedMLP
+
+    torch.manual_seed(0)
+    net = StackedMLP(4, [3, 5, 2])
+    x = torch.randn(4, 6, 3)
+    index = torch.tensor([2, 2, 0, 3])
+    out = net.forward_members(index, x)
+    full = net(x[[0, 0, 0, 0]].clone())  # member k on its own input, compared row by row below
+    for j, k in enumerate(index.tolist()):
+        xs = torch.zeros(4, 6, 3)
+        xs[k] = x[j]
+        torch.testing.assert_close(out[j], net(xs)[k])
+    assert full.shape == (4, 6, 2)

@@ -1,0 +1,278 @@
+"""Best responses to a frozen partner pool (FCP, MEP stage 2): `python -m training.best_response`.
+
+The learner is one seat-agnostic actor (ego-first vector observations, no seat index) that plays a
+seat drawn uniformly per game and episode; the other seats are filled from one partner team of the
+pool. Games are grouped in `slots` of `games_per_slot`; each slot holds one pool entry for an episode
+(uniformly drawn, or with MEP's prioritized sampling p ∝ rank(1 / R̄)^α over an EMA of the learner's
+returns with each entry), so all partner actors run as one stacked forward pass.
+
+Pools:
+* `fcp`: for every self-play team of `pool_run` below `pool_teams`, its initial, middle (score closest
+  to half of the final) and final weights; the run's logged score is the population mean, so "middle"
+  is chosen on that curve.
+* `mep`: the final actors of every team of an MEP population run (`training.mappo --mep-lambda`).
+
+The critic sees the global state and the learner's seat one-hot. The horizon is not bootstrapped
+(see `training.mappo`).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import tyro
+from tqdm import tqdm
+
+from agents.networks import StackedMLP
+from overcooked.env import VectorEnv
+from overcooked.layouts import get_layout
+from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
+from overcooked.rules import RulesConfig
+from training.mappo import N_ACTIONS, EpisodeTracker, Population, Rollout, update
+from training.ppo import ValueNorm
+from training.tracking import MetricsLog, write_config
+
+
+@dataclass(frozen=True)
+class BestResponseConfig:
+    """Train one seat-agnostic actor against a frozen pool of partner teams."""
+
+    pool_run: str
+    """Population run directory (training.mappo) whose teams form the pool."""
+    method: str = "fcp"
+    """fcp (initial/middle/final snapshots of self-play teams) or mep (final MEP population)."""
+    pool_teams: int = 3
+    """Teams of the pool run used as partners; the rest stay held out for evaluation."""
+    seed: int = 0
+    games_per_slot: int = 8
+    """Games per partner slot; slots = pool size, so num_games = pool size * games_per_slot."""
+    prioritized: bool = False
+    """MEP's prioritized partner sampling instead of uniform."""
+    priority_alpha: float = 1.0
+    rollout_steps: int = 400
+    total_env_steps: int = 5_000_000
+    hidden: int = 64
+    lr: float = 1e-3
+    epochs: int = 4
+    minibatch: int = 1024
+    clip: float = 0.2
+    value_clip: float = 0.2
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    entropy_start: float = 0.1
+    entropy_end: float = 0.01
+    max_grad_norm: float = 0.5
+    target_kl: float = 0.02
+    huber_delta: float = 10.0
+    run_dir: str = "runs/br"
+    checkpoint_every: int = 10
+    device: str = "cpu"
+    threads: int = 2
+    progress: bool = True
+    teams: int = 1
+    """Learners trained at once (fixed at 1; `update` reads it)."""
+
+
+@dataclass
+class Pool:
+    """Frozen partner teams: entry e's seat-a actor is member e * A + a of `actors`."""
+
+    actors: StackedMLP
+    entries: list[str]
+
+
+def _load_stacked(state: dict[str, torch.Tensor]) -> StackedMLP:
+    layers = sum(1 for key in state if key.startswith("weights."))
+    sizes = [state["weights.0"].shape[1]] + [state[f"weights.{i}"].shape[2] for i in range(layers)]
+    module = StackedMLP(state["weights.0"].shape[0], sizes)
+    module.load_state_dict(state)
+    return module
+
+
+def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
+    """The partner pool of a population run."""
+    if method == "mep":
+        sources = [(torch.load(run / "checkpoint.pt", weights_only=False)["actors"], "final")]
+    elif method == "fcp":
+        snaps = sorted((run / "snapshots").glob("update_*.pt"))
+        if len(snaps) < 2:
+            raise FileNotFoundError(f"{run}: FCP needs at least the initial and a later snapshot")
+        loaded = [torch.load(p, weights_only=False) for p in snaps]
+        final = loaded[-1]["score"]
+        middle = min(loaded[1:-1] or loaded[-1:], key=lambda s: abs(s["score"] - final / 2))
+        sources = [(loaded[0]["actors"], "initial"), (middle["actors"], f"middle@{middle['update']}"),
+                   (loaded[-1]["actors"], "final")]
+    else:
+        raise ValueError(f"unknown pool method {method!r}; use fcp or mep")
+    members: list[dict[str, torch.Tensor]] = []
+    entries: list[str] = []
+    for state, label in sources:
+        stacked = _load_stacked(state)
+        available = stacked.members // n_agents
+        if teams > available:
+            raise ValueError(f"{run}: pool_teams={teams} but the run has {available} teams")
+        for team in range(teams):
+            members.extend(stacked.member(team * n_agents + a) for a in range(n_agents))
+            entries.append(f"team{team}:{label}")
+    return Pool(StackedMLP.from_members(members).requires_grad_(False), entries)
+
+
+class _Partners:
+    """Per-episode assignment of pool entries to slots and of the learner to a seat in every game."""
+
+    def __init__(self, config: BestResponseConfig, pool: Pool, n_agents: int, generator: torch.Generator) -> None:
+        self.config, self.pool, self.n_agents, self.generator = config, pool, n_agents, generator
+        self.slots = len(pool.entries)
+        self.returns = np.zeros(self.slots)
+        self.seen = np.zeros(self.slots)
+        self.draw()
+
+    def draw(self) -> None:
+        e, b = self.slots, self.slots * self.config.games_per_slot
+        if self.config.prioritized and self.seen.all():
+            ranks = np.argsort(np.argsort(-self.returns)) + 1  # rank 1 = best-returning entry
+            weights = torch.tensor(ranks.astype(np.float64) ** self.config.priority_alpha)
+            self.entry = torch.multinomial(weights, e, replacement=True, generator=self.generator)
+        else:
+            self.entry = torch.randperm(e, generator=self.generator)  # every entry once: uniform and balanced
+        self.seat = torch.randint(0, self.n_agents, (b,), generator=self.generator)
+
+    def record(self, scores: np.ndarray) -> None:
+        """Fold finished-episode scores (B,) into each entry's EMA (for prioritized sampling)."""
+        per_slot = scores.reshape(self.slots, -1).mean(axis=1)
+        for slot, entry in enumerate(self.entry.tolist()):
+            self.returns[entry] = per_slot[slot] if not self.seen[entry] else 0.95 * self.returns[entry] + \
+                0.05 * per_slot[slot]
+            self.seen[entry] = 1
+
+
+def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int) -> torch.Tensor:
+    glob = torch.from_numpy(encode_global_vector(env.layout, env.state, env.rules))
+    return torch.cat([glob, torch.nn.functional.one_hot(seat, n_agents).float()], dim=1)[None]
+
+
+def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partners: _Partners,
+            generator: torch.Generator, episodes: EpisodeTracker) -> Rollout:
+    layout, a = env.layout, env.layout.n_agents
+    b = env.num_games
+    games = torch.arange(b)
+    fields: dict[str, list[torch.Tensor]] = {k: [] for k in ("obs", "glob", "act", "logp", "val", "rew", "done")}
+    scores: list[float] = []
+    deliveries: list[float] = []
+    for _ in range(config.rollout_steps):
+        obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
+        glob = _global(env, partners.seat, a)
+        learner_obs = obs[games, partners.seat][None]  # (1, B, F)
+        with torch.no_grad():
+            logits = pop.actors(learner_obs)
+            action = torch.multinomial(torch.softmax(logits[0], -1), 1, generator=generator).T  # (1, B)
+            logp = torch.log_softmax(logits, -1).gather(-1, action.unsqueeze(-1)).squeeze(-1)
+            value = pop.value_norm.denormalize(pop.critics(glob)[..., 0])
+            grouped = obs.reshape(partners.slots, -1, a, obs.shape[-1]).transpose(1, 2)  # (E, A, G, F)
+            members = (partners.entry[:, None] * a + torch.arange(a)[None]).reshape(-1)
+            partner_logits = partners.pool.actors.forward_members(members, grouped.reshape(-1, *grouped.shape[2:]))
+            partner_probs = torch.softmax(partner_logits, -1).reshape(-1, N_ACTIONS)
+            partner_act = torch.multinomial(partner_probs, 1, generator=generator).reshape(partners.slots, a, -1)
+        joint = partner_act.transpose(1, 2).reshape(b, a).clone()
+        joint[games, partners.seat] = action[0]
+        out = env.step(joint.numpy())
+        team = out.rewards.team_total.astype(np.float32)
+        episodes.score += team
+        episodes.deliveries += out.events.soup_delivered.sum(axis=1)
+        if out.truncated.any():
+            scores.extend(episodes.score[out.truncated].tolist())
+            deliveries.extend(episodes.deliveries[out.truncated].tolist())
+            if out.truncated.all():
+                partners.record(episodes.score)
+            episodes.score[out.truncated] = 0
+            episodes.deliveries[out.truncated] = 0
+        for key, value_ in (("obs", learner_obs), ("glob", glob), ("act", action), ("logp", logp), ("val", value),
+                            ("rew", torch.from_numpy(team)[None]),
+                            ("done", torch.from_numpy(out.truncated.astype(np.float32))[None])):
+            fields[key].append(value_)
+        if out.truncated.all():
+            partners.draw()  # a new episode: new partners and seats
+    with torch.no_grad():
+        next_values = pop.value_norm.denormalize(pop.critics(_global(env, partners.seat, a))[..., 0])
+    return Rollout(obs=torch.stack(fields["obs"]), global_obs=torch.stack(fields["glob"]),
+                   actions=torch.stack(fields["act"]), logp=torch.stack(fields["logp"]),
+                   values=torch.stack(fields["val"]), rewards=torch.stack(fields["rew"]),
+                   dones=torch.stack(fields["done"]), next_values=next_values, scores=scores, deliveries=deliveries)
+
+
+def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, float]]]:
+    """Train the best response; resumes from `run_dir/checkpoint.pt` when present."""
+    torch.set_num_threads(config.threads)
+    run_info = json.loads((Path(config.pool_run) / "config.json").read_text())
+    layout = get_layout(run_info["config"]["layout"])
+    if config.rollout_steps % RulesConfig().horizon and RulesConfig().horizon % config.rollout_steps:
+        raise ValueError("rollout_steps must divide the horizon or be a multiple of it")
+    a = layout.n_agents
+    pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, a)
+    generator = torch.Generator().manual_seed(config.seed)
+    torch.manual_seed(config.seed)
+    actors = StackedMLP(1, [vector_size(layout), config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
+    critics = StackedMLP(1, [global_vector_size(layout) + a, config.hidden, config.hidden, 1])
+    optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
+    pop = Population(actors, critics, optimizer, ValueNorm(1))
+    partners = _Partners(config, pool, a, generator)
+    env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
+    episodes = EpisodeTracker.zeros(env.num_games)
+    run_dir = Path(config.run_dir)
+    checkpoint = run_dir / "checkpoint.pt"
+    samples = env.num_games * config.rollout_steps
+    updates = max(1, config.total_env_steps // samples)
+    counters = {"update": 0, "env_steps": 0, "wall_time": 0.0}
+    if checkpoint.exists():
+        payload = torch.load(checkpoint, weights_only=False)
+        actors.load_state_dict(payload["actors"])
+        critics.load_state_dict(payload["critics"])
+        optimizer.load_state_dict(payload["optimizer"])
+        pop.value_norm.load_state_dict(payload["value_norm"])
+        generator.set_state(payload["generator"])
+        partners.entry, partners.seat = payload["partners"]["entry"], payload["partners"]["seat"]
+        partners.returns, partners.seen = payload["partners"]["returns"], payload["partners"]["seen"]
+        counters = payload["counters"]
+    else:
+        write_config(run_dir, config, layout=layout.name, pool_entries=pool.entries)
+    log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if checkpoint.exists() else None)
+    metrics = []
+    bar = tqdm(total=updates, initial=int(counters["update"]), disable=not config.progress, desc=f"{config.method} BR")
+    while counters["update"] < updates:
+        began = time.perf_counter()
+        progress = counters["update"] / max(updates - 1, 1)
+        entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
+        rollout = collect(config, env, pop, partners, generator, episodes)
+        stats = update(config, pop, rollout, entropy, generator, 1)  # type: ignore[arg-type]
+        elapsed = time.perf_counter() - began
+        counters["update"] += 1
+        counters["env_steps"] += samples
+        counters["wall_time"] += elapsed
+        row = {"update": int(counters["update"]), "env_steps": int(counters["env_steps"]),
+               "score": float(np.mean(rollout.scores)) if rollout.scores else float("nan"),
+               "deliveries": float(np.mean(rollout.deliveries)) if rollout.deliveries else float("nan"),
+               **stats, "env_steps_per_s": samples / elapsed, "wall_time": counters["wall_time"]}
+        log.append(row)
+        metrics.append(row)
+        bar.update(1)
+        bar.set_postfix(score=f"{row['score']:.1f}", sps=f"{row['env_steps_per_s']:.0f}")
+        if counters["update"] >= updates or int(counters["update"]) % config.checkpoint_every == 0:
+            payload = {"actors": actors.state_dict(), "critics": critics.state_dict(),
+                       "optimizer": optimizer.state_dict(), "value_norm": pop.value_norm.state_dict(),
+                       "generator": generator.get_state(), "counters": counters,
+                       "partners": {"entry": partners.entry, "seat": partners.seat, "returns": partners.returns,
+                                    "seen": partners.seen}}
+            torch.save(payload, checkpoint.with_suffix(".tmp"))
+            checkpoint.with_suffix(".tmp").replace(checkpoint)
+    bar.close()
+    (run_dir / "done.json").write_text(json.dumps(counters) + "\n")
+    return run_dir, actors, metrics
+
+
+if __name__ == "__main__":
+    train(tyro.cli(BestResponseConfig))

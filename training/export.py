@@ -1,0 +1,112 @@
+"""Export trained actors as deployable policy directories under `agents/zoo/`: `python -m training.export`.
+
+    python -m training.export --run runs/sp/forced_coordination --team 0 --method sp --out agents/zoo/forced_coordination/sp
+
+A self-play team exports its per-seat actors (`seat0.`, `seat1.`, ...); a best response exports one
+seat-agnostic actor (`any.`). The directory gets meta.json (with held-out evaluation scores), the
+safetensors weights and a model card.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+import tyro
+
+from agents.checkpoints import save_policy
+from agents.networks import StackedMLP
+from overcooked.layouts import get_layout
+from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
+from training.evaluate import evaluate
+
+
+@dataclass(frozen=True)
+class ExportConfig:
+    """Write a policy directory from a training run."""
+
+    run: str
+    """Run directory (holds config.json and checkpoint.pt)."""
+    out: str
+    """Policy directory to write, e.g. agents/zoo/forced_coordination/sp."""
+    method: str = "sp"
+    """sp (per-seat actors of one team) or fcp / mep (a best response's single actor)."""
+    team: int = 0
+    """Which team (self-play) or learner (best response) of the run to export."""
+    episodes: int = 5
+    """Evaluation episodes per partner for meta.json and the card."""
+    command: str = ""
+    """The command that reproduces the run, recorded in the card."""
+
+
+def _actors(run: Path, method: str, team: int, n_agents: int) -> dict[str, dict[str, torch.Tensor]]:
+    payload = torch.load(run / "checkpoint.pt", weights_only=False)
+    weights = payload["actors"]
+    layers = sum(1 for key in weights if key.startswith("weights."))
+    members = [{**{f"weight_{i}": weights[f"weights.{i}"][m] for i in range(layers)},
+                **{f"bias_{i}": weights[f"biases.{i}"][m] for i in range(layers)}}
+               for m in range(weights["weights.0"].shape[0])]
+    if method == "sp":
+        return {f"seat{s}": members[team * n_agents + s] for s in range(n_agents)}
+    return {"any": members[team]}
+
+
+def export(config: ExportConfig) -> Path:
+    run, out = Path(config.run), Path(config.out)
+    info = json.loads((run / "config.json").read_text())
+    done = json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {}
+    train_config = info["config"]
+    layout = get_layout(train_config["layout"])
+    actors = _actors(run, config.method, config.team, layout.n_agents)
+    StackedMLP.from_members(list(actors.values()))  # shape check before anything is written
+    meta = {
+        "method": config.method, "layout": layout.name, "n_agents": layout.n_agents,
+        "encoder": {"name": "vector", "version": VECTOR_ENCODER_VERSION, "size": vector_size(layout)},
+        "preset": train_config.get("preset", "study"), "env_steps": done.get("env_steps"),
+        "wall_time_s": done.get("wall_time"), "seeds": {"train": train_config["seed"], "team": config.team},
+        "git_commit": info.get("git_commit"), "train_config": train_config,
+    }
+    save_policy(out, actors, meta, card="(evaluating)\n")
+    partners = {"itself": str(out), "greedy": "greedy", "random": "random"}
+    scores = {}
+    for name, spec in partners.items():
+        by_seat = []
+        for seat in range(layout.n_agents):
+            seats = [spec] * layout.n_agents
+            seats[seat] = str(out)
+            result = evaluate(layout.name, seats, config.episodes)
+            by_seat.append({"seat": seat, "score_mean": result.score_mean, "score_std": result.score_std,
+                            "deliveries_mean": result.deliveries_mean})
+        scores[name] = by_seat
+    meta["evaluation"] = {"episodes": config.episodes, "partners": scores}
+    save_policy(out, actors, meta, card=_card(meta, config.command))
+    return out
+
+
+def _card(meta: dict, command: str) -> str:
+    rows = "\n".join(
+        f"| {partner} | {r['seat']} | {r['score_mean']:.1f} ± {r['score_std']:.1f} | {r['deliveries_mean']:.1f} |"
+        for partner, by_seat in meta["evaluation"]["partners"].items() for r in by_seat
+    )
+    hours = (meta["wall_time_s"] or 0) / 3600
+    return f"""# {meta['method'].upper()} on {meta['layout']} ({meta['n_agents']} agents)
+
+Made by `training.mappo` (MAPPO, compact vector observations, 2x{meta['train_config']['hidden']} MLP actors),
+{meta['env_steps'] or 0:,} env-steps per team, {hours:.2f} h wall time on 2 CPU cores, seed
+{meta['seeds']['train']}, team {meta['seeds']['team']}, git {meta['git_commit']}.
+
+Reproduce: `{command or 'see meta.json train_config'}`
+
+Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all sparse + shaped rewards):
+
+| partner | this policy's seat | score | deliveries |
+|---|---|---|---|
+{rows}
+"""
+
+
+if __name__ == "__main__":
+    print(export(tyro.cli(ExportConfig)), file=sys.stderr)
