@@ -1,6 +1,7 @@
-"""Evaluate agents, one per seat, over N episodes with fixed seeds: `python -m training.evaluate`.
+r"""Evaluate agents, one per seat, over N episodes with fixed seeds: `python -m training.evaluate`.
 
-    python -m training.evaluate --layout forced_coordination --seat greedy --seat agents/zoo/forced_coordination/sp --episodes 10
+    python -m training.evaluate --layout forced_coordination --seat greedy \
+        --seat agents/zoo/forced_coordination/sp --episodes 10
 
 SPEC is the agent-spec grammar of `agents.specs` (greedy, random, a policy directory, module:Class).
 Episode e uses seed `seed + e` for every seat, so runs are repeatable.

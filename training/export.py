@@ -1,6 +1,7 @@
-"""Export trained actors as deployable policy directories under `agents/zoo/`: `python -m training.export`.
+r"""Export trained actors as deployable policy directories under `agents/zoo/`: `python -m training.export`.
 
-    python -m training.export --run runs/sp/forced_coordination --team 0 --method sp --out agents/zoo/forced_coordination/sp
+    python -m training.export --run runs/sp/forced_coordination --team 0 --method sp \
+        --out agents/zoo/forced_coordination/sp
 
 A self-play team exports its per-seat actors (`seat0.`, `seat1.`, ...); a best response exports one
 seat-agnostic actor (`any.`). The directory gets meta.json (with held-out evaluation scores), the
