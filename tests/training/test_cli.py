@@ -1,0 +1,27 @@
+import json
+
+from training.evaluate import EvaluateConfig, main
+from training.plot import main as plot_main
+from training.tracking import MetricsLog
+
+
+def test_evaluate_json_and_errors(capsys):
+    assert main(EvaluateConfig(layout="cramped_room", seat=["greedy", "greedy"], episodes=2, json=True)) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 2 and out["seats"] == ["greedy", "greedy"] and out["score_mean"] > 0
+    assert set(out) == {"layout", "seats", "episodes", "score_mean", "score_std", "deliveries_mean"}
+    assert main(EvaluateConfig(layout="cramped_room", seat=["greedy"], episodes=1)) == 2
+    assert "2 seats" in capsys.readouterr().err
+    assert main(EvaluateConfig(layout="no_such_layout", seat=["greedy", "greedy"])) == 2
+
+
+def test_plot_writes_a_png(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    log = MetricsLog(run / "metrics.csv")
+    for update in range(1, 5):
+        log.append({"update": update, "env_steps": update * 100, "score": update * 10.0, "deliveries": update})
+    out = tmp_path / "curves.png"
+    assert plot_main([str(run), "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert plot_main([str(tmp_path / "missing")]) == 2
