@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: test lint pytest bench check-traces clean
+.PHONY: test lint pytest bench bench-training check-traces zoo-2p zoo-3p clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,6 +24,18 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.engine
+
+bench-training: $(STAMP)
+	$(PY) -m benchmarks.training
+
+# Trained agents (hours on 2 cores; resumable: rerun after an interruption).
+zoo-2p: $(STAMP)
+	for layout in forced_coordination asymmetric_advantages pipeline; do \
+		nice $(PY) -m training.zoo --layout $$layout || exit 1; done
+
+zoo-3p: $(STAMP)
+	for layout in forced_coordination_3 asymmetric_advantages_3 pipeline_3; do \
+		nice $(PY) -m training.zoo --layout $$layout || exit 1; done
 
 check-traces: $(STAMP)
 	$(PY) -m overcooked check-trace tests/data/engine-traces/*.jsonl.gz

@@ -60,7 +60,7 @@ def export(config: ExportConfig) -> Path:
     info = json.loads((run / "config.json").read_text())
     done = json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {}
     train_config = info["config"]
-    layout = get_layout(train_config["layout"])
+    layout = get_layout(train_config.get("layout") or info["layout"])  # best responses store it beside
     actors = _actors(run, config.method, config.team, layout.n_agents)
     StackedMLP.from_members(list(actors.values()))  # shape check before anything is written
     meta = {

@@ -1,0 +1,61 @@
+"""Build a layout's zoo entries end to end: `python -m training.zoo --layout forced_coordination`.
+
+Steps, each skipped when its run already finished (so an interrupted build resumes):
+1. self-play population, 5 teams (`runs/sp/<layout>`); teams 0-2 form the FCP pool, 3-4 stay held out;
+2. MEP population, 5 teams with the population-entropy bonus (`runs/mep_pool/<layout>`);
+3. FCP and MEP best responses (`runs/fcp/<layout>`, `runs/mep/<layout>`);
+4. export to `agents/zoo/<layout>/{sp, sp-heldout-3, sp-heldout-4, fcp, mep}` with evaluation and cards.
+`training/study_jobs.sh` runs the same commands two at a time with one thread each.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import tyro
+
+from training import best_response, mappo
+from training.export import ExportConfig, export
+
+
+@dataclass(frozen=True)
+class ZooConfig:
+    """Train and export every method for one layout with the study preset."""
+
+    layout: str = "forced_coordination"
+    env_steps: int = 5_000_000
+    """Budget per team and per best response [env-steps]."""
+    threads: int = 2
+    episodes: int = 5
+    """Evaluation episodes per partner and seat in each card."""
+    zoo: str = "agents/zoo"
+
+
+def build(config: ZooConfig) -> list[Path]:
+    layout = config.layout
+    study = dataclasses.replace(mappo.PRESETS["study"][1], layout=layout, teams=5, total_env_steps=config.env_steps,
+                                threads=config.threads, progress=False)
+    runs = {"sp": Path(f"runs/sp/{layout}"), "mep_pool": Path(f"runs/mep_pool/{layout}"),
+            "fcp": Path(f"runs/fcp/{layout}"), "mep": Path(f"runs/mep/{layout}")}
+    if not (runs["sp"] / "done.json").exists():
+        mappo.train(dataclasses.replace(study, run_dir=str(runs["sp"])))
+    if not (runs["mep_pool"] / "done.json").exists():
+        mappo.train(dataclasses.replace(study, run_dir=str(runs["mep_pool"]), mep_lambda=0.01, seed=100))
+    for method, pool, teams in (("fcp", runs["sp"], 3), ("mep", runs["mep_pool"], 5)):
+        if not (runs[method] / "done.json").exists():
+            best_response.train(best_response.BestResponseConfig(
+                pool_run=str(pool), method=method, pool_teams=teams, total_env_steps=config.env_steps,
+                threads=config.threads, progress=False, run_dir=str(runs[method])))
+    command = f"python -m training.zoo --layout {layout} --env-steps {config.env_steps}"
+    out = Path(config.zoo) / layout
+    exports = [("sp", runs["sp"], "sp", 0), ("sp-heldout-3", runs["sp"], "sp", 3),
+               ("sp-heldout-4", runs["sp"], "sp", 4), ("fcp", runs["fcp"], "fcp", 0), ("mep", runs["mep"], "mep", 0)]
+    return [export(ExportConfig(run=str(run), out=str(out / name), method=method, team=team,
+                                episodes=config.episodes, command=command))
+            for name, run, method, team in exports]
+
+
+if __name__ == "__main__":
+    build(tyro.cli(ZooConfig))
