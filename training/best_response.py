@@ -72,6 +72,7 @@ class BestResponseConfig:
     run_dir: str = "runs/br"
     checkpoint_every: int = 10
     device: str = "cpu"
+    """Only cpu for now (the self-play trainer also runs on cuda)."""
     threads: int = 2
     progress: bool = True
     teams: int = 1
@@ -208,6 +209,8 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
 def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, float]]]:
     """Train the best response; resumes from `run_dir/checkpoint.pt` when present."""
     torch.set_num_threads(config.threads)
+    if config.device != "cpu":
+        raise ValueError(f"--device {config.device}: best responses run on the CPU only for now")
     run_info = json.loads((Path(config.pool_run) / "config.json").read_text())
     layout = get_layout(run_info["config"]["layout"])
     if config.rollout_steps % RulesConfig().horizon and RulesConfig().horizon % config.rollout_steps:

@@ -134,7 +134,7 @@ def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_s
     actors.to(config.device)
     critics.to(config.device)
     optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
-    return Population(actors, critics, optimizer, ValueNorm(members))
+    return Population(actors, critics, optimizer, ValueNorm(members, device=config.device))
 
 
 def _to_members(x: np.ndarray, teams: int) -> torch.Tensor:
@@ -144,10 +144,10 @@ def _to_members(x: np.ndarray, teams: int) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(x.reshape(teams * a, kb // teams, *x.shape[3:])))
 
 
-def _global_obs(env: VectorEnv, teams: int) -> torch.Tensor:
+def _global_obs(env: VectorEnv, teams: int, device: str) -> torch.Tensor:
     """(K, B, G) critic inputs of the current state."""
     glob = encode_global_vector(env.layout, env.state, env.rules)
-    return torch.from_numpy(glob.reshape(teams, -1, glob.shape[-1]))
+    return torch.from_numpy(glob.reshape(teams, -1, glob.shape[-1])).to(device)
 
 
 @dataclass
@@ -193,8 +193,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     running, running_deliveries = episodes.score, episodes.deliveries
     for _ in range(config.rollout_steps):
         began = time.perf_counter()
-        obs = _to_members(encode_vector(layout, env.state, rules), k)
-        glob = _global_obs(env, k)
+        obs = _to_members(encode_vector(layout, env.state, rules), k).to(config.device)
+        glob = _global_obs(env, k, config.device)
         mid = time.perf_counter()
         with torch.no_grad():
             logits = pop.actors(obs)
@@ -203,7 +203,7 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
             logp = torch.log_softmax(logits, -1).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
             values = pop.value_norm.denormalize(_critic_values(pop, glob, a))
             bonus = _mep_bonus(pop, obs, actions, k, a, config.mep_eps) if config.mep_lambda else None
-        joint = actions.reshape(k, a, -1).transpose(1, 2).reshape(-1, a).numpy()
+        joint = actions.reshape(k, a, -1).transpose(1, 2).reshape(-1, a).cpu().numpy()
         after = time.perf_counter()
         out = env.step(joint)
         done_at = time.perf_counter()
@@ -215,10 +215,10 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
             deliveries.extend(running_deliveries[out.truncated].tolist())
             running[out.truncated] = 0
             running_deliveries[out.truncated] = 0
-        reward = torch.from_numpy(team.reshape(k, 1, -1)).expand(k, a, -1).reshape(k * a, -1)
+        reward = torch.from_numpy(team.reshape(k, 1, -1)).to(config.device).expand(k, a, -1).reshape(k * a, -1)
         if bonus is not None:
             reward = reward + config.mep_lambda * bonus
-        done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).expand(k, a, -1)
+        done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).to(config.device).expand(k, a, -1)
         obs_l.append(obs)
         glob_l.append(glob)
         act_l.append(actions)
@@ -229,7 +229,7 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
         timing["env"] += (mid - began) + (done_at - after)
         timing["inference"] += after - mid
     with torch.no_grad():
-        next_values = pop.value_norm.denormalize(_critic_values(pop, _global_obs(env, k), a))
+        next_values = pop.value_norm.denormalize(_critic_values(pop, _global_obs(env, k, config.device), a))
     return Rollout(
         obs=torch.stack(obs_l), global_obs=torch.stack(glob_l), actions=torch.stack(act_l), logp=torch.stack(logp_l),
         values=torch.stack(val_l), rewards=torch.stack(rew_l), dones=torch.stack(done_l), next_values=next_values,
@@ -261,7 +261,7 @@ def update(config: MappoConfig, pop: Population, rollout: Rollout, entropy_coef:
     batches, epochs_run = 0, 0
     for _ in range(config.epochs):
         epochs_run += 1
-        order = torch.randperm(n, generator=generator)
+        order = torch.randperm(n, generator=generator, device=generator.device)
         kls = []
         for start in range(0, n - size + 1, size):
             idx = order[start : start + size]
@@ -346,13 +346,15 @@ def save_snapshot(run_dir: Path, pop: Population, update_index: int, score: floa
 def train(config: MappoConfig) -> Result:
     """Train (or resume, when `run_dir` holds a checkpoint) and return the population."""
     torch.set_num_threads(config.threads)
+    if config.device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"--device {config.device}: CUDA is not available on this machine")
     layout = get_layout(config.layout)
     rules = RulesConfig()
     run_dir = Path(config.run_dir)
     env = VectorEnv(layout, config.num_games * config.teams, rules, encoding="none")
     episodes = EpisodeTracker.zeros(env.num_games)
     pop = build_population(config, layout.n_agents, vector_size(layout), global_vector_size(layout))
-    generator = torch.Generator().manual_seed(config.seed)
+    generator = torch.Generator(device=config.device).manual_seed(config.seed)
     counters: dict[str, float] = {"update": 0, "env_steps": 0, "wall_time": 0.0}
     resuming = _checkpoint_path(run_dir).exists()
     if resuming:

@@ -36,11 +36,11 @@ def approx_kl(logp: torch.Tensor, old_logp: torch.Tensor) -> torch.Tensor:
 class ValueNorm:
     """Running mean and variance of returns per member; the critic learns normalised targets (MAPPO)."""
 
-    def __init__(self, members: int, beta: float = 0.999, eps: float = 1e-5) -> None:
+    def __init__(self, members: int, beta: float = 0.999, eps: float = 1e-5, device: str = "cpu") -> None:
         self.beta, self.eps = beta, eps
-        self.mean = torch.zeros(members)
-        self.mean_sq = torch.zeros(members)
-        self.debias = torch.zeros(members)
+        self.mean = torch.zeros(members, device=device)
+        self.mean_sq = torch.zeros(members, device=device)
+        self.debias = torch.zeros(members, device=device)
 
     def update(self, x: torch.Tensor) -> None:
         """Fold in a batch (M, N)."""
