@@ -25,3 +25,11 @@ def test_plot_writes_a_png(tmp_path):
     assert plot_main([str(run), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert plot_main([str(tmp_path / "missing")]) == 2
+
+
+def test_heldout_table_lists_every_partner_and_the_pooled_mean():
+    from training.heldout import table
+
+    results = {"pipeline": {"sp": {"self-play": [100.0], "greedy": [10.0, 30.0], "random": [0.0, 0.0]}}}
+    text = table(results)
+    assert "| sp | 100 | 20 ± 10 | 0 ± 0 | 10 |" in text and "paper SP: 112.8" in text
