@@ -7,9 +7,8 @@ pool. Games are grouped in `slots` of `games_per_slot`; each slot holds one pool
 returns with each entry), so all partner actors run as one stacked forward pass.
 
 Pools:
-* `fcp`: for every self-play team of `pool_run` below `pool_teams`, its initial, middle (score closest
-  to half of the final) and final weights; the run's logged score is the population mean, so "middle"
-  is chosen on that curve.
+* `fcp`: for every self-play team of `pool_run` below `pool_teams`, its initial, middle (the snapshot
+  whose score is closest to half of the team's final score) and final weights.
 * `mep`: the final actors of every team of an MEP population run (`training.mappo --mep-lambda`).
 
 The critic sees the global state and the learner's seat one-hot. The horizon is not bootstrapped
@@ -95,31 +94,44 @@ def _load_stacked(state: dict[str, torch.Tensor]) -> StackedMLP:
     return module
 
 
+def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
+    available = actors["weights.0"].shape[0] // n_agents
+    if teams > available:
+        raise ValueError(f"{run}: pool_teams={teams} but the run has {available} teams")
+
+
+_LABEL_ORDER = {"initial": 0, "middle": 1, "final": 2}
+
+
 def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
     """The partner pool of a population run."""
     if method == "mep":
-        sources = [(torch.load(run / "checkpoint.pt", weights_only=False)["actors"], "final")]
+        final = torch.load(run / "checkpoint.pt", weights_only=False)["actors"]
+        _check_teams(run, final, teams, n_agents)
+        sources = [(final, "final", team) for team in range(teams)]
     elif method == "fcp":
         snaps = sorted((run / "snapshots").glob("update_*.pt"))
         if len(snaps) < 2:
             raise FileNotFoundError(f"{run}: FCP needs at least the initial and a later snapshot")
         loaded = [torch.load(p, weights_only=False) for p in snaps]
-        final = loaded[-1]["score"]
-        middle = min(loaded[1:-1] or loaded[-1:], key=lambda s: abs(s["score"] - final / 2))
-        sources = [(loaded[0]["actors"], "initial"), (middle["actors"], f"middle@{middle['update']}"),
-                   (loaded[-1]["actors"], "final")]
+        _check_teams(run, loaded[0]["actors"], teams, n_agents)
+        sources = []
+        for team in range(teams):
+            def score(snap: dict, team: int = team) -> float:
+                by_team = snap.get("team_scores")  # older runs logged the population mean only
+                return by_team[team] if by_team else snap["score"]
+
+            middle = min(loaded[1:-1] or loaded[-1:], key=lambda s: abs(score(s) - score(loaded[-1]) / 2))
+            sources += [(loaded[0]["actors"], "initial", team), (middle["actors"], f"middle@{middle['update']}", team),
+                        (loaded[-1]["actors"], "final", team)]
     else:
         raise ValueError(f"unknown pool method {method!r}; use fcp or mep")
     members: list[dict[str, torch.Tensor]] = []
     entries: list[str] = []
-    for state, label in sources:
+    for state, label, team in sorted(sources, key=lambda source: _LABEL_ORDER[source[1].split("@")[0]]):
         stacked = _load_stacked(state)
-        available = stacked.members // n_agents
-        if teams > available:
-            raise ValueError(f"{run}: pool_teams={teams} but the run has {available} teams")
-        for team in range(teams):
-            members.extend(stacked.member(team * n_agents + a) for a in range(n_agents))
-            entries.append(f"team{team}:{label}")
+        members.extend(stacked.member(team * n_agents + a) for a in range(n_agents))
+        entries.append(f"team{team}:{label}")
     return Pool(StackedMLP.from_members(members).requires_grad_(False), entries)
 
 

@@ -96,7 +96,8 @@ def _card(meta: dict, command: str) -> str:
     return f"""# {meta['method'].upper()} on {meta['layout']} ({meta['n_agents']} agents)
 
 Made by `training.mappo` (MAPPO, compact vector observations, 2x{meta['train_config']['hidden']} MLP actors),
-{meta['env_steps'] or 0:,} env-steps per team, {hours:.2f} h wall time on 2 CPU cores, seed
+{meta['env_steps'] or 0:,} env-steps per team, {hours:.2f} h wall time on 2 CPU cores for the whole run
+({meta['train_config'].get('teams', 1)} team(s) trained together), seed
 {meta['seeds']['train']}, team {meta['seeds']['team']}, git {meta['git_commit']}.
 
 Reproduce: `{command or 'see meta.json train_config'}`

@@ -124,6 +124,8 @@ class Rollout:
     """(M, B)."""
     scores: list[float]
     deliveries: list[float]
+    team_scores: list[list[float]] | None = None
+    """Finished-episode scores of each team (self-play populations only)."""
 
 
 def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_size: int) -> Population:
@@ -190,6 +192,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     obs_l, glob_l, act_l, logp_l, val_l, rew_l, done_l = [], [], [], [], [], [], []
     scores: list[float] = []
     deliveries: list[float] = []
+    team_scores: list[list[float]] = [[] for _ in range(k)]
+    team_of_game = np.arange(env.num_games) // (env.num_games // k)
     running, running_deliveries = episodes.score, episodes.deliveries
     for _ in range(config.rollout_steps):
         began = time.perf_counter()
@@ -212,6 +216,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
         running_deliveries += out.events.soup_delivered.sum(axis=1)
         if out.truncated.any():
             scores.extend(running[out.truncated].tolist())
+            for game in np.flatnonzero(out.truncated):
+                team_scores[team_of_game[game]].append(float(running[game]))
             deliveries.extend(running_deliveries[out.truncated].tolist())
             running[out.truncated] = 0
             running_deliveries[out.truncated] = 0
@@ -233,7 +239,7 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     return Rollout(
         obs=torch.stack(obs_l), global_obs=torch.stack(glob_l), actions=torch.stack(act_l), logp=torch.stack(logp_l),
         values=torch.stack(val_l), rewards=torch.stack(rew_l), dones=torch.stack(done_l), next_values=next_values,
-        scores=scores, deliveries=deliveries,
+        scores=scores, deliveries=deliveries, team_scores=team_scores,
     )
 
 
@@ -335,11 +341,13 @@ def _restore(run_dir: Path, pop: Population, env: VectorEnv, generator: torch.Ge
     return payload["counters"]
 
 
-def save_snapshot(run_dir: Path, pop: Population, update_index: int, score: float) -> None:
+def save_snapshot(run_dir: Path, pop: Population, update_index: int, score: float,
+                  team_scores: list[float] | None = None) -> None:
     """Keep the actors of this update (for FCP's initial / middle / final partners)."""
     folder = run_dir / "snapshots"
     folder.mkdir(exist_ok=True)
-    torch.save({"actors": pop.actors.state_dict(), "update": update_index, "score": score},
+    torch.save({"actors": pop.actors.state_dict(), "update": update_index, "score": score,
+                "team_scores": team_scores},
                folder / f"update_{update_index:05d}.pt")
 
 
@@ -394,7 +402,8 @@ def train(config: MappoConfig) -> Result:
         bar.set_postfix(score=f"{row['score']:.1f}", sps=f"{row['env_steps_per_s']:.0f}")
         done = counters["update"] >= config.updates
         if done or int(counters["update"]) % config.snapshot_every == 0:
-            save_snapshot(run_dir, pop, int(counters["update"]), row["score"])
+            by_team = [float(np.mean(t)) if t else float("nan") for t in rollout.team_scores or []]
+            save_snapshot(run_dir, pop, int(counters["update"]), row["score"], by_team)
         if done or int(counters["update"]) % config.checkpoint_every == 0:
             save_checkpoint(run_dir, pop, env, generator, episodes, counters)
     bar.close()
