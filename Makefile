@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-stamp
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check torch==2.13.0
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,pettingzoo,bench]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench]'
 	touch $(STAMP)
 
 test: lint pytest

@@ -1,0 +1,1 @@
+"""The study's play server: lockstep games over websockets, logged to SQL."""

@@ -1,0 +1,263 @@
+"""One game's lockstep loop, in plain asyncio (no FastAPI): the unit the server, the bots and the tests share.
+
+Step t opens with a `state` message to every connected seat; agents act at once on that same pre-step
+state. The step closes when every seat has given exactly one action for t - or, with a deadline, when
+it expires (missing humans get STAY, logged `timeout_fill`; seats dropped past their grace period get
+`absent_fill` when the room is told to play on instead of pausing). Then the engine steps, the step
+is committed through `commit` (the database), and only then is step t+1 broadcast: a client never sees
+a state that is not stored.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from agents.policy import Agent, History
+from overcooked.dynamics import step
+from overcooked.enums import Action
+from overcooked.layouts import Layout
+from overcooked.rewards import compute_rewards
+from overcooked.rules import RulesConfig
+from overcooked.snapshot import to_snapshot
+from overcooked.state import State, reset
+from server import messages
+
+Source = Literal["human", "agent", "timeout_fill", "absent_fill"]
+Send = Callable[[messages._Message], Awaitable[None]]
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """Everything logged about one closed step."""
+
+    game_id: int
+    t: int
+    actions: list[int]
+    sources: list[Source]
+    latency_ms: list[float | None]
+    """Per seat: time from the step opening to the action arriving (None for fills)."""
+    sparse: list[int]
+    shaped: list[int]
+    deliveries: int
+    score: int
+    """Team score after this step (all sparse + shaped so far)."""
+    snapshot: dict[str, Any]
+    """The state after the step."""
+    opened_at: float
+    closed_at: float
+
+
+@dataclass
+class RoomConfig:
+    """Pacing and dropout rules of a game."""
+
+    deadline_s: float | None = None
+    """Per-step deadline for humans; None (the paper's setting) waits for everyone."""
+    min_period_s: float = 0.0
+    """Minimum time between step openings [s]."""
+    grace_s: float = 20.0
+    """How long a disconnected human seat is waited for before the game pauses (or plays on) [s]."""
+    on_absent: Literal["pause", "fill"] = "pause"
+    """After the grace period: pause the game until the seat returns, or fill it with STAY."""
+
+
+@dataclass
+class _Open:
+    t: int
+    opened_at: float
+    actions: dict[int, tuple[int, Source, float | None]] = field(default_factory=dict)
+
+
+class GameRoom:
+    """A running game: engine state, seats, the open step, and the connected clients."""
+
+    def __init__(self, *, game_id: int, layout: Layout, rules: RulesConfig, seat_kinds: list[str],
+                 agents: dict[int, Agent], commit: Callable[[StepRecord], Awaitable[None]],
+                 config: RoomConfig | None = None, state: State | None = None, score: int = 0,
+                 history: History | None = None, deliveries: int = 0) -> None:
+        self.game_id, self.layout, self.rules = game_id, layout, rules
+        self.seat_kinds, self.agents, self.commit = seat_kinds, agents, commit
+        self.config = config or RoomConfig()
+        self.state = state if state is not None else reset(layout, 1)
+        self.score, self.deliveries = score, deliveries
+        self.history = history or History(snapshots=[to_snapshot(layout, self.state, rules)])
+        self.clients: dict[int, Send] = {}
+        self.absent: set[int] = set()
+        self.paused = False
+        self.open: _Open | None = None
+        self._lock = asyncio.Lock()
+        self._timers: dict[str, asyncio.Task[None]] = {}
+        self._last_open = 0.0
+        self.finished = asyncio.Event()
+
+    @property
+    def t(self) -> int:
+        return int(self.state.t[0])
+
+    @property
+    def is_over(self) -> bool:
+        return self.t >= self.rules.horizon
+
+    def humans(self) -> list[int]:
+        return [seat for seat, kind in enumerate(self.seat_kinds) if kind == "human"]
+
+    def waiting_for(self) -> list[int]:
+        pending = self.open.actions if self.open else {}
+        return [seat for seat in range(len(self.seat_kinds)) if seat not in pending]
+
+    def welcome(self, seat: int) -> messages.Welcome:
+        return messages.Welcome(
+            game_id=self.game_id, seat=seat, n_seats=len(self.seat_kinds),
+            layout=messages.LayoutInfo(name=self.layout.name, grid=list(self.layout.grid)),
+            horizon=self.rules.horizon, seat_kinds=self.seat_kinds,  # type: ignore[arg-type]
+        )
+
+    def state_message(self) -> messages.State:
+        return messages.State(t=self.t, snapshot=self.history.snapshots[-1], score=self.score,
+                              waiting_for=self.waiting_for())
+
+    async def start(self) -> None:
+        """Open the current step (a new game's step 0, or the next step of a resumed game)."""
+        async with self._lock:
+            if self.is_over:
+                self.finished.set()
+                return
+            await self._open_step()
+
+    async def attach(self, seat: int, send: Send) -> None:
+        """Connect a client to a human seat; an older connection of the seat is superseded."""
+        old = self.clients.get(seat)
+        self.clients[seat] = send
+        self._cancel(f"grace{seat}")
+        if old is not None and old != send:
+            await _quietly(old, messages.Superseded())
+        await send(self.welcome(seat))
+        was_absent = seat in self.absent
+        self.absent.discard(seat)
+        if self.is_over:
+            await send(messages.GameOver(score=self.score, deliveries=self.deliveries))
+            return
+        await send(self.state_message())
+        if self.paused and was_absent and not (self.absent & set(self.humans())):
+            self.paused = False
+            await self._broadcast(messages.Resumed())
+
+    async def detach(self, seat: int, send: Send) -> None:
+        """A client went away; after the grace period the seat is absent (pause or fill)."""
+        if self.clients.get(seat) != send:
+            return  # a superseded connection closing changes nothing
+        del self.clients[seat]
+        if not self.is_over:
+            self._timers[f"grace{seat}"] = asyncio.create_task(self._grace_expired(seat))
+
+    async def _grace_expired(self, seat: int) -> None:
+        await asyncio.sleep(self.config.grace_s)
+        async with self._lock:
+            if seat in self.clients or self.is_over:
+                return
+            self.absent.add(seat)
+            if self.config.on_absent == "pause":
+                self.paused = True
+                await self._broadcast(messages.Paused(reason=f"seat {seat} disconnected", waiting_for=[seat]))
+            elif self.open and seat not in self.open.actions:
+                self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
+                await self._maybe_close()
+
+    async def submit(self, seat: int, t: int, action: int) -> messages.Ack | messages.Error:
+        """Take one human action; the reply is sent to that client only."""
+        async with self._lock:
+            if self.is_over:
+                return messages.Error(code="game_over", message="the game is over")
+            if self.paused:
+                return messages.Error(code="paused", message="the game is paused")
+            if self.open is None or t != self.open.t:
+                open_t = self.open.t if self.open else None
+                return messages.Error(code="step_not_open", message=f"step {t} is not open (open: {open_t})")
+            if seat in self.open.actions:
+                return messages.Error(code="duplicate_action", message=f"seat {seat} already acted at step {t}")
+            latency = (time.monotonic() - self.open.opened_at) * 1000
+            self.open.actions[seat] = (action, "human", latency)
+            await self._maybe_close()
+            return messages.Ack(t=t)
+
+    async def _open_step(self) -> None:
+        wait = self._last_open + self.config.min_period_s - time.monotonic()
+        if wait > 0:
+            await asyncio.sleep(wait)
+        self._last_open = time.monotonic()
+        self.open = _Open(t=self.t, opened_at=self._last_open)
+        for seat, agent in self.agents.items():  # the AI acts on the same pre-step state as the humans
+            self.open.actions[seat] = (int(agent.act(self.history)), "agent", None)
+        for seat in self.absent:
+            if self.config.on_absent == "fill":
+                self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
+        await self._broadcast(self.state_message())
+        if self.config.deadline_s is not None:
+            self._timers["deadline"] = asyncio.create_task(self._deadline(self.open.t))
+        await self._maybe_close()
+
+    async def _deadline(self, t: int) -> None:
+        await asyncio.sleep(self.config.deadline_s or 0)
+        async with self._lock:
+            if self.open is None or self.open.t != t or self.paused:
+                return
+            for seat in range(len(self.seat_kinds)):
+                self.open.actions.setdefault(seat, (int(Action.STAY), "timeout_fill", None))
+            await self._maybe_close()
+
+    async def _maybe_close(self) -> None:
+        """Close the open step once every seat has acted (call with the lock held)."""
+        if self.open is None or len(self.open.actions) < len(self.seat_kinds):
+            return
+        opened = self.open
+        self.open = None
+        self._cancel("deadline")
+        joint = [opened.actions[seat][0] for seat in range(len(self.seat_kinds))]
+        state, events = step(self.layout, self.state, np.array([joint]), self.rules)
+        rewards = compute_rewards(events, self.rules)
+        score = self.score + int(rewards.team_total[0])
+        deliveries = self.deliveries + int(events.soup_delivered.sum())
+        snapshot = to_snapshot(self.layout, state, self.rules)
+        record = StepRecord(
+            game_id=self.game_id, t=opened.t, actions=joint,
+            sources=[opened.actions[seat][1] for seat in range(len(joint))],
+            latency_ms=[opened.actions[seat][2] for seat in range(len(joint))],
+            sparse=rewards.sparse[0].tolist(), shaped=rewards.shaped[0].tolist(), deliveries=deliveries,
+            score=score, snapshot=snapshot, opened_at=opened.opened_at, closed_at=time.monotonic(),
+        )
+        await self.commit(record)  # stored before anyone sees the next state
+        self.state, self.score, self.deliveries = state, score, deliveries
+        self.history.append(joint, snapshot)
+        if self.is_over:
+            await self._broadcast(messages.GameOver(score=score, deliveries=deliveries))
+            self.finished.set()
+            return
+        await self._open_step()
+
+    async def _broadcast(self, message: messages._Message) -> None:
+        for send in list(self.clients.values()):
+            await _quietly(send, message)
+
+    def _cancel(self, name: str) -> None:
+        task = self._timers.pop(name, None)
+        if task is not None and task is not asyncio.current_task():
+            task.cancel()
+
+    def close(self) -> None:
+        """Stop every timer (server shutdown)."""
+        for name in list(self._timers):
+            self._cancel(name)
+
+
+async def _quietly(send: Send, message: messages._Message) -> None:
+    """Send, ignoring a client that vanished mid-send (its detach will follow)."""
+    try:
+        await send(message)
+    except (ConnectionError, RuntimeError):
+        pass

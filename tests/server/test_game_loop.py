@@ -1,0 +1,176 @@
+"""The lockstep loop in plain asyncio: no server, no sockets."""
+
+import asyncio
+
+import pytest
+
+from agents.scripted import GreedyAgent
+from overcooked.layouts import LAYOUTS
+from overcooked.rules import RulesConfig
+from overcooked.trace import first_difference
+from server import messages
+from server.game_loop import GameRoom, RoomConfig
+
+
+class Client:
+    def __init__(self):
+        self.inbox: list = []
+
+    async def send(self, message):
+        self.inbox.append(message)
+
+    def last(self, kind):
+        return [m for m in self.inbox if m.type == kind][-1]
+
+
+def make_room(layout="cramped_room_3", horizon=6, config=None, commits=None):
+    layout = LAYOUTS[layout]
+    agent = GreedyAgent()
+    agent.reset(layout=layout, seat=2, n_agents=3, seed=0)
+    commits = commits if commits is not None else []
+
+    async def commit(record):
+        commits.append(record)
+
+    room = GameRoom(game_id=1, layout=layout, rules=RulesConfig(horizon=horizon), seat_kinds=["human", "human",
+                    "agent"], agents={2: agent}, commit=commit, config=config)
+    return room, commits
+
+
+def test_a_step_closes_only_when_every_seat_has_acted():
+    async def scenario():
+        room, commits = make_room()
+        a, b = Client(), Client()
+        await room.attach(0, a.send)
+        await room.attach(1, b.send)
+        await room.start()
+        assert a.last("state").t == 0 and a.last("state").waiting_for == [0, 1]
+        assert (await room.submit(0, 0, 4)).type == "ack"
+        assert not commits and room.waiting_for() == [1]
+        assert (await room.submit(0, 0, 4)).code == "duplicate_action"
+        assert (await room.submit(1, 3, 4)).code == "step_not_open"
+        await room.submit(1, 0, 2)
+        assert [c.t for c in commits] == [0] and commits[0].sources == ["human", "human", "agent"]
+        assert a.last("state").t == 1 and b.last("state").t == 1
+        for t in range(1, 6):
+            await room.submit(0, t, 4)
+            await room.submit(1, t, 4)
+        assert a.last("game_over").score == commits[-1].score and room.finished.is_set()
+        assert (await room.submit(0, 6, 4)).code == "game_over"
+
+    asyncio.run(scenario())
+
+
+def test_commit_happens_before_the_next_state_is_sent():
+    order = []
+
+    async def scenario():
+        room, _ = make_room(horizon=3)
+
+        async def commit(record):
+            order.append(("commit", record.t))
+
+        room.commit = commit
+        client = Client()
+
+        async def send(message):
+            if message.type == "state":
+                order.append(("state", message.t))
+
+        await room.attach(0, send)
+        await room.attach(1, client.send)
+        await room.start()
+        for t in range(3):
+            await room.submit(0, t, 4)
+            await room.submit(1, t, 4)
+
+    asyncio.run(scenario())
+    assert order == [("state", 0), ("state", 0), ("commit", 0), ("state", 1), ("commit", 1), ("state", 2),
+                     ("commit", 2)]
+
+
+def test_deadline_fills_missing_humans_with_stay():
+    async def scenario():
+        room, commits = make_room(horizon=2, config=RoomConfig(deadline_s=0.05))
+        await room.attach(0, Client().send)
+        await room.start()
+        await room.submit(0, 0, 1)
+        await asyncio.wait_for(room.finished.wait(), 2)
+        assert commits[0].sources == ["human", "timeout_fill", "agent"] and commits[0].actions[1] == 4
+        assert commits[1].sources == ["timeout_fill", "timeout_fill", "agent"]
+
+    asyncio.run(scenario())
+
+
+def test_disconnect_pauses_after_grace_and_reconnect_resumes_with_the_same_step():
+    async def scenario():
+        room, commits = make_room(horizon=4, config=RoomConfig(grace_s=0.05))
+        a, b = Client(), Client()
+        await room.attach(0, a.send)
+        await room.attach(1, b.send)
+        await room.start()
+        await room.submit(0, 0, 4)
+        await room.detach(1, b.send)
+        await asyncio.sleep(0.1)
+        assert a.last("paused").waiting_for == [1] and room.paused
+        assert (await room.submit(0, 0, 4)).code == "paused"
+        again = Client()
+        await room.attach(1, again.send)
+        assert again.inbox[0].type == "welcome" and again.last("state").t == 0 and a.last("resumed")
+        await room.submit(1, 0, 4)
+        assert [c.t for c in commits] == [0]
+
+    asyncio.run(scenario())
+
+
+def test_absent_seats_are_filled_when_configured_and_newer_tabs_supersede():
+    async def scenario():
+        room, commits = make_room(horizon=3, config=RoomConfig(grace_s=0.01, on_absent="fill"))
+        first, second, other = Client(), Client(), Client()
+        await room.attach(0, first.send)
+        await room.attach(0, second.send)
+        assert first.inbox[-1].type == "superseded"
+        await room.attach(1, other.send)
+        await room.start()
+        await room.detach(1, other.send)
+        await asyncio.sleep(0.05)
+        for t in range(3):
+            await room.submit(0, t, 4)
+        assert [c.sources[1] for c in commits] == ["absent_fill"] * 3
+
+    asyncio.run(scenario())
+
+
+def test_messages_round_trip_and_errors_name_the_problem():
+    for message in (messages.Hello(seat_token="abc", protocol_version=1), messages.Action(t=3, action=5),
+                    messages.Ping()):
+        assert messages.parse_client(message.model_dump_json()) == message
+    room, _ = make_room()
+    assert messages.parse_server(room.welcome(0).model_dump_json()) == room.welcome(0)
+    assert messages.parse_client('{"type": "action", "t": 1, "action": 7}').code == "malformed"
+    assert messages.parse_client('{"type": "jump"}').code == "unknown_type"
+    assert messages.parse_client("{" * 5000).code == "frame_too_large"
+    assert first_difference({"a": 1}, {"a": 1}) is None
+
+
+@pytest.mark.parametrize("layout", ["cramped_room_3", "forced_coordination_3"])
+def test_agents_play_on_the_same_pre_step_state(layout):
+    async def scenario():
+        room, commits = make_room(layout=layout, horizon=20)
+        await room.attach(0, Client().send)
+        await room.attach(1, Client().send)
+        await room.start()
+        for t in range(20):
+            await room.submit(0, t, 4)
+            await room.submit(1, t, 4)
+        return room, commits
+
+    room, commits = asyncio.run(scenario())
+    replay = GreedyAgent()
+    replay.reset(layout=room.layout, seat=2, n_agents=3, seed=0)
+    from agents.policy import History
+
+    history = History(snapshots=[room.history.snapshots[0]])
+    for record in commits:
+        assert replay.act(history) == record.actions[2]
+        history.append(record.actions, record.snapshot)
