@@ -169,8 +169,12 @@ class GameRoom:
                 self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
                 await self._maybe_close()
 
-    async def submit(self, seat: int, t: int, action: int) -> messages.Ack | messages.Error:
-        """Take one human action; the reply is sent to that client only."""
+    async def submit(self, seat: int, t: int, action: int, reply: Send | None = None) -> messages.Ack | messages.Error:
+        """Take one human action.
+
+        An accepted action is acknowledged through `reply` before the step closes, so a client always
+        sees `ack {t}` before `state {t+1}`; errors are only returned.
+        """
         async with self._lock:
             if self.is_over:
                 return messages.Error(code="game_over", message="the game is over")
@@ -183,8 +187,11 @@ class GameRoom:
                 return messages.Error(code="duplicate_action", message=f"seat {seat} already acted at step {t}")
             latency = (time.monotonic() - self.open.opened_at) * 1000
             self.open.actions[seat] = (action, "human", latency)
+            ack = messages.Ack(t=t)
+            if reply is not None:
+                await _quietly(reply, ack)
             await self._maybe_close()
-            return messages.Ack(t=t)
+            return ack
 
     async def _open_step(self) -> None:
         wait = self._last_open + self.config.min_period_s - time.monotonic()

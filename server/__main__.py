@@ -1,0 +1,77 @@
+"""`python -m server [--host H --port P]` runs the server; `python -m server verify` replays every stored game.
+
+Settings come from the environment (IBTS_DATABASE_URL, IBTS_ADMIN_SECRET, ...). Migrations are applied
+at start-up (`alembic upgrade head`), so a new database is ready at once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from alembic import command
+from alembic.config import Config
+
+from server.config import Settings
+
+
+def migrate(settings: Settings) -> None:
+    """Bring the database to the newest schema."""
+    config = Config(str(Path(__file__).parents[1] / "alembic.ini"))
+    config.set_main_option("script_location", str(Path(__file__).parents[1] / "migrations"))
+    config.set_main_option("sqlalchemy.url", settings.database_url)
+    config.attributes["configure_logger"] = False
+    command.upgrade(config, "head")
+
+
+def verify(settings: Settings) -> int:
+    """Replay every stored game through the engine; exit 1 on any mismatch of state or score."""
+    from server import crud
+    from server.db import make_engine, make_sessions
+    from server.game_loop import RoomConfig
+    from server.rooms import ReplayMismatch, RoomRegistry
+
+    sessions = make_sessions(make_engine(settings.database_url))
+    registry = RoomRegistry(sessions=sessions, config=RoomConfig())
+    with sessions() as db:
+        games = [(g.id, g.score) for g in crud.list_games(db=db)]
+    failed = 0
+    for game_id, stored_score in games:
+        try:
+            room = registry._rebuild(game_id)
+        except ReplayMismatch as error:
+            print(f"MISMATCH {error}")
+            failed += 1
+            continue
+        if room.score != stored_score:
+            print(f"MISMATCH game {game_id}: stored score {stored_score}, replayed {room.score}")
+            failed += 1
+        else:
+            print(f"ok game {game_id}: {room.t} steps, score {room.score}")
+    print(f"{len(games) - failed}/{len(games)} games replay exactly")
+    return 1 if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m server", description=__doc__)
+    parser.add_argument("command", nargs="?", choices=["serve", "verify", "migrate"], default="serve")
+    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--port", type=int, default=8000)
+    args = parser.parse_args(argv)
+    settings = Settings()
+    migrate(settings)
+    if args.command == "verify":
+        return verify(settings)
+    if args.command == "migrate":
+        return 0
+    import uvicorn
+
+    from server.app import create_app
+
+    uvicorn.run(create_app(settings), host=args.host, port=args.port, timeout_graceful_shutdown=5)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,241 @@
+"""The FastAPI application: REST for experimenters and tests, `/ws` for the game protocol."""
+
+from __future__ import annotations
+
+import asyncio
+import secrets
+import time
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import FastAPI, HTTPException, WebSocket, WebSocketDisconnect
+from pydantic import BaseModel, Field
+from sqlalchemy import text
+from sqlalchemy.orm import Session, sessionmaker
+
+from agents.checkpoints import sha256
+from agents.specs import AgentSpecError, load_agent
+from overcooked.layouts import LAYOUTS
+from overcooked.rules import RulesConfig
+from server import crud, messages
+from server.config import Settings
+from server.db import make_engine, make_sessions
+from server.deps import Admin, DbSession
+from server.game_loop import GameRoom, RoomConfig
+from server.rooms import RoomRegistry
+from server.version import VERSION, git_commit
+
+
+class CreateGame(BaseModel):
+    layout: str
+    seats: list[str] = Field(min_length=1, max_length=9)
+    """"human" or "agent:<spec>" per seat."""
+    horizon: int | None = Field(default=None, ge=1, le=10_000)
+    seed: int = 0
+
+
+class CreatedGame(BaseModel):
+    game_id: int
+    seat_tokens: list[str | None]
+
+
+class StepOut(BaseModel):
+    t: int
+    actions: list[int]
+    sources: list[str]
+    rewards: dict[str, list[int]]
+    score: int
+
+
+class Trajectory(BaseModel):
+    game_id: int
+    layout: str
+    score: int
+    deliveries: int
+    status: str
+    steps: list[StepOut]
+
+
+def _agent_hash(spec: str) -> str | None:
+    """sha256 of a policy directory's weights (None for scripted and plug-in agents)."""
+    from pathlib import Path
+
+    weights = Path(spec) / "actor.safetensors"
+    return sha256(weights) if weights.is_file() else None
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    yield
+    app.state.rooms.close()
+
+
+def create_app(settings: Settings) -> FastAPI:
+    """Build the app for `settings` (tests pass their own)."""
+    app = FastAPI(title="ibts play server", version=VERSION, lifespan=lifespan)
+    engine = make_engine(settings.database_url)
+    sessions = make_sessions(engine)
+    room_config = RoomConfig(deadline_s=settings.deadline_s, min_period_s=settings.min_step_period_s,
+                             grace_s=settings.grace_s)
+    app.state.settings, app.state.engine, app.state.sessions = settings, engine, sessions
+    app.state.rooms = RoomRegistry(sessions=sessions, config=room_config)
+
+    @app.get("/healthz")
+    def healthz(db: DbSession) -> dict[str, Any]:
+        try:
+            db.execute(text("SELECT 1"))
+            database = "ok"
+        except Exception as error:  # report, do not crash the health check
+            database = f"error: {error}"
+        return {"version": VERSION, "git_commit": git_commit(), "database": database}
+
+    @app.post("/api/games", dependencies=[Admin])
+    def create_game(body: CreateGame, db: DbSession) -> CreatedGame:
+        if body.layout not in LAYOUTS:
+            raise HTTPException(422, f"unknown layout {body.layout!r}; known: {', '.join(sorted(LAYOUTS))}")
+        layout = LAYOUTS[body.layout]
+        if len(body.seats) != layout.n_agents:
+            raise HTTPException(422, f"layout {body.layout!r} has {layout.n_agents} seats, got {len(body.seats)}")
+        rows: list[dict[str, Any]] = []
+        tokens: list[str | None] = []
+        for seat, spec in enumerate(body.seats):
+            if spec == "human":
+                token = secrets.token_urlsafe(24)
+                tokens.append(token)
+                rows.append({"kind": "human", "token_sha256": crud.token_hash(token)})
+            elif spec.startswith("agent:"):
+                agent_spec = spec.removeprefix("agent:")
+                try:  # a missing or broken policy is refused here, never replaced silently
+                    load_agent(agent_spec).reset(layout=layout, seat=seat, n_agents=layout.n_agents, seed=0)
+                except (AgentSpecError, ValueError) as error:
+                    raise HTTPException(422, f"seat {seat}: {error}") from error
+                tokens.append(None)
+                rows.append({"kind": "agent", "agent_spec": agent_spec, "agent_sha256": _agent_hash(agent_spec)})
+            else:
+                raise HTTPException(422, f"seat {seat}: expected 'human' or 'agent:<spec>', got {spec!r}")
+        rules = RulesConfig(horizon=body.horizon or settings.horizon)
+        game = crud.create_game(db=db, layout=layout.name, grid=list(layout.grid), rules=rules.to_dict(),
+                                seed=body.seed, protocol_version=messages.PROTOCOL_VERSION,
+                                server_commit=git_commit(), seats=rows)
+        return CreatedGame(game_id=game.id, seat_tokens=tokens)
+
+    @app.get("/api/games", dependencies=[Admin])
+    def list_games(db: DbSession) -> list[dict[str, Any]]:
+        return [{"game_id": g.id, "layout": g.layout, "status": g.status, "score": g.score,
+                 "deliveries": g.deliveries, "seats": [s.agent_spec or s.kind for s in g.seats],
+                 "created_at": g.created_at.isoformat()} for g in crud.list_games(db=db)]
+
+    @app.get("/api/games/{game_id}/trajectory", dependencies=[Admin])
+    def trajectory(game_id: int, db: DbSession) -> Trajectory:
+        game = crud.get_game(db=db, game_id=game_id)
+        if game is None:
+            raise HTTPException(404, f"no game {game_id}")
+        steps = [StepOut(t=s.t, actions=s.actions, sources=s.sources, rewards={"sparse": s.sparse,
+                         "shaped": s.shaped}, score=s.score) for s in crud.steps_of(db=db, game_id=game_id)]
+        return Trajectory(game_id=game.id, layout=game.layout, score=game.score, deliveries=game.deliveries,
+                          status=game.status, steps=steps)
+
+    @app.websocket("/ws")
+    async def play(websocket: WebSocket) -> None:
+        await websocket.accept()
+        await _play(websocket, app.state.rooms, sessions, settings)
+
+    return app
+
+
+async def _reply(websocket: WebSocket, message: messages._Message) -> None:
+    await websocket.send_text(message.model_dump_json())
+
+
+async def _join(websocket: WebSocket, sessions: sessionmaker[Session],
+                settings: Settings) -> tuple[int, int] | None:
+    """Read `hello` and find the seat of its token; on failure reply with the error and return None."""
+    try:
+        frame = await asyncio.wait_for(websocket.receive_text(), settings.hello_timeout_s)
+    except TimeoutError:
+        await _reply(websocket, messages.Error(code="not_joined", message="no hello within the time limit"))
+        return None
+    hello = messages.parse_client(frame)
+    if isinstance(hello, messages.Error):
+        await _reply(websocket, hello)
+        return None
+    if not isinstance(hello, messages.Hello):
+        await _reply(websocket, messages.Error(code="not_joined", message="the first frame must be hello"))
+        return None
+    if hello.protocol_version != messages.PROTOCOL_VERSION:
+        await _reply(websocket, messages.Error(
+            code="bad_version", message=f"protocol {hello.protocol_version}; this server speaks "
+                                        f"{messages.PROTOCOL_VERSION}"))
+        return None
+
+    def lookup() -> tuple[int, int] | None:
+        with sessions() as db:
+            seat = crud.seat_by_token(db=db, token=hello.seat_token)
+            return None if seat is None else (seat.game_id, seat.seat)
+
+    found = await asyncio.to_thread(lookup)
+    if found is None:
+        await _reply(websocket, messages.Error(code="bad_token", message="unknown seat token"))
+    return found
+
+
+class _Bucket:
+    """Token bucket: `rate` frames per second on average, bursts of twice that."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate, self.tokens, self.at = rate, 2 * rate, time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(2 * self.rate, self.tokens + (now - self.at) * self.rate)
+        self.at = now
+        if self.tokens < 1:
+            return False
+        self.tokens -= 1
+        return True
+
+
+async def _play(websocket: WebSocket, rooms: RoomRegistry, sessions: sessionmaker[Session],
+                settings: Settings) -> None:
+    joined = await _join(websocket, sessions, settings)
+    if joined is None:
+        await websocket.close(code=1008)
+        return
+    game_id, seat = joined
+    room: GameRoom = await rooms.get(game_id)
+
+    async def send(message: messages._Message) -> None:
+        await websocket.send_text(message.model_dump_json())
+
+    await room.attach(seat, send)
+    bucket, refused = _Bucket(settings.rate_per_s), 0
+    try:
+        while True:
+            frame = await websocket.receive_text()
+            if room.clients.get(seat) != send:
+                await send(messages.Superseded())
+                break
+            if not bucket.take():
+                refused += 1
+                await send(messages.Error(code="rate_limited", message="too many frames; slow down"))
+                if refused > 10 * settings.rate_per_s:
+                    break  # a flooding client is cut off; the game goes on
+                continue
+            message = messages.parse_client(frame)
+            if isinstance(message, messages.Error):
+                await send(message)
+            elif isinstance(message, messages.Action):
+                result = await room.submit(seat, message.t, message.action, reply=send)
+                if isinstance(result, messages.Error):
+                    await send(result)
+            elif isinstance(message, messages.Ping):
+                await send(messages.Pong())
+            else:
+                await send(messages.Error(code="malformed", message="already joined: hello is only sent once"))
+    except WebSocketDisconnect:
+        pass
+    finally:
+        await room.detach(seat, send)
+        if websocket.client_state.name == "CONNECTED":
+            await websocket.close()

@@ -1,0 +1,31 @@
+"""Server settings: one `Settings`, read from the environment (IBTS_*) and passed to `create_app` explicitly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Everything the server reads from outside. Nothing else reads the environment."""
+
+    model_config = SettingsConfigDict(env_prefix="IBTS_", frozen=True)
+
+    database_url: str = f"sqlite:///{Path('data') / 'ibts.sqlite3'}"
+    """SQLAlchemy URL: SQLite by default (WAL mode), PostgreSQL with postgresql+psycopg://..."""
+    admin_secret: str | None = None
+    """Bearer secret of the admin API; without one the admin routes refuse every request."""
+    grace_s: float = 20.0
+    """Wait for a disconnected human before pausing the game [s]."""
+    deadline_s: float | None = None
+    """Optional per-step deadline for humans [s]; off by default, as in the paper."""
+    min_step_period_s: float = 0.0
+    """Optional minimum time between steps [s]."""
+    horizon: int = Field(default=400, ge=1)
+    """Default steps per game."""
+    hello_timeout_s: float = 10.0
+    """A websocket must send `hello` within this time [s]."""
+    rate_per_s: float = 30.0
+    """Frames per second a client may send on average before being throttled."""

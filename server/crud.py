@@ -1,0 +1,63 @@
+"""Queries: keyword-only functions taking the session (no model classmethods, no legacy Query)."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.models import Game, Seat, Step
+
+
+def token_hash(token: str) -> str:
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+def now() -> datetime:
+    return datetime.now(UTC)
+
+
+def create_game(*, db: Session, layout: str, grid: list[str], rules: dict[str, Any], seed: int,
+                protocol_version: int, server_commit: str, seats: list[dict[str, Any]]) -> Game:
+    """Insert a game and its seats (each: kind, token_sha256 or agent_spec + agent_sha256)."""
+    game = Game(layout=layout, grid=grid, rules=rules, seed=seed, protocol_version=protocol_version,
+                server_commit=server_commit, status="running", created_at=now())
+    game.seats = [Seat(seat=i, **seat) for i, seat in enumerate(seats)]
+    db.add(game)
+    db.commit()
+    return game
+
+
+def add_step(*, db: Session, game_id: int, t: int, actions: list[int], sources: list[str],
+             latency_ms: list[float | None], sparse: list[int], shaped: list[int], score: int, deliveries: int,
+             snapshot: dict[str, Any], opened_at: datetime, closed_at: datetime, finished: bool) -> None:
+    """Commit one step (and the game's running totals) in one transaction."""
+    db.add(Step(game_id=game_id, t=t, actions=actions, sources=sources, latency_ms=latency_ms, sparse=sparse,
+                shaped=shaped, score=score, deliveries=deliveries, snapshot=snapshot, opened_at=opened_at,
+                closed_at=closed_at))
+    game = db.get(Game, game_id)
+    assert game is not None
+    game.score, game.deliveries = score, deliveries
+    if finished:
+        game.status, game.finished_at = "finished", closed_at
+    db.commit()
+
+
+def list_games(*, db: Session) -> Sequence[Game]:
+    return db.scalars(select(Game).order_by(Game.id)).all()
+
+
+def get_game(*, db: Session, game_id: int) -> Game | None:
+    return db.get(Game, game_id)
+
+
+def steps_of(*, db: Session, game_id: int) -> Sequence[Step]:
+    return db.scalars(select(Step).where(Step.game_id == game_id).order_by(Step.t)).all()
+
+
+def seat_by_token(*, db: Session, token: str) -> Seat | None:
+    return db.scalars(select(Seat).where(Seat.token_sha256 == token_hash(token))).first()

@@ -1,0 +1,111 @@
+"""Live games by id.
+
+A game not in memory (after a restart) is rebuilt from the database by replaying its logged actions
+through the engine, and every replayed state is checked against the stored snapshot.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timedelta
+from typing import Any
+
+import numpy as np
+from sqlalchemy.orm import Session, sessionmaker
+
+from agents.policy import Agent, History
+from agents.specs import load_agent
+from overcooked.dynamics import step
+from overcooked.layouts import parse_layout
+from overcooked.rules import RulesConfig
+from overcooked.snapshot import to_snapshot
+from overcooked.state import reset
+from overcooked.trace import first_difference
+from server import crud
+from server.game_loop import GameRoom, RoomConfig, StepRecord
+
+
+class ReplayMismatch(RuntimeError):
+    """A stored game whose logged actions do not reproduce its stored states."""
+
+
+def _when(monotonic_value: float, anchor: tuple[float, datetime]) -> datetime:
+    """Wall-clock time of a `time.monotonic()` reading, given one (monotonic, wall) pair."""
+    return anchor[1] + timedelta(seconds=monotonic_value - anchor[0])
+
+
+@dataclass
+class RoomRegistry:
+    """The process's live games (game state lives in this one process; see docs/deployment.md)."""
+
+    sessions: sessionmaker[Session]
+    config: RoomConfig
+    rooms: dict[int, GameRoom] = field(default_factory=dict)
+    _lock: asyncio.Lock = field(default_factory=asyncio.Lock)
+
+    async def get(self, game_id: int) -> GameRoom:
+        """The live room of a game, rebuilding it from the database if needed."""
+        async with self._lock:
+            if game_id not in self.rooms:
+                room = await asyncio.to_thread(self._rebuild, game_id)
+                self.rooms[game_id] = room
+                await room.start()
+            return self.rooms[game_id]
+
+    def _rebuild(self, game_id: int) -> GameRoom:
+        with self.sessions() as db:
+            game = crud.get_game(db=db, game_id=game_id)
+            if game is None:
+                raise KeyError(f"no game {game_id}")
+            steps = crud.steps_of(db=db, game_id=game_id)
+            layout = parse_layout(game.grid, name=game.layout)
+            rules = RulesConfig(**game.rules)
+            agents: dict[int, Agent] = {}
+            for seat in game.seats:
+                if seat.kind == "agent":
+                    agent = load_agent(seat.agent_spec or "")
+                    agent.reset(layout=layout, seat=seat.seat, n_agents=layout.n_agents, seed=game.seed + seat.seat)
+                    agents[seat.seat] = agent
+            state = reset(layout, 1)
+            history = History(snapshots=[to_snapshot(layout, state, rules)])
+            for record in steps:
+                for agent in agents.values():  # agents with memory see the same history again
+                    agent.act(history)
+                state, _ = step(layout, state, np.array([record.actions]), rules)
+                snapshot = to_snapshot(layout, state, rules)
+                found = first_difference(record.snapshot, snapshot)
+                if found:
+                    raise ReplayMismatch(f"game {game_id}, step {record.t}: {found[0]}: stored {found[1]}, "
+                                         f"replayed {found[2]}")
+                history.append(record.actions, snapshot)
+            last = steps[-1] if steps else None
+            seat_kinds = [seat.kind for seat in game.seats]
+        anchor = (time.monotonic(), crud.now())
+        return GameRoom(game_id=game_id, layout=layout, rules=rules, seat_kinds=seat_kinds, agents=agents,
+                        commit=lambda record: self._commit(record, anchor, rules.horizon), config=self.config,
+                        state=state,
+                        score=last.score if last else 0, deliveries=last.deliveries if last else 0,
+                        history=history)
+
+    async def _commit(self, record: StepRecord, anchor: tuple[float, datetime], horizon: int) -> None:
+        await asyncio.to_thread(self._write, record, anchor, horizon)  # off the event loop
+
+    def _write(self, record: StepRecord, anchor: tuple[float, datetime], horizon: int) -> None:
+        with self.sessions() as db:
+            crud.add_step(db=db, game_id=record.game_id, t=record.t, actions=record.actions,
+                          sources=list(record.sources), latency_ms=record.latency_ms, sparse=record.sparse,
+                          shaped=record.shaped, score=record.score, deliveries=record.deliveries,
+                          snapshot=record.snapshot, opened_at=_when(record.opened_at, anchor),
+                          closed_at=_when(record.closed_at, anchor),
+                          finished=record.t + 1 >= horizon)
+
+    def close(self) -> None:
+        for room in self.rooms.values():
+            room.close()
+
+
+def describe(room: GameRoom) -> dict[str, Any]:
+    return {"game_id": room.game_id, "t": room.t, "score": room.score, "waiting_for": room.waiting_for(),
+            "paused": room.paused}

@@ -1,0 +1,166 @@
+"""REST and websocket protocol through FastAPI's TestClient, on a fresh SQLite database per test."""
+
+import json
+
+import pytest
+from fastapi.testclient import TestClient
+
+from server.__main__ import migrate, verify
+from server.app import create_app
+from server.config import Settings
+
+SECRET = "test-secret"
+AUTH = {"Authorization": f"Bearer {SECRET}"}
+
+
+@pytest.fixture
+def settings(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, grace_s=0.2)
+    migrate(settings)
+    return settings
+
+
+@pytest.fixture
+def client(settings):
+    with TestClient(create_app(settings)) as client:
+        yield client
+
+
+def new_game(client, seats=("human", "human", "agent:greedy"), layout="cramped_room_3", horizon=5):
+    response = client.post("/api/games", json={"layout": layout, "seats": list(seats), "horizon": horizon},
+                           headers=AUTH)
+    assert response.status_code == 200, response.text
+    return response.json()
+
+
+def hello(ws, token):
+    ws.send_text(json.dumps({"type": "hello", "seat_token": token, "protocol_version": 1}))
+    welcome = ws.receive_json()
+    state = ws.receive_json()
+    return welcome, state
+
+
+def test_two_humans_and_an_agent_play_to_the_end_and_every_step_is_stored(client, settings):
+    game = new_game(client)
+    tokens = game["seat_tokens"]
+    assert tokens[2] is None and all(tokens[:2])
+    with client.websocket_connect("/ws") as a, client.websocket_connect("/ws") as b:
+        welcome, state = hello(a, tokens[0])
+        assert welcome["seat"] == 0 and welcome["seat_kinds"] == ["human", "human", "agent"]
+        assert state["type"] == "state" and state["t"] == 0
+        hello(b, tokens[1])
+        for t in range(5):
+            a.send_text(json.dumps({"type": "action", "t": t, "action": 4}))
+            assert a.receive_json() == {"type": "ack", "t": t}
+            b.send_text(json.dumps({"type": "action", "t": t, "action": 2}))
+            assert b.receive_json() == {"type": "ack", "t": t}
+            after = "state" if t < 4 else "game_over"
+            assert a.receive_json()["type"] == after and b.receive_json()["type"] == after
+    trajectory = client.get(f"/api/games/{game['game_id']}/trajectory", headers=AUTH).json()
+    assert [s["t"] for s in trajectory["steps"]] == list(range(5)) and trajectory["status"] == "finished"
+    assert trajectory["steps"][0]["sources"] == ["human", "human", "agent"]
+    assert trajectory["steps"][0]["actions"][:2] == [4, 2]
+    assert verify(settings) == 0
+
+
+def test_errors_name_the_problem_and_leave_the_game_alone(client):
+    game = new_game(client, seats=("human", "agent:greedy"), layout="cramped_room")
+    with client.websocket_connect("/ws") as ws:
+        hello(ws, game["seat_tokens"][0])
+        for frame, code in [("not json", "malformed"), ('{"type": "dance"}', "unknown_type"),
+                            ('{"type": "action", "t": 9, "action": 1}', "step_not_open"),
+                            ('{"type": "action", "t": 0, "action": 8}', "malformed"),
+                            ("x" * 5000, "frame_too_large"),
+                            ('{"type": "hello", "seat_token": "a", "protocol_version": 1}', "malformed")]:
+            ws.send_text(frame)
+            reply = ws.receive_json()
+            assert reply["type"] == "error" and reply["code"] == code, (frame[:30], reply)
+        ws.send_text('{"type": "ping"}')
+        assert ws.receive_json() == {"type": "pong"}
+        ws.send_text('{"type": "action", "t": 0, "action": 4}')
+        assert ws.receive_json() == {"type": "ack", "t": 0}
+        assert ws.receive_json()["t"] == 1  # the next state comes after the ack
+        ws.send_text('{"type": "action", "t": 0, "action": 4}')  # step 1 is open now
+        assert ws.receive_json()["code"] == "step_not_open"
+    steps = client.get(f"/api/games/{game['game_id']}/trajectory", headers=AUTH).json()["steps"]
+    assert len(steps) == 1
+
+
+@pytest.mark.parametrize(("token", "version", "code"), [("nope", 1, "bad_token"), ("real", 7, "bad_version")])
+def test_bad_hello_is_refused(client, token, version, code):
+    game = new_game(client, seats=("human", "agent:random"), layout="cramped_room")
+    token = game["seat_tokens"][0] if token == "real" else token
+    with client.websocket_connect("/ws") as ws:
+        ws.send_text(json.dumps({"type": "hello", "seat_token": token, "protocol_version": version}))
+        assert ws.receive_json()["code"] == code
+
+
+def test_admin_routes_need_the_secret_and_validate_games(client, settings):
+    assert client.get("/api/games").status_code == 401
+    assert client.get("/api/games", headers={"Authorization": "Bearer wrong"}).status_code == 401
+    bad = [({"layout": "nowhere", "seats": ["human", "human"]}, "unknown layout"),
+           ({"layout": "cramped_room", "seats": ["human"]}, "has 2 seats"),
+           ({"layout": "cramped_room", "seats": ["human", "agent:grееdy"]}, "unknown agent spec"),
+           ({"layout": "cramped_room", "seats": ["human", "robot"]}, "expected 'human'")]
+    for body, message in bad:
+        response = client.post("/api/games", json=body, headers=AUTH)
+        assert response.status_code == 422 and message in response.text
+    assert client.get("/api/games", headers=AUTH).json() == []
+    health = client.get("/healthz").json()
+    assert health["database"] == "ok" and health["version"]
+
+
+def test_admin_api_is_off_without_a_secret(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=None)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        assert client.get("/api/games", headers=AUTH).status_code == 503
+
+
+def test_reconnect_resumes_the_same_step_and_newer_tab_supersedes(client):
+    game = new_game(client, seats=("human", "agent:greedy"), layout="cramped_room", horizon=10)
+    token = game["seat_tokens"][0]
+    with client.websocket_connect("/ws") as ws:
+        hello(ws, token)
+        ws.send_text('{"type": "action", "t": 0, "action": 4}')
+        ws.receive_json()
+        ws.receive_json()
+    with client.websocket_connect("/ws") as first:
+        _, state = hello(first, token)
+        assert state["t"] == 1
+        with client.websocket_connect("/ws") as second:
+            hello(second, token)
+            assert first.receive_json()["type"] == "superseded"
+            second.send_text('{"type": "action", "t": 1, "action": 4}')
+            assert second.receive_json()["type"] == "ack"
+
+
+def test_a_restarted_server_resumes_from_the_database(settings):
+    with TestClient(create_app(settings)) as client:
+        game = new_game(client, seats=("human", "agent:greedy"), layout="forced_coordination", horizon=20)
+        with client.websocket_connect("/ws") as ws:
+            hello(ws, game["seat_tokens"][0])
+            for t in range(3):
+                ws.send_text(json.dumps({"type": "action", "t": t, "action": 5}))
+                ws.receive_json()
+                ws.receive_json()
+    with TestClient(create_app(settings)) as client:  # a new process: nothing in memory
+        with client.websocket_connect("/ws") as ws:
+            _, state = hello(ws, game["seat_tokens"][0])
+            assert state["t"] == 3
+        steps = client.get(f"/api/games/{game['game_id']}/trajectory", headers=AUTH).json()["steps"]
+        assert [s["t"] for s in steps] == [0, 1, 2]
+
+
+def test_migrations_reach_head_and_match_the_models(tmp_path):
+    from alembic import command
+    from alembic.config import Config
+
+    url = f"sqlite:///{tmp_path / 'fresh.sqlite3'}"
+    config = Config("alembic.ini")
+    config.set_main_option("sqlalchemy.url", url)
+    config.attributes["configure_logger"] = False
+    command.upgrade(config, "head")
+    command.check(config)  # raises if the models and the migrations differ
+    command.downgrade(config, "base")
+    command.upgrade(config, "head")
