@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: test lint pytest bench bench-training check-traces zoo-2p zoo-3p clean
+.PHONY: serve test lint pytest bench bench-training check-traces zoo-2p zoo-3p clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -12,10 +12,17 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench]'
 	touch $(STAMP)
 
+# The play server on 127.0.0.1:8000 (SQLite under ./data/); prints the admin secret it generates.
+serve: $(STAMP)
+	@secret=$${IBTS_ADMIN_SECRET:-$$($(PY) -c "import secrets; print(secrets.token_urlsafe(18))")}; \
+	echo "ibts: open http://127.0.0.1:8000  (admin secret: $$secret)"; \
+	IBTS_ADMIN_SECRET=$$secret $(PY) -m server --host 127.0.0.1 --port 8000
+
 test: lint pytest
 
 pytest: $(STAMP)
 	$(PY) -m pytest -q -n 2
+	cd web && node --test test/
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

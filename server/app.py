@@ -7,9 +7,12 @@ import secrets
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI, HTTPException, WebSocket, WebSocketDisconnect
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, Field
 from sqlalchemy import text
 from sqlalchemy.orm import Session, sessionmaker
@@ -35,6 +38,10 @@ class CreateGame(BaseModel):
     seed: int = 0
 
 
+class DemoGame(BaseModel):
+    layout: str
+
+
 class CreatedGame(BaseModel):
     game_id: int
     seat_tokens: list[str | None]
@@ -57,10 +64,11 @@ class Trajectory(BaseModel):
     steps: list[StepOut]
 
 
+WEB = Path(__file__).parents[1] / "web"
+
+
 def _agent_hash(spec: str) -> str | None:
     """sha256 of a policy directory's weights (None for scripted and plug-in agents)."""
-    from pathlib import Path
-
     weights = Path(spec) / "actor.safetensors"
     return sha256(weights) if weights.is_file() else None
 
@@ -119,6 +127,29 @@ def create_app(settings: Settings) -> FastAPI:
                                 seed=body.seed, protocol_version=messages.PROTOCOL_VERSION,
                                 server_commit=git_commit(), seats=rows)
         return CreatedGame(game_id=game.id, seat_tokens=tokens)
+
+    @app.get("/api/demo/layouts")
+    def demo_layouts() -> list[dict[str, Any]]:
+        return [{"name": name, "n_agents": layout.n_agents, "description": layout.description}
+                for name, layout in LAYOUTS.items() if layout.n_agents <= 3]
+
+    @app.post("/api/demo")
+    def demo(body: DemoGame, db: DbSession) -> CreatedGame:
+        """A public practice game: humans in every seat but the last, the greedy agent in the last."""
+        if body.layout not in LAYOUTS or LAYOUTS[body.layout].n_agents > 3:
+            raise HTTPException(422, f"no demo layout {body.layout!r}")
+        seats = ["human"] * (LAYOUTS[body.layout].n_agents - 1) + ["agent:greedy"]
+        return create_game(CreateGame(layout=body.layout, seats=seats), db)
+
+    @app.get("/", include_in_schema=False)
+    def landing() -> FileResponse:
+        return FileResponse(WEB / "index.html")
+
+    @app.get("/play", include_in_schema=False)
+    def play_page() -> FileResponse:
+        return FileResponse(WEB / "play.html")
+
+    app.mount("/static", StaticFiles(directory=WEB), name="static")
 
     @app.get("/api/games", dependencies=[Admin])
     def list_games(db: DbSession) -> list[dict[str, Any]]:

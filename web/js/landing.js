@@ -1,0 +1,33 @@
+// The landing page: pick a shipped layout and start a practice game against the greedy agent.
+const select = document.getElementById("layout");
+const error = document.getElementById("error");
+
+async function load() {
+  const layouts = await (await fetch("/api/demo/layouts")).json();
+  for (const layout of layouts) {
+    const option = document.createElement("option");
+    option.value = layout.name;
+    option.textContent = `${layout.name.replaceAll("_", " ")} (${layout.n_agents} chefs) — ${layout.description}`;
+    select.append(option);
+  }
+}
+
+document.getElementById("start").addEventListener("submit", async (event) => {
+  event.preventDefault();
+  const response = await fetch("/api/demo", { method: "POST", headers: { "Content-Type": "application/json" },
+    body: JSON.stringify({ layout: select.value }) });
+  if (!response.ok) { error.hidden = false; error.textContent = (await response.json()).detail; return; }
+  const game = await response.json();
+  const humans = game.seat_tokens.filter((t) => t);
+  if (humans.length > 1) {
+    const link = `${location.origin}/play?token=${encodeURIComponent(humans[1])}`;
+    const anchor = document.getElementById("join-link");
+    anchor.href = link; anchor.textContent = link;
+    document.getElementById("join").hidden = false;
+    window.open(`/play?token=${encodeURIComponent(humans[0])}`, "_blank");
+  } else {
+    location.href = `/play?token=${encodeURIComponent(humans[0])}`;
+  }
+});
+
+load();
