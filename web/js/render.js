@@ -20,7 +20,9 @@ export function frame(layout, snapshot, mySeat, seatKinds, size = 64) {
   layout.grid.forEach((row, y) => [...row].forEach((ch, x) => {
     const kind = TILE[ch] ?? "floor";
     ops.push({ op: "rect", x: x * size, y: y * size, w: size, h: size, fill: PALETTE[kind], stroke: "#8a7b64" });
-    if (kind === "serving") ops.push({ op: "text", x: x * size + size / 2, y: y * size + size / 2, text: "serve", size: size / 5 });
+    const label = { serving: "serve", onionPile: "onions", dishPile: "dishes", pot: "pot" }[kind];
+    const colour = kind === "pot" ? "#ffffff" : PALETTE.text;
+    if (label) ops.push({ op: "text", x: x * size + size / 2, y: y * size + size * 0.82, text: label, size: size / 6, fill: colour });
   }));
   for (const pot of snapshot.pots) {
     const [x, y] = pot.pos;

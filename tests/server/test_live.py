@@ -1,0 +1,104 @@
+"""Protocol over a real uvicorn process with real websocket clients: kill -9 mid-game, restart, resume."""
+
+import asyncio
+import json
+import shutil
+import signal
+from pathlib import Path
+
+import pytest
+import websockets
+
+from tests.server.live import LiveServer
+
+
+async def join(url, token):
+    ws = await websockets.connect(url.replace("http", "ws") + "/ws")
+    await ws.send(json.dumps({"type": "hello", "seat_token": token, "protocol_version": 1}))
+    welcome = json.loads(await ws.recv())
+    state = json.loads(await ws.recv())
+    return ws, welcome, state
+
+
+async def act(ws, t, action=4):
+    await ws.send(json.dumps({"type": "action", "t": t, "action": action}))
+    replies = []
+    while not replies or replies[-1]["type"] == "ack":
+        replies.append(json.loads(await ws.recv()))
+    return replies
+
+
+def test_kill_9_mid_game_loses_no_step_and_the_game_resumes(tmp_path):
+    server = LiveServer(tmp_path / "db.sqlite3").start()
+    try:
+        game = server.api("POST", "/api/games", json={"layout": "forced_coordination", "horizon": 30,
+                                                      "seats": ["human", "agent:greedy"]}).json()
+        token = game["seat_tokens"][0]
+
+        async def first_half():
+            ws, _, state = await join(server.url, token)
+            seen = [state["t"]]
+            for t in range(5):
+                replies = await act(ws, t, 5)
+                seen.append(replies[-1]["t"])
+            return seen
+
+        seen = asyncio.run(first_half())
+        assert seen == [0, 1, 2, 3, 4, 5]
+        server.kill(signal.SIGKILL)
+        server = LiveServer(server.database, server.port).start()
+        steps = server.api("GET", f"/api/games/{game['game_id']}/trajectory").json()["steps"]
+        assert [s["t"] for s in steps] == [0, 1, 2, 3, 4]  # every step any client saw (state 5 means 0..4 closed)
+
+        async def second_half():
+            ws, _, state = await join(server.url, token)
+            assert state["t"] == 5
+            for t in range(5, 30):
+                replies = await act(ws, t)
+            return replies[-1]
+
+        over = asyncio.run(second_half())
+        assert over["type"] == "game_over"
+        trajectory = server.api("GET", f"/api/games/{game['game_id']}/trajectory").json()
+        assert len(trajectory["steps"]) == 30 and trajectory["status"] == "finished"
+        assert trajectory["score"] == over["score"]
+    finally:
+        server.kill(signal.SIGTERM)
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
+def test_two_browsers_play_a_three_seat_game_by_key_presses(tmp_path):
+    from playwright.sync_api import sync_playwright
+
+    server = LiveServer(tmp_path / "db.sqlite3").start()
+    artifacts = Path(__file__).parents[2] / "artifacts"
+    artifacts.mkdir(exist_ok=True)
+    horizon = 8
+    try:
+        game = server.api("POST", "/api/games", json={"layout": "cramped_room_3", "horizon": horizon,
+                                                      "seats": ["human", "human", "agent:greedy"]}).json()
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=shutil.which("chromium"), headless=True, args=[
+                "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                "--disable-sync", "--no-first-run"])
+            pages = []
+            for token in game["seat_tokens"][:2]:
+                page = browser.new_context(viewport={"width": 1280, "height": 720}).new_page()
+                page.goto(f"{server.url}/play?token={token}")
+                pages.append(page)
+            keys = ["ArrowUp", "ArrowRight", "ArrowLeft", "ArrowDown", "Space", "x", "ArrowUp", "Space"]
+            for t, key in enumerate(keys[:horizon]):
+                for page in pages:
+                    page.wait_for_function(f"document.getElementById('step').textContent.startsWith('Step {t} ')")
+                    page.keyboard.press(key)
+            for page in pages:
+                page.wait_for_function("document.getElementById('status').textContent.startsWith('Game over')")
+            pages[0].screenshot(path=str(artifacts / "browser_three_seat_game.png"))
+            browser.close()
+        steps = server.api("GET", f"/api/games/{game['game_id']}/trajectory").json()["steps"]
+        assert [s["t"] for s in steps] == list(range(horizon))
+        assert all(s["sources"] == ["human", "human", "agent"] for s in steps)
+        key_actions = {"ArrowUp": 0, "ArrowRight": 2, "ArrowLeft": 3, "ArrowDown": 1, "Space": 5, "x": 4}
+        assert [s["actions"][0] for s in steps] == [key_actions[k] for k in keys[:horizon]]
+    finally:
+        server.kill(signal.SIGTERM)
