@@ -65,12 +65,34 @@ def main(argv: list[str] | None = None) -> int:
         return verify(settings)
     if args.command == "migrate":
         return 0
+    serve(settings, args.host, args.port)
+    return 0
+
+
+def serve(settings: Settings, host: str, port: int) -> None:
+    """Run uvicorn; on SIGTERM/SIGINT every game first tells its clients, then uvicorn closes the sockets."""
+    import asyncio
+    from types import FrameType
+
     import uvicorn
 
     from server.app import create_app
 
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, timeout_graceful_shutdown=5)
-    return 0
+    app = create_app(settings)
+    server = uvicorn.Server(uvicorn.Config(app, host=host, port=port, timeout_graceful_shutdown=5))
+    stop = server.handle_exit
+
+    def handle_exit(sig: int, frame: FrameType | None) -> None:
+        loop = asyncio.get_event_loop()
+
+        def drain() -> None:
+            task = loop.create_task(app.state.rooms.drain())
+            task.add_done_callback(lambda _: stop(sig, frame))
+
+        loop.call_soon_threadsafe(drain)
+
+    server.handle_exit = handle_exit  # type: ignore[method-assign]
+    server.run()
 
 
 if __name__ == "__main__":

@@ -76,7 +76,7 @@ def _agent_hash(spec: str) -> str | None:
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     yield
-    app.state.rooms.close()
+    await app.state.rooms.drain()
 
 
 def create_app(settings: Settings) -> FastAPI:

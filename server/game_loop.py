@@ -256,8 +256,14 @@ class GameRoom:
         if task is not None and task is not asyncio.current_task():
             task.cancel()
 
+    async def drain(self) -> None:
+        """Server shutdown: let a closing step finish its commit, stop the timers, tell every client."""
+        async with self._lock:
+            self.close()
+            await self._broadcast(messages.Paused(reason="the server is restarting", waiting_for=[]))
+
     def close(self) -> None:
-        """Stop every timer (server shutdown)."""
+        """Stop every timer."""
         for name in list(self._timers):
             self._cancel(name)
 

@@ -101,9 +101,10 @@ class RoomRegistry:
                           closed_at=_when(record.closed_at, anchor),
                           finished=record.t + 1 >= horizon)
 
-    def close(self) -> None:
-        for room in self.rooms.values():
-            room.close()
+    async def drain(self) -> None:
+        """Shut down: every room commits what is closing and tells its clients (SIGTERM)."""
+        for room in list(self.rooms.values()):
+            await room.drain()
 
 
 def describe(room: GameRoom) -> dict[str, Any]:

@@ -66,6 +66,35 @@ def test_kill_9_mid_game_loses_no_step_and_the_game_resumes(tmp_path):
         server.kill(signal.SIGTERM)
 
 
+def test_sigterm_tells_clients_and_keeps_every_step(tmp_path):
+    server = LiveServer(tmp_path / "db.sqlite3").start()
+    game = server.api("POST", "/api/games", json={"layout": "cramped_room", "horizon": 50,
+                                                  "seats": ["human", "agent:greedy"]}).json()
+
+    async def play_then_terminate():
+        ws, _, _ = await join(server.url, game["seat_tokens"][0])
+        for t in range(3):
+            await act(ws, t)
+        server.process.send_signal(signal.SIGTERM)
+        notices = []
+        try:
+            async for frame in ws:
+                notices.append(json.loads(frame)["type"])
+        except websockets.ConnectionClosed:
+            pass
+        return notices
+
+    notices = asyncio.run(play_then_terminate())
+    server.process.wait(timeout=20)
+    assert "paused" in notices
+    server = LiveServer(server.database, server.port).start()
+    try:
+        steps = server.api("GET", f"/api/games/{game['game_id']}/trajectory").json()["steps"]
+        assert [s["t"] for s in steps] == [0, 1, 2]
+    finally:
+        server.kill(signal.SIGTERM)
+
+
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
 def test_two_browsers_play_a_three_seat_game_by_key_presses(tmp_path):
     from playwright.sync_api import sync_playwright
