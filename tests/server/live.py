@@ -22,7 +22,7 @@ def free_port() -> int:
 
 
 class LiveServer:
-    def __init__(self, database: Path, port: int | None = None) -> None:
+    def __init__(self, database: Path | str, port: int | None = None) -> None:
         self.database, self.port = database, port or free_port()
         self.process: subprocess.Popen | None = None
 
@@ -31,7 +31,8 @@ class LiveServer:
         return f"http://127.0.0.1:{self.port}"
 
     def start(self) -> LiveServer:
-        env = {**os.environ, "IBTS_DATABASE_URL": f"sqlite:///{self.database}", "IBTS_ADMIN_SECRET": SECRET,
+        url = self.database if isinstance(self.database, str) else f"sqlite:///{self.database}"
+        env = {**os.environ, "IBTS_DATABASE_URL": url, "IBTS_ADMIN_SECRET": SECRET,
                "IBTS_GRACE_S": "0.5"}
         self.process = subprocess.Popen([sys.executable, "-m", "server", "--port", str(self.port)], env=env,
                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -14,8 +14,8 @@ AUTH = {"Authorization": f"Bearer {SECRET}"}
 
 
 @pytest.fixture
-def settings(tmp_path):
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, grace_s=0.2)
+def settings(database_url):
+    settings = Settings(database_url=database_url, admin_secret=SECRET, grace_s=0.2)
     migrate(settings)
     return settings
 
@@ -152,11 +152,11 @@ def test_a_restarted_server_resumes_from_the_database(settings):
         assert [s["t"] for s in steps] == [0, 1, 2]
 
 
-def test_migrations_reach_head_and_match_the_models(tmp_path):
+def test_migrations_reach_head_and_match_the_models(database_url):
     from alembic import command
     from alembic.config import Config
 
-    url = f"sqlite:///{tmp_path / 'fresh.sqlite3'}"
+    url = database_url
     config = Config("alembic.ini")
     config.set_main_option("sqlalchemy.url", url)
     config.attributes["configure_logger"] = False

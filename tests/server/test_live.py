@@ -28,8 +28,8 @@ async def act(ws, t, action=4):
     return replies
 
 
-def test_kill_9_mid_game_loses_no_step_and_the_game_resumes(tmp_path):
-    server = LiveServer(tmp_path / "db.sqlite3").start()
+def test_kill_9_mid_game_loses_no_step_and_the_game_resumes(database_url):
+    server = LiveServer(database_url).start()
     try:
         game = server.api("POST", "/api/games", json={"layout": "forced_coordination", "horizon": 30,
                                                       "seats": ["human", "agent:greedy"]}).json()
