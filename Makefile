@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test lint pytest bench bench-training check-traces zoo-2p zoo-3p clean
+.PHONY: serve test lint pytest bench bench-training bench-server check-traces zoo-2p zoo-3p clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,10 @@ bench: $(STAMP)
 
 bench-training: $(STAMP)
 	$(PY) -m benchmarks.training
+
+bench-server: $(STAMP)
+	$(PY) -m benchmarks.server --games 50 --steps 60 --pace 0.5
+	$(PY) -m benchmarks.server --games 10 --steps 100 --pace 0
 
 # Trained agents (hours on 2 cores; resumable: rerun after an interruption).
 zoo-2p: $(STAMP)
