@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -92,12 +93,19 @@ def load_actors(directory: Path) -> tuple[dict[str, Any], dict[str, StackedMLP]]
     return meta, actors
 
 
+@lru_cache(maxsize=64)
+def _cached_actors(directory: str, digest: str) -> tuple[dict[str, Any], dict[str, StackedMLP]]:
+    """Loaded policies by directory and weights hash: each game gets its own agent, the weights are shared."""
+    return load_actors(Path(directory))
+
+
 class MLPPolicyAgent:
     """A trained actor played through the agent interface: snapshot -> vector features -> sampled action."""
 
     def __init__(self, directory: Path, deterministic: bool = False) -> None:
         self.directory = directory
-        self.meta, self.actors = load_actors(directory)
+        digest = json.dumps(read_meta(directory)["sha256"], sort_keys=True)
+        self.meta, self.actors = _cached_actors(str(directory.resolve()), digest)
         self.deterministic = deterministic
         self.rules = RulesConfig()
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import secrets
 import time
 from collections.abc import AsyncIterator
@@ -73,8 +74,30 @@ def _agent_hash(spec: str) -> str | None:
     return sha256(weights) if weights.is_file() else None
 
 
+ZOO = Path(__file__).parents[1] / "agents" / "zoo"
+
+
+def warm_up() -> list[str]:
+    """Load every shipped policy once and run it once, so the first game does not pay for it."""
+    from agents.match import play_game
+    from overcooked.layouts import get_layout
+
+    warmed = []
+    for meta in sorted(ZOO.glob("*/*/meta.json")):
+        spec = str(meta.parent)
+        try:
+            layout = get_layout(json.loads(meta.read_text())["layout"])
+            seats = [load_agent(spec)] + [load_agent("random") for _ in range(layout.n_agents - 1)]
+            play_game(layout, seats, rules=RulesConfig(horizon=2))
+            warmed.append(spec)
+        except (AgentSpecError, ValueError, KeyError):
+            continue  # a broken zoo entry is refused when a game asks for it, with its own message
+    return warmed
+
+
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    app.state.warmed = await asyncio.to_thread(warm_up)
     yield
     await app.state.rooms.drain()
 

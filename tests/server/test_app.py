@@ -164,3 +164,23 @@ def test_migrations_reach_head_and_match_the_models(database_url):
     command.check(config)  # raises if the models and the migrations differ
     command.downgrade(config, "base")
     command.upgrade(config, "head")
+
+
+def test_a_flooding_client_is_throttled_and_the_game_survives(client, settings):
+    game = new_game(client, seats=("human", "agent:greedy"), layout="cramped_room", horizon=3)
+    with client.websocket_connect("/ws") as ws:
+        hello(ws, game["seat_tokens"][0])
+        for _ in range(int(3 * settings.rate_per_s)):
+            ws.send_text('{"type": "ping"}')
+        replies = [ws.receive_json() for _ in range(int(3 * settings.rate_per_s))]
+        kinds = [r["type"] if r["type"] != "error" else r["code"] for r in replies]
+        assert set(kinds) == {"pong", "rate_limited"}
+        assert kinds.count("pong") <= 2 * settings.rate_per_s + 2
+    with client.websocket_connect("/ws") as ws:  # the game goes on
+        _, state = hello(ws, game["seat_tokens"][0])
+        ws.send_text('{"type": "action", "t": 0, "action": 4}')
+        assert ws.receive_json() == {"type": "ack", "t": 0}
+
+
+def test_shipped_policies_are_warmed_up_at_start(client):
+    assert any("agents/zoo" in spec for spec in client.app.state.warmed)
