@@ -94,9 +94,19 @@ def load_actors(directory: Path) -> tuple[dict[str, Any], dict[str, StackedMLP]]
 
 
 @lru_cache(maxsize=64)
-def _cached_actors(directory: str, digest: str) -> tuple[dict[str, Any], dict[str, StackedMLP]]:
-    """Loaded policies by directory and weights hash: each game gets its own agent, the weights are shared."""
+def _cached_actors(directory: str, fingerprint: str) -> tuple[dict[str, Any], dict[str, StackedMLP]]:
+    """Loaded policies by directory and file fingerprint: each game gets its own agent, the weights are shared.
+
+    The fingerprint covers meta.json and the size and modification time of the weights, so a file that
+    changes on disk is verified (and refused if damaged) again.
+    """
     return load_actors(Path(directory))
+
+
+def _fingerprint(directory: Path) -> str:
+    weights = directory / WEIGHTS_FILE
+    stat = weights.stat() if weights.exists() else None
+    return json.dumps([(directory / "meta.json").read_text(), stat and (stat.st_size, stat.st_mtime_ns)])
 
 
 class MLPPolicyAgent:
@@ -104,8 +114,8 @@ class MLPPolicyAgent:
 
     def __init__(self, directory: Path, deterministic: bool = False) -> None:
         self.directory = directory
-        digest = json.dumps(read_meta(directory)["sha256"], sort_keys=True)
-        self.meta, self.actors = _cached_actors(str(directory.resolve()), digest)
+        read_meta(directory)  # a clear error for a missing or broken meta.json
+        self.meta, self.actors = _cached_actors(str(directory.resolve()), _fingerprint(directory))
         self.deterministic = deterministic
         self.rules = RulesConfig()
 

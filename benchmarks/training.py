@@ -36,7 +36,7 @@ def update_only(config, layout_name: str) -> float:
     )
     generator = torch.Generator().manual_seed(0)
     began = time.perf_counter()
-    update(dataclasses.replace(config, target_kl=0.0), pop, rollout, 0.01, generator, a)
+    update(dataclasses.replace(config, target_kl=0.0), pop, rollout, 0.01, generator, a, k)
     return t * b * k / (time.perf_counter() - began)
 
 

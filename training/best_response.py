@@ -33,12 +33,12 @@ from overcooked.layouts import get_layout
 from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
 from overcooked.rules import RulesConfig
 from training.mappo import N_ACTIONS, EpisodeTracker, Population, Rollout, update
-from training.ppo import ValueNorm
+from training.ppo import PPOSettings, ValueNorm
 from training.tracking import MetricsLog, write_config
 
 
-@dataclass(frozen=True)
-class BestResponseConfig:
+@dataclass(frozen=True, kw_only=True)
+class BestResponseConfig(PPOSettings):
     """Train one seat-agnostic actor against a frozen pool of partner teams."""
 
     pool_run: str
@@ -47,35 +47,13 @@ class BestResponseConfig:
     """fcp (initial/middle/final snapshots of self-play teams) or mep (final MEP population)."""
     pool_teams: int = 3
     """Teams of the pool run used as partners; the rest stay held out for evaluation."""
-    seed: int = 0
     games_per_slot: int = 8
     """Games per partner slot; slots = pool size, so num_games = pool size * games_per_slot."""
     prioritized: bool = False
     """MEP's prioritized partner sampling instead of uniform."""
     priority_alpha: float = 1.0
-    rollout_steps: int = 400
     total_env_steps: int = 5_000_000
-    hidden: int = 64
-    lr: float = 1e-3
-    epochs: int = 4
-    minibatch: int = 1024
-    clip: float = 0.2
-    value_clip: float = 0.2
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    entropy_start: float = 0.1
-    entropy_end: float = 0.01
-    max_grad_norm: float = 0.5
-    target_kl: float = 0.02
-    huber_delta: float = 10.0
     run_dir: str = "runs/br"
-    checkpoint_every: int = 10
-    device: str = "cpu"
-    """Only cpu for now (the self-play trainer also runs on cuda)."""
-    threads: int = 2
-    progress: bool = True
-    teams: int = 1
-    """Learners trained at once (fixed at 1; `update` reads it)."""
 
 
 @dataclass
@@ -263,7 +241,7 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
         progress = counters["update"] / max(updates - 1, 1)
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
         rollout = collect(config, env, pop, partners, generator, episodes)
-        stats = update(config, pop, rollout, entropy, generator, 1)  # type: ignore[arg-type]
+        stats = update(config, pop, rollout, entropy, generator, n_agents=1, teams=1)
         elapsed = time.perf_counter() - began
         counters["update"] += 1
         counters["env_steps"] += samples

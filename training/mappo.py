@@ -32,61 +32,29 @@ from overcooked.layouts import get_layout
 from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
 from overcooked.rules import RulesConfig
 from training.gae import compute_gae
-from training.ppo import ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
+from training.ppo import PPOSettings, ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
 from training.tracking import MetricsLog, write_config
 
 N_ACTIONS = 6
 
 
-@dataclass(frozen=True)
-class MappoConfig:
+@dataclass(frozen=True, kw_only=True)
+class MappoConfig(PPOSettings):
     """MAPPO self-play of a population of teams."""
 
     layout: str = "forced_coordination"
     """Shipped layout name."""
-    seed: int = 0
-    """Seed of initial weights and action sampling."""
     teams: int = 1
     """K teams trained side by side as stacked weights."""
     num_games: int = 32
     """Games per team per rollout."""
-    rollout_steps: int = 400
-    """Steps collected per game before each update [steps]."""
-    total_env_steps: int = 2_000_000
-    """Training budget per team [env-steps]."""
-    hidden: int = 64
-    """Width of each of the two hidden layers of actors and critics."""
-    lr: float = 1e-3
-    epochs: int = 4
-    """PPO epochs per update."""
-    minibatch: int = 1024
-    """Samples per member per minibatch."""
-    clip: float = 0.2
-    value_clip: float = 0.2
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    entropy_start: float = 0.1
-    """Entropy coefficient at the start; decays linearly to `entropy_end`."""
-    entropy_end: float = 0.01
-    max_grad_norm: float = 0.5
-    target_kl: float = 0.02
-    """Stop the epochs of an update once the mean approximate KL exceeds this."""
-    huber_delta: float = 10.0
     mep_lambda: float = 0.0
     """Population-entropy bonus weight (MEP); 0 trains plain self-play."""
     mep_eps: float = 1e-8
     run_dir: str = "runs/mappo"
     """Checkpoints, config.json and metrics.csv go here."""
-    checkpoint_every: int = 10
-    """Updates between training checkpoints."""
     snapshot_every: int = 10
     """Updates between weight snapshots kept for FCP (initial and final are always kept)."""
-    device: str = "cpu"
-    """cpu or cuda."""
-    threads: int = 2
-    """torch CPU threads."""
-    progress: bool = True
-    """Show a tqdm progress bar."""
 
     @property
     def samples_per_update(self) -> int:
@@ -243,13 +211,16 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     )
 
 
-def update(config: MappoConfig, pop: Population, rollout: Rollout, entropy_coef: float,
-           generator: torch.Generator, n_agents: int) -> dict[str, float]:
-    """PPO epochs over the rollout; every member trains on its own samples with the same minibatch indices."""
+def update(config: PPOSettings, pop: Population, rollout: Rollout, entropy_coef: float,
+           generator: torch.Generator, n_agents: int, teams: int) -> dict[str, float]:
+    """PPO epochs over the rollout; every member trains on its own samples with the same minibatch indices.
+
+    `teams` critics each have `n_agents` value heads (a best response: 1 and 1).
+    """
     advantages, returns = compute_gae(rollout.rewards, rollout.values, rollout.next_values, rollout.dones,
                                       config.gamma, config.gae_lambda)
     t, m, b = rollout.rewards.shape
-    k = config.teams
+    k = teams
 
     def flat(x: torch.Tensor) -> torch.Tensor:  # (T, M, B, ...) -> (M, T*B, ...)
         return x.transpose(0, 1).reshape(m, t * b, *x.shape[3:])
@@ -382,7 +353,7 @@ def train(config: MappoConfig) -> Result:
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
         rollout = collect(config, env, pop, generator, episodes, timing)
         mid = time.perf_counter()
-        stats = update(config, pop, rollout, entropy, generator, layout.n_agents)
+        stats = update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams)
         elapsed = time.perf_counter() - began
         counters["update"] += 1
         counters["env_steps"] += config.samples_per_update

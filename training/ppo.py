@@ -1,8 +1,48 @@
-"""PPO pieces shared by every trainer: losses, value normalisation, per-member gradient clipping."""
+"""PPO pieces shared by every trainer: settings, losses, value normalisation, per-member gradient clipping."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
+
+
+@dataclass(frozen=True, kw_only=True)
+class PPOSettings:
+    """PPO settings every trainer shares (each trainer's config extends this)."""
+
+    seed: int = 0
+    """Seed of initial weights, action sampling and minibatch order."""
+    rollout_steps: int = 400
+    """Steps collected per game before each update [steps]."""
+    total_env_steps: int = 2_000_000
+    """Training budget per team or learner [env-steps]."""
+    hidden: int = 64
+    """Width of each of the two hidden layers of actors and critics."""
+    lr: float = 1e-3
+    epochs: int = 4
+    """PPO epochs per update."""
+    minibatch: int = 1024
+    """Samples per member per minibatch."""
+    clip: float = 0.2
+    value_clip: float = 0.2
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    entropy_start: float = 0.1
+    """Entropy coefficient at the start; decays linearly to `entropy_end`."""
+    entropy_end: float = 0.01
+    max_grad_norm: float = 0.5
+    target_kl: float = 0.02
+    """Stop the epochs of an update once the mean approximate KL exceeds this."""
+    huber_delta: float = 10.0
+    checkpoint_every: int = 10
+    """Updates between training checkpoints."""
+    device: str = "cpu"
+    """cpu or cuda."""
+    threads: int = 2
+    """torch CPU threads."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
 
 
 def policy_loss(logp: torch.Tensor, old_logp: torch.Tensor, advantages: torch.Tensor, clip: float) -> torch.Tensor:
