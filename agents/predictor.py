@@ -1,0 +1,137 @@
+"""IBTS trajectory predictor (paper §3, stage 2): which pool team does the recent history look like?
+
+Input h_t: the last `window` (20) completed steps t-20 .. t-1; per step and seat, in absolute seat
+order, x, y, facing, held item (before the step) and the executed action (`overcooked.features.
+predictor_features`). One token per step: the seats' embedded features concatenated and projected to
+d_model; steps before t = 0 are padding tokens, masked. A learned summary token is prepended and its
+encoder output is the pooled embedding c_t (64-d), so an all-padding window (t = 0) still gives one.
+Head: softmax over the M pool teams.
+
+`OnlinePredictor` is the one stateful wrapper used by training, evaluation and the server: it takes
+one step of B games at a time, keeps the rolling window, and returns (c_t, p_t).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+WINDOW = 20
+N_FEATURES = 5  # x, y, facing, held, action
+
+
+@dataclass(frozen=True)
+class PredictorShape:
+    """Everything needed to rebuild a predictor (stored beside its weights)."""
+
+    n_agents: int
+    n_teams: int
+    grid_size: int
+    """max(W, H) of the layout: the x and y embedding tables' size."""
+    window: int = WINDOW
+    d_model: int = 64
+    heads: int = 4
+    layers: int = 2
+    feedforward: int = 128
+    dropout: float = 0.1
+
+    def to_dict(self) -> dict[str, int | float]:
+        return asdict(self)
+
+
+class TrajectoryPredictor(nn.Module):
+    """Transformer encoder over step tokens -> (c_t, team logits)."""
+
+    def __init__(self, shape: PredictorShape) -> None:
+        super().__init__()
+        self.shape = shape
+        e = 8  # embedding width per feature
+        self.x = nn.Embedding(shape.grid_size, e)
+        self.y = nn.Embedding(shape.grid_size, e)
+        self.facing = nn.Embedding(4, e)
+        self.held = nn.Embedding(4, e)
+        self.action = nn.Embedding(6, e)
+        self.project = nn.Linear(shape.n_agents * 5 * e, shape.d_model)
+        self.summary = nn.Parameter(torch.zeros(1, 1, shape.d_model))
+        self.position = nn.Parameter(torch.zeros(1, shape.window + 1, shape.d_model))
+        nn.init.normal_(self.position, std=0.02)
+        layer = nn.TransformerEncoderLayer(shape.d_model, shape.heads, shape.feedforward, shape.dropout,
+                                           batch_first=True)
+        self.encoder = nn.TransformerEncoder(layer, shape.layers, enable_nested_tensor=False)
+        self.head = nn.Linear(shape.d_model, shape.n_teams)
+
+    def forward(self, features: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Embed windows.
+
+        Args:
+            features: (N, window, A, 5) int64 per-step features, oldest first.
+            valid: (N, window) bool, False for padding steps.
+
+        Returns:
+            c: (N, d_model) pooled embedding; logits: (N, M).
+        """
+        n = features.shape[0]
+        parts = [self.x(features[..., 0]), self.y(features[..., 1]), self.facing(features[..., 2]),
+                 self.held(features[..., 3]), self.action(features[..., 4])]
+        tokens = self.project(torch.cat(parts, dim=-1).reshape(n, self.shape.window, -1))
+        tokens = torch.cat([self.summary.expand(n, -1, -1), tokens], dim=1) + self.position
+        padding = torch.cat([torch.zeros(n, 1, dtype=torch.bool, device=valid.device), ~valid], dim=1)
+        c = self.encoder(tokens, src_key_padding_mask=padding)[:, 0]
+        return c, self.head(c)
+
+
+class OnlinePredictor:
+    """A rolling window over B games, stepped once per environment step (training, evaluation, server).
+
+    Examples:
+        >>> shape = PredictorShape(n_agents=2, n_teams=3, grid_size=5)
+        >>> online = OnlinePredictor(TrajectoryPredictor(shape).eval(), games=4)
+        >>> c, p = online.current()
+        >>> c.shape, p.shape
+        (torch.Size([4, 64]), torch.Size([4, 3]))
+    """
+
+    def __init__(self, model: TrajectoryPredictor, games: int) -> None:
+        self.model = model
+        shape = model.shape
+        self.features = torch.zeros(games, shape.window, shape.n_agents, N_FEATURES, dtype=torch.long)
+        self.valid = torch.zeros(games, shape.window, dtype=torch.bool)
+
+    def reset(self, games: np.ndarray | None = None) -> None:
+        """Empty the window of some games (all when None), e.g. at an episode start."""
+        index = slice(None) if games is None else torch.as_tensor(games)
+        self.features[index] = 0
+        self.valid[index] = False
+
+    def push(self, step_features: np.ndarray) -> None:
+        """Append one completed step: (B, A, 5) from `overcooked.features.predictor_features`."""
+        self.features = torch.roll(self.features, -1, dims=1)
+        self.valid = torch.roll(self.valid, -1, dims=1)
+        self.features[:, -1] = torch.as_tensor(step_features, dtype=torch.long)
+        self.valid[:, -1] = True
+
+    @torch.no_grad()
+    def current(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """(c_t (B, d_model), p_t (B, M)) for the window as it stands."""
+        c, logits = self.model(self.features, self.valid)
+        return c, torch.softmax(logits, dim=-1)
+
+
+def windows(features: np.ndarray, window: int = WINDOW) -> tuple[np.ndarray, np.ndarray]:
+    """All windows h_t of one episode, the same rule as `OnlinePredictor`.
+
+    Args:
+        features: (T, A, 5) per-step features of an episode.
+        window: steps per window.
+
+    Returns:
+        (T, window, A, 5) features and (T, window) validity: window t holds steps t-window .. t-1.
+    """
+    t_len = features.shape[0]
+    padded = np.concatenate([np.zeros((window,) + features.shape[1:], dtype=features.dtype), features])
+    index = np.arange(t_len)[:, None] + np.arange(window)[None, :]  # (T, window) rows of `padded`
+    valid = index >= window
+    return padded[index], valid

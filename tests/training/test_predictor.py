@@ -1,0 +1,70 @@
+import numpy as np
+import torch
+
+from agents.match import play_game
+from agents.predictor import OnlinePredictor, PredictorShape, TrajectoryPredictor, windows
+from agents.scripted import GreedyAgent, RandomAgent
+from overcooked.features import predictor_features
+from overcooked.layouts import LAYOUTS
+from overcooked.rules import RulesConfig
+from overcooked.snapshot import from_snapshot
+from training.predictor import PredictorConfig, fit, make_dataset, quality_scores, split
+
+
+def episode_features(layout, agents, seed, horizon=60):
+    rules = RulesConfig(horizon=horizon)
+    result = play_game(layout, agents, rules=rules, seed=seed)
+    steps = []
+    for snapshot, joint in zip(result.history.snapshots, result.history.actions, strict=False):
+        state = from_snapshot(layout, snapshot, rules)
+        steps.append(predictor_features(layout, state, np.array([joint]))[0])
+    return np.stack(steps)
+
+
+def test_predictor_separates_two_clearly_different_scripted_teams():
+    layout = LAYOUTS["cramped_room"]
+    teams = [lambda: [GreedyAgent(), GreedyAgent()], lambda: [RandomAgent(), RandomAgent()]]
+    features = np.stack([np.stack([episode_features(layout, make(), seed) for seed in range(10)]) for make in teams])
+    dataset = make_dataset(features)  # (2 teams, 10 episodes, 60 steps)
+    shape = PredictorShape(n_agents=2, n_teams=2, grid_size=5)
+    model, report = fit(dataset, shape, PredictorConfig(pool_run="-", max_epochs=15, patience=5, batch=64))
+    assert report["test_accuracy"] > 0.9, report
+    assert np.array(report["confusion"]).sum() == len(split(dataset, 0)["test"])
+
+
+def test_split_is_by_episode():
+    features = np.zeros((3, 10, 5, 2, 5), dtype=np.int64)
+    dataset = make_dataset(features)
+    parts = split(dataset, 0)
+    episodes = {name: set(dataset.episode[index]) for name, index in parts.items()}
+    assert not (episodes["train"] & episodes["test"]) and not (episodes["train"] & episodes["val"])
+    assert [len(v) for v in episodes.values()] == [24, 3, 3]
+
+
+def test_windows_pad_before_the_start_and_hold_the_last_twenty_steps():
+    features = np.arange(30 * 2 * 5).reshape(30, 2, 5)
+    w, valid = windows(features)
+    assert w.shape == (30, 20, 2, 5) and not valid[0].any() and valid[20].all()
+    assert valid[3].sum() == 3 and (w[3, -1] == features[2]).all() and (w[25, 0] == features[5]).all()
+
+
+def test_online_predictor_equals_the_batched_predictor():
+    model = TrajectoryPredictor(PredictorShape(n_agents=3, n_teams=4, grid_size=7)).eval()
+    rng = np.random.default_rng(1)
+    episodes = rng.integers(0, 4, size=(2, 30, 3, 5))
+    online = OnlinePredictor(model, games=2)
+    for t in range(30):
+        c, p = online.current()
+        for game in range(2):
+            w, valid = windows(episodes[game])
+            c_ref, logits = model(torch.as_tensor(w[t : t + 1]), torch.as_tensor(valid[t : t + 1]))
+            torch.testing.assert_close(c[game], c_ref[0], atol=1e-5, rtol=1e-5)
+            torch.testing.assert_close(p[game], torch.softmax(logits, -1)[0], atol=1e-5, rtol=1e-5)
+        online.push(episodes[:, t])
+    online.reset(np.array([0]))
+    assert not online.valid[0].any() and online.valid[1].all()
+
+
+def test_quality_scores_are_min_max_normalised():
+    assert quality_scores(np.array([[10.0, 30.0], [40.0, 40.0], [0.0, 0.0]])) == [0.5, 1.0, 0.0]
+    assert quality_scores(np.array([[5.0], [5.0]])) == [0.5, 0.5]
