@@ -32,6 +32,7 @@ from overcooked.layouts import get_layout
 from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
 from overcooked.rules import RulesConfig
 from training.gae import compute_gae
+from training.influence import InfluenceConfig, InfluenceModel, labels_for
 from training.ppo import PPOSettings, ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
 from training.tracking import MetricsLog, write_config
 
@@ -55,6 +56,10 @@ class MappoConfig(PPOSettings):
     """Checkpoints, config.json and metrics.csv go here."""
     snapshot_every: int = 10
     """Updates between weight snapshots kept for FCP (initial and final are always kept)."""
+    influence_lambda: float = 0.0
+    """IBTS influence-shaping weight λ_inf (paper: 5.0); 0 disables the influence predictors."""
+    influence_k: int = 4
+    """Look-ahead K of the collaborative event label [steps]."""
 
     @property
     def samples_per_update(self) -> int:
@@ -94,6 +99,10 @@ class Rollout:
     deliveries: list[float]
     team_scores: list[list[float]] | None = None
     """Finished-episode scores of each team (self-play populations only)."""
+    effective: np.ndarray | None = None
+    """(T, K*B, A) bool effective interacts (the events behind IBTS labels)."""
+    ends: np.ndarray | None = None
+    """(T, K*B) bool: the step ended its episode."""
 
 
 def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_size: int) -> Population:
@@ -158,6 +167,7 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     layout, rules, k = env.layout, env.rules, config.teams
     a = layout.n_agents
     obs_l, glob_l, act_l, logp_l, val_l, rew_l, done_l = [], [], [], [], [], [], []
+    effective_l, ends_l = [], []
     scores: list[float] = []
     deliveries: list[float] = []
     team_scores: list[list[float]] = [[] for _ in range(k)]
@@ -193,6 +203,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
         if bonus is not None:
             reward = reward + config.mep_lambda * bonus
         done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).to(config.device).expand(k, a, -1)
+        effective_l.append(out.events.effective_interact)
+        ends_l.append(out.truncated)
         obs_l.append(obs)
         glob_l.append(glob)
         act_l.append(actions)
@@ -207,7 +219,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     return Rollout(
         obs=torch.stack(obs_l), global_obs=torch.stack(glob_l), actions=torch.stack(act_l), logp=torch.stack(logp_l),
         values=torch.stack(val_l), rewards=torch.stack(rew_l), dones=torch.stack(done_l), next_values=next_values,
-        scores=scores, deliveries=deliveries, team_scores=team_scores,
+        scores=scores, deliveries=deliveries, team_scores=team_scores, effective=np.stack(effective_l),
+        ends=np.stack(ends_l),
     )
 
 
@@ -267,6 +280,23 @@ def update(config: PPOSettings, pop: Population, rollout: Rollout, entropy_coef:
     return {**{key: value / max(batches, 1) for key, value in stats.items()}, "epochs": epochs_run}
 
 
+def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rollout, n_agents: int,
+                    generator: torch.Generator) -> dict[str, float]:
+    """Add λ_inf r_inf to the rollout's per-agent rewards, then train ω and q on it (IBTS stage 1)."""
+    t, m, b = rollout.rewards.shape
+    k = config.teams
+    glob = rollout.global_obs.transpose(0, 1).reshape(k, t * b, -1)
+    actions = rollout.actions.reshape(t, k, n_agents, b).permute(1, 2, 0, 3).reshape(k, n_agents, t * b)
+    assert rollout.effective is not None and rollout.ends is not None
+    labels, valid = labels_for(rollout.effective, rollout.ends, k, config.influence_k)
+    r_inf = influence.reward(glob, actions, valid)  # (K, A, T*B)
+    rollout.rewards += config.influence_lambda * r_inf.reshape(k, n_agents, t, b).permute(2, 0, 1, 3).reshape(t, m, b)
+    logs = influence.fit(glob, actions, labels, valid, generator)
+    mask = valid.unsqueeze(1).float()
+    return {**logs, "influence_reward": float((r_inf * mask).sum() / mask.sum().clamp(min=1) / n_agents),
+            "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents)}
+
+
 @dataclass
 class Result:
     """What `train` returns."""
@@ -281,7 +311,8 @@ def _checkpoint_path(run_dir: Path) -> Path:
 
 
 def save_checkpoint(run_dir: Path, pop: Population, env: VectorEnv, generator: torch.Generator,
-                    episodes: EpisodeTracker, counters: dict[str, float]) -> None:
+                    episodes: EpisodeTracker, counters: dict[str, float],
+                    influence: InfluenceModel | None = None) -> None:
     """Everything needed to continue exactly: weights, optimiser, value norm, RNG, env state, counters."""
     state = {name: getattr(env.state, name) for name in ("cell", "facing", "held", "counter", "pot_onions",
                                                           "pot_tick", "t")}
@@ -291,6 +322,9 @@ def save_checkpoint(run_dir: Path, pop: Population, env: VectorEnv, generator: t
         "generator": generator.get_state(), "env_state": state,
         "episodes": (episodes.score, episodes.deliveries),
         "counters": counters,
+        "influence": None if influence is None else {
+            "omega": influence.omega.state_dict(), "q": influence.q.state_dict(),
+            "optimizer": influence.optimizer.state_dict()},
     }
     tmp = _checkpoint_path(run_dir).with_suffix(".tmp")
     torch.save(payload, tmp)
@@ -298,7 +332,7 @@ def save_checkpoint(run_dir: Path, pop: Population, env: VectorEnv, generator: t
 
 
 def _restore(run_dir: Path, pop: Population, env: VectorEnv, generator: torch.Generator,
-             episodes: EpisodeTracker) -> dict[str, float]:
+             episodes: EpisodeTracker, influence: InfluenceModel | None = None) -> dict[str, float]:
     from overcooked.state import State
 
     payload = torch.load(_checkpoint_path(run_dir), weights_only=False)
@@ -309,6 +343,10 @@ def _restore(run_dir: Path, pop: Population, env: VectorEnv, generator: torch.Ge
     generator.set_state(payload["generator"])
     env.state = State(**payload["env_state"])
     episodes.score, episodes.deliveries = payload["episodes"]
+    if influence is not None and payload.get("influence"):
+        influence.omega.load_state_dict(payload["influence"]["omega"])
+        influence.q.load_state_dict(payload["influence"]["q"])
+        influence.optimizer.load_state_dict(payload["influence"]["optimizer"])
     return payload["counters"]
 
 
@@ -334,10 +372,13 @@ def train(config: MappoConfig) -> Result:
     episodes = EpisodeTracker.zeros(env.num_games)
     pop = build_population(config, layout.n_agents, vector_size(layout), global_vector_size(layout))
     generator = torch.Generator(device=config.device).manual_seed(config.seed)
+    influence = (InfluenceModel(config.teams, layout.n_agents, global_vector_size(layout),
+                                InfluenceConfig(horizon_k=config.influence_k), seed=config.seed)
+                 if config.influence_lambda else None)
     counters: dict[str, float] = {"update": 0, "env_steps": 0, "wall_time": 0.0}
     resuming = _checkpoint_path(run_dir).exists()
     if resuming:
-        counters = _restore(run_dir, pop, env, generator, episodes)
+        counters = _restore(run_dir, pop, env, generator, episodes, influence)
     else:
         write_config(run_dir, config, seed=config.seed, layout_agents=layout.n_agents,
                      obs_encoder="vector", obs_size=vector_size(layout))
@@ -353,7 +394,8 @@ def train(config: MappoConfig) -> Result:
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
         rollout = collect(config, env, pop, generator, episodes, timing)
         mid = time.perf_counter()
-        stats = update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams)
+        shaping = apply_influence(config, influence, rollout, layout.n_agents, generator) if influence else {}
+        stats = {**update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams), **shaping}
         elapsed = time.perf_counter() - began
         counters["update"] += 1
         counters["env_steps"] += config.samples_per_update
@@ -376,7 +418,7 @@ def train(config: MappoConfig) -> Result:
             by_team = [float(np.mean(t)) if t else float("nan") for t in rollout.team_scores or []]
             save_snapshot(run_dir, pop, int(counters["update"]), row["score"], by_team)
         if done or int(counters["update"]) % config.checkpoint_every == 0:
-            save_checkpoint(run_dir, pop, env, generator, episodes, counters)
+            save_checkpoint(run_dir, pop, env, generator, episodes, counters, influence)
     bar.close()
     (run_dir / "done.json").write_text(json.dumps({"updates": counters["update"], "env_steps": counters["env_steps"],
                                                    "wall_time": counters["wall_time"]}) + "\n")

@@ -1,0 +1,68 @@
+import dataclasses
+
+import numpy as np
+import torch
+
+from training.influence import InfluenceConfig, InfluenceModel, labels_for
+from training.mappo import PRESETS, train
+
+
+def constant(module, value):
+    """Make every member output `value` (as a logit) whatever the input."""
+    with torch.no_grad():
+        for weight in module.weights:
+            weight.zero_()
+        for i, bias in enumerate(module.biases):
+            bias.fill_(value if i == len(module.biases) - 1 else 0.0)
+
+
+def test_influence_reward_sign_and_masking():
+    model = InfluenceModel(teams=2, n_agents=3, global_size=4, config=InfluenceConfig(hidden=8))
+    constant(model.omega, 0.0)  # ω = 0.5
+    constant(model.q, 2.0)  # q = sigmoid(2) ≈ 0.88
+    glob = torch.randn(2, 5, 4)
+    actions = torch.randint(0, 6, (2, 3, 5))
+    valid = torch.tensor([[True, True, False, True, True], [True] * 5])
+    reward = model.reward(glob, actions, valid)
+    expected = torch.sigmoid(torch.tensor(2.0)) - 0.5
+    assert reward.shape == (2, 3, 5)
+    torch.testing.assert_close(reward[0, :, 0], torch.full((3,), float(expected)))
+    assert (reward[0, :, 2] == 0).all()  # masked window
+    constant(model.q, -2.0)  # i's action makes j's event less likely: no reward (positive part only)
+    assert (model.reward(glob, actions, valid) == 0).all()
+
+
+def test_influence_predictors_learn_a_planted_dependence():
+    torch.manual_seed(0)
+    model = InfluenceModel(teams=1, n_agents=2, global_size=3, config=InfluenceConfig(hidden=16, lr=3e-3, batch=256))
+    n = 4096
+    glob = torch.randn(1, n, 3)
+    actions = torch.randint(0, 6, (1, 2, n))
+    labels = torch.zeros(1, 2, n)
+    labels[0, 1] = (actions[0, 0] == 5).float()  # j = 1 has an event exactly when i = 0 interacts
+    labels[0, 0] = (torch.rand(n) < 0.3).float()
+    valid = torch.ones(1, n, dtype=torch.bool)
+    generator = torch.Generator().manual_seed(0)
+    for _ in range(40):
+        model.fit(glob, actions, labels, valid, generator)
+    reward = model.reward(glob, actions, valid)
+    interacting = actions[0, 0] == 5
+    assert reward[0, 0, interacting].mean() > 0.3 > reward[0, 0, ~interacting].mean()
+
+
+def test_labels_for_orders_samples_like_the_rollout():
+    effective = np.zeros((6, 4, 2), dtype=bool)  # T=6, K*B = 2 teams x 2 games, A = 2
+    effective[3, 2, 1] = True  # team 1, game 0, seat 1 acts at t = 3
+    labels, valid = labels_for(effective, np.zeros((6, 4), dtype=bool), teams=2, horizon_k=2)
+    assert labels.shape == (2, 2, 12) and valid.shape == (2, 12)
+    # sample index = t * B + b; the label at t = 1 and t = 2 (look-ahead 2) of team 1, game 0, seat 1
+    assert labels[1, 1].nonzero().flatten().tolist() == [2, 4]
+    assert valid[0].tolist() == [True] * 8 + [False] * 4
+
+
+def test_smoke_pool_training_with_influence_logs_its_terms(tmp_path):
+    config = dataclasses.replace(PRESETS["smoke"][1], teams=2, mep_lambda=0.01, influence_lambda=5.0,
+                                 run_dir=str(tmp_path / "ibts"))
+    rows = train(config).metrics
+    assert {"influence_bce", "influence_reward", "event_rate"} <= set(rows[-1])
+    assert all(np.isfinite(r["influence_bce"]) and r["influence_reward"] >= 0 for r in rows)

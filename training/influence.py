@@ -1,0 +1,129 @@
+"""IBTS stage 1 influence shaping (paper §3.1, read as in shared/docs/paper-ibts.md).
+
+Per ordered pair (i, j): how much does i's action raise j's chance of a collaborative event in the
+next K steps?
+
+For every team and seat j, ω_j(y | õ_t) predicts the event label y_{j,t}^(K) from the global state; for
+every ordered pair i ≠ j, q_{i→j}(y | õ_t, a^i_t) predicts it from the state and i's action. Both are
+small MLPs held as stacked weights (all teams, all seats, all pairs in one pass), trained online by
+binary cross-entropy on each rollout (one epoch, batch 2048, lr 1e-4, grad norm 0.5), after the
+rollout's influence rewards were computed with the weights as they stood:
+
+    r_inf_{i,t} = mean over j ≠ i of max(q_{i→j}(1 | õ_t, a^i_t) - ω_j(1 | õ_t), 0)
+
+Labels come from the engine's events (`overcooked.features.event_labels`); windows that run past the
+rollout or an episode end are masked out of both the loss and the reward.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from agents.networks import StackedMLP
+from overcooked.features import event_labels
+from training.ppo import clip_grad_norm_per_member
+
+N_ACTIONS = 6
+
+
+@dataclass(frozen=True)
+class InfluenceConfig:
+    """Settings of the influence predictors (paper: K = 4, lr 1e-4, batch 2048, grad norm 0.5)."""
+
+    horizon_k: int = 4
+    """K: the look-ahead of the event label [steps]."""
+    hidden: int = 64
+    lr: float = 1e-4
+    batch: int = 2048
+    max_grad_norm: float = 0.5
+
+
+class InfluenceModel:
+    """ω and q for K teams of A seats, with their optimiser."""
+
+    def __init__(self, teams: int, n_agents: int, global_size: int, config: InfluenceConfig, seed: int = 0) -> None:
+        torch.manual_seed(seed)
+        self.teams, self.n_agents, self.config = teams, n_agents, config
+        self.pairs = [(i, j) for i in range(n_agents) for j in range(n_agents) if i != j]
+        self.omega = StackedMLP(teams * n_agents, [global_size, config.hidden, config.hidden, 1])
+        self.q = StackedMLP(teams * len(self.pairs), [global_size + N_ACTIONS, config.hidden, config.hidden, 1])
+        self.optimizer = torch.optim.Adam([*self.omega.parameters(), *self.q.parameters()], lr=config.lr)
+
+    def _inputs(self, glob: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Glob (K, N, G), actions (K, A, N) -> ω inputs (K*A, N, G) and q inputs (K*P, N, G+6)."""
+        k, n, g = glob.shape
+        omega_in = glob.unsqueeze(1).expand(k, self.n_agents, n, g).reshape(k * self.n_agents, n, g)
+        actor = torch.tensor([i for i, _ in self.pairs])
+        onehot = torch.nn.functional.one_hot(actions[:, actor], N_ACTIONS).float()  # (K, P, N, 6)
+        q_in = torch.cat([glob.unsqueeze(1).expand(k, len(self.pairs), n, g), onehot], dim=-1)
+        return omega_in, q_in.reshape(k * len(self.pairs), n, g + N_ACTIONS)
+
+    def probabilities(self, glob: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(ω (K, A, N), q (K, P, N)) event probabilities."""
+        omega_in, q_in = self._inputs(glob, actions)
+        k, n = glob.shape[:2]
+        omega = torch.sigmoid(self.omega(omega_in)).reshape(k, self.n_agents, n)
+        q = torch.sigmoid(self.q(q_in)).reshape(k, len(self.pairs), n)
+        return omega, q
+
+    @torch.no_grad()
+    def reward(self, glob: torch.Tensor, actions: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+        """r_inf (K, A, N): mean over j ≠ i of max(q_{i→j} - ω_j, 0), zero where the label window is invalid."""
+        omega, q = self.probabilities(glob, actions)
+        out = torch.zeros_like(omega)
+        for p, (i, j) in enumerate(self.pairs):
+            out[:, i] += torch.clamp(q[:, p] - omega[:, j], min=0.0)
+        return out / max(self.n_agents - 1, 1) * valid.unsqueeze(1)
+
+    def fit(self, glob: torch.Tensor, actions: torch.Tensor, labels: torch.Tensor, valid: torch.Tensor,
+            generator: torch.Generator) -> dict[str, float]:
+        """One epoch of BCE on the valid samples. labels (K, A, N) float, valid (K, N) bool; returns logs."""
+        n = glob.shape[1]
+        order = torch.randperm(n, generator=generator)
+        target = torch.tensor([j for _, j in self.pairs])
+        total, batches = 0.0, 0
+        for start in range(0, n, self.config.batch):
+            idx = order[start : start + self.config.batch]
+            omega_in, q_in = self._inputs(glob[:, idx], actions[:, :, idx])
+            k, m = glob.shape[0], len(idx)
+            mask = valid[:, idx].float()
+            omega_logit = self.omega(omega_in).reshape(k, self.n_agents, m)
+            q_logit = self.q(q_in).reshape(k, len(self.pairs), m)
+            bce = torch.nn.functional.binary_cross_entropy_with_logits
+            loss_omega = (bce(omega_logit, labels[:, :, idx], reduction="none") * mask[:, None]).sum(-1)
+            loss_q = (bce(q_logit, labels[:, target][:, :, idx], reduction="none") * mask[:, None]).sum(-1)
+            count = mask.sum(-1, keepdim=True).clamp(min=1)
+            loss = (loss_omega / count).sum() + (loss_q / count).sum()
+            self.optimizer.zero_grad()
+            loss.backward()
+            clip_grad_norm_per_member(list(self.omega.parameters()), self.config.max_grad_norm)
+            clip_grad_norm_per_member(list(self.q.parameters()), self.config.max_grad_norm)
+            self.optimizer.step()
+            total += loss.item() / (self.n_agents + len(self.pairs)) / k
+            batches += 1
+        return {"influence_bce": total / max(batches, 1)}
+
+
+def labels_for(
+    effective: np.ndarray, ends: np.ndarray, teams: int, horizon_k: int
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Event labels and validity from a rollout's events.
+
+    Args:
+        effective: (T, K*B, A) bool `Events.effective_interact` of every step.
+        ends: (T, K*B) bool, the step ended its episode.
+        teams: K.
+        horizon_k: K of the label (look-ahead steps).
+
+    Returns:
+        labels (K, A, T*B) float and valid (K, T*B) bool, samples ordered (t, b) like the PPO rollout.
+    """
+    labels, valid = event_labels(effective, ends, horizon_k)
+    t, kb, a = labels.shape
+    b = kb // teams
+    lab = torch.from_numpy(labels.reshape(t, teams, b, a).transpose(1, 3, 0, 2).reshape(teams, a, t * b))
+    ok = torch.from_numpy(valid.reshape(t, teams, b).transpose(1, 0, 2).reshape(teams, t * b))
+    return lab.float(), ok
