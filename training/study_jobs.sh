@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Remaining 2-agent jobs, two 1-thread jobs at a time; each waits for what it needs (done.json).
-cd /work/main
+cd "$(dirname "$0")/.."  # resumable: finished runs are skipped by their done.json, others resume
 M="nice -n 10 .venv/bin/python -m training.mappo study --teams 5 --total-env-steps 5000000 --threads 1 --no-progress"
 B="nice -n 10 .venv/bin/python -m training.best_response --total-env-steps 5000000 --threads 1 --no-progress"
 w() { echo "while [ ! -f runs/$1/done.json ]; do sleep 15; done;"; }

@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
-# Phase 3: 3-agent self-play and MEP populations, then MEP best responses. Two 1-thread jobs at a time.
-cd /work/main
-while [ ! -f runs/jobs_done.txt ]; do sleep 20; done
+# 3-agent self-play and MEP populations, then MEP best responses. Two 1-thread jobs at a time.
+cd "$(dirname "$0")/.."  # resumable: finished runs are skipped by their done.json, others resume
 M="nice -n 10 .venv/bin/python -m training.mappo study --teams 5 --total-env-steps 3000000 --threads 1 --no-progress"
 B="nice -n 10 .venv/bin/python -m training.best_response --total-env-steps 3000000 --threads 1 --no-progress"
 printf '%s\n' \
@@ -12,4 +11,6 @@ printf '%s\n' \
   "$M --layout pipeline_3 --mep-lambda 0.01 --seed 100 --run-dir runs/mep_pool/pipeline_3 > runs/log_mep_pl3.txt 2>&1" \
   "$M --layout asymmetric_advantages_3 --mep-lambda 0.01 --seed 100 --run-dir runs/mep_pool/asymmetric_advantages_3 > runs/log_mep_aa3.txt 2>&1" \
   | xargs -P 2 -I{} bash -c "{}"
-echo done > runs/jobs3_done.txt
+for layout in forced_coordination_3 pipeline_3 asymmetric_advantages_3; do
+  echo "$B --pool-run runs/mep_pool/$layout --method mep --pool-teams 5 --run-dir runs/mep/$layout > runs/log_mepbr_$layout.txt 2>&1"
+done | xargs -P 2 -I{} bash -c "{}"
