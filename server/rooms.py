@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import asyncio
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta
 from typing import Any
@@ -44,6 +45,7 @@ class RoomRegistry:
     config: RoomConfig
     rooms: dict[int, GameRoom] = field(default_factory=dict)
     _lock: asyncio.Lock = field(default_factory=asyncio.Lock)
+    _writer: ThreadPoolExecutor = field(default_factory=lambda: ThreadPoolExecutor(1, thread_name_prefix="db-writer"))
 
     async def get(self, game_id: int) -> GameRoom:
         """The live room of a game, rebuilding it from the database if needed."""
@@ -90,7 +92,9 @@ class RoomRegistry:
                         history=history)
 
     async def _commit(self, record: StepRecord, anchor: tuple[float, datetime], horizon: int) -> None:
-        await asyncio.to_thread(self._write, record, anchor, horizon)  # off the event loop
+        # One writer thread, off the event loop: concurrent SQLite writers would wait on the database lock
+        # (the driver's busy handler sleeps), which is what made the latency tail.
+        await asyncio.get_running_loop().run_in_executor(self._writer, self._write, record, anchor, horizon)
 
     def _write(self, record: StepRecord, anchor: tuple[float, datetime], horizon: int) -> None:
         with self.sessions() as db:
