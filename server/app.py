@@ -56,6 +56,14 @@ class StepOut(BaseModel):
     score: int
 
 
+class EventOut(BaseModel):
+    t: int
+    kind: str
+    seat: int | None
+    detail: str
+    at: str
+
+
 class Trajectory(BaseModel):
     game_id: int
     layout: str
@@ -63,6 +71,7 @@ class Trajectory(BaseModel):
     deliveries: int
     status: str
     steps: list[StepOut]
+    events: list[EventOut]
 
 
 WEB = Path(__file__).parents[1] / "web"
@@ -187,8 +196,10 @@ def create_app(settings: Settings) -> FastAPI:
             raise HTTPException(404, f"no game {game_id}")
         steps = [StepOut(t=s.t, actions=s.actions, sources=s.sources, rewards={"sparse": s.sparse,
                          "shaped": s.shaped}, score=s.score) for s in crud.steps_of(db=db, game_id=game_id)]
+        events = [EventOut(t=e.t, kind=e.kind, seat=e.seat, detail=e.detail, at=e.at.isoformat())
+                  for e in crud.events_of(db=db, game_id=game_id)]
         return Trajectory(game_id=game.id, layout=game.layout, score=game.score, deliveries=game.deliveries,
-                          status=game.status, steps=steps)
+                          status=game.status, steps=steps, events=events)
 
     @app.websocket("/ws")
     async def play(websocket: WebSocket) -> None:

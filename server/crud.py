@@ -10,7 +10,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from server.models import Game, Seat, Step
+from server.models import Game, GameEvent, Seat, Step
 
 
 def token_hash(token: str) -> str:
@@ -61,3 +61,12 @@ def steps_of(*, db: Session, game_id: int) -> Sequence[Step]:
 
 def seat_by_token(*, db: Session, token: str) -> Seat | None:
     return db.scalars(select(Seat).where(Seat.token_sha256 == token_hash(token))).first()
+
+
+def add_event(*, db: Session, game_id: int, t: int, kind: str, seat: int | None, detail: str) -> None:
+    db.add(GameEvent(game_id=game_id, t=t, kind=kind, seat=seat, detail=detail, at=now()))
+    db.commit()
+
+
+def events_of(*, db: Session, game_id: int) -> Sequence[GameEvent]:
+    return db.scalars(select(GameEvent).where(GameEvent.game_id == game_id).order_by(GameEvent.id)).all()

@@ -30,6 +30,8 @@ from server import messages
 
 Source = Literal["human", "agent", "timeout_fill", "absent_fill"]
 Send = Callable[[messages._Message], Awaitable[None]]
+Log = Callable[[str, int | None, str], Awaitable[None]]
+"""An event logger: (kind, seat, detail)."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +82,7 @@ class GameRoom:
     def __init__(self, *, game_id: int, layout: Layout, rules: RulesConfig, seat_kinds: list[str],
                  agents: dict[int, Agent], commit: Callable[[StepRecord], Awaitable[None]],
                  config: RoomConfig | None = None, state: State | None = None, score: int = 0,
-                 history: History | None = None, deliveries: int = 0) -> None:
+                 history: History | None = None, deliveries: int = 0, log: Log | None = None) -> None:
         self.game_id, self.layout, self.rules = game_id, layout, rules
         self.seat_kinds, self.agents, self.commit = seat_kinds, agents, commit
         self.config = config or RoomConfig()
@@ -95,6 +97,7 @@ class GameRoom:
         self._timers: dict[str, asyncio.Task[None]] = {}
         self._last_open = 0.0
         self.finished = asyncio.Event()
+        self.log = log or _no_log
 
     @property
     def t(self) -> int:
@@ -137,6 +140,8 @@ class GameRoom:
         self._cancel(f"grace{seat}")
         if old is not None and old != send:
             await _quietly(old, messages.Superseded())
+            await self.log("superseded", seat, "a newer connection took the seat")
+        await self.log("connected", seat, "")
         await send(self.welcome(seat))
         was_absent = seat in self.absent
         self.absent.discard(seat)
@@ -147,12 +152,14 @@ class GameRoom:
         if self.paused and was_absent and not (self.absent & set(self.humans())):
             self.paused = False
             await self._broadcast(messages.Resumed())
+            await self.log("resumed", seat, "the seat is back")
 
     async def detach(self, seat: int, send: Send) -> None:
         """A client went away; after the grace period the seat is absent (pause or fill)."""
         if self.clients.get(seat) != send:
             return  # a superseded connection closing changes nothing
         del self.clients[seat]
+        await self.log("disconnected", seat, "")
         if not self.is_over:
             self._timers[f"grace{seat}"] = asyncio.create_task(self._grace_expired(seat))
 
@@ -165,6 +172,7 @@ class GameRoom:
             if self.config.on_absent == "pause":
                 self.paused = True
                 await self._broadcast(messages.Paused(reason=f"seat {seat} disconnected", waiting_for=[seat]))
+                await self.log("paused", seat, f"grace period of {self.config.grace_s} s ran out")
             elif self.open and seat not in self.open.actions:
                 self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
                 await self._maybe_close()
@@ -266,6 +274,10 @@ class GameRoom:
         """Stop every timer."""
         for name in list(self._timers):
             self._cancel(name)
+
+
+async def _no_log(kind: str, seat: int | None, detail: str) -> None:
+    return None
 
 
 async def _quietly(send: Send, message: messages._Message) -> None:

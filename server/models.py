@@ -75,3 +75,17 @@ class Step(Base):
     snapshot: Mapped[dict[str, Any]] = mapped_column(JSON)
     opened_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
     closed_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class GameEvent(Base):
+    """Connection and pacing events of a game: connected, disconnected, paused, resumed, superseded."""
+
+    __tablename__ = "game_event"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    game_id: Mapped[int] = mapped_column(ForeignKey("game.id", ondelete="CASCADE"), index=True)
+    t: Mapped[int] = mapped_column(Integer)
+    """The step that was open when it happened."""
+    kind: Mapped[str] = mapped_column(String(16))
+    seat: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    detail: Mapped[str] = mapped_column(String(256), default="")
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))

@@ -87,7 +87,7 @@ class RoomRegistry:
         anchor = (time.monotonic(), crud.now())
         return GameRoom(game_id=game_id, layout=layout, rules=rules, seat_kinds=seat_kinds, agents=agents,
                         commit=lambda record: self._commit(record, anchor, rules.horizon), config=self.config,
-                        state=state,
+                        log=lambda kind, seat, detail: self._log(game_id, kind, seat, detail), state=state,
                         score=last.score if last else 0, deliveries=last.deliveries if last else 0,
                         history=history)
 
@@ -95,6 +95,16 @@ class RoomRegistry:
         # One writer thread, off the event loop: concurrent SQLite writers would wait on the database lock
         # (the driver's busy handler sleeps), which is what made the latency tail.
         await asyncio.get_running_loop().run_in_executor(self._writer, self._write, record, anchor, horizon)
+
+    async def _log(self, game_id: int, kind: str, seat: int | None, detail: str) -> None:
+        room = self.rooms.get(game_id)
+        t = room.t if room else -1
+
+        def write() -> None:
+            with self.sessions() as db:
+                crud.add_event(db=db, game_id=game_id, t=t, kind=kind, seat=seat, detail=detail)
+
+        await asyncio.get_running_loop().run_in_executor(self._writer, write)
 
     def _write(self, record: StepRecord, anchor: tuple[float, datetime], horizon: int) -> None:
         with self.sessions() as db:

@@ -184,3 +184,4 @@ def test_a_flooding_client_is_throttled_and_the_game_survives(client, settings):
 
 def test_shipped_policies_are_warmed_up_at_start(client):
     assert any("agents/zoo" in spec for spec in client.app.state.warmed)
+

@@ -95,6 +95,36 @@ def test_sigterm_tells_clients_and_keeps_every_step(tmp_path):
         server.kill(signal.SIGTERM)
 
 
+def test_pause_after_grace_resume_on_reconnect_and_the_event_log(tmp_path):
+    """Over one real event loop (TestClient runs each websocket in its own loop, so timers cannot be tested there)."""
+    server = LiveServer(tmp_path / "db.sqlite3").start()  # grace period 0.5 s
+    try:
+        game = server.api("POST", "/api/games", json={"layout": "cramped_room_3", "horizon": 10,
+                                                      "seats": ["human", "human", "agent:greedy"]}).json()
+        tokens = game["seat_tokens"]
+
+        async def scenario():
+            a, _, _ = await join(server.url, tokens[0])
+            b, _, _ = await join(server.url, tokens[1])
+            await b.close()
+            paused = json.loads(await asyncio.wait_for(a.recv(), 5))
+            await a.send(json.dumps({"type": "action", "t": 0, "action": 4}))
+            refused = json.loads(await a.recv())
+            b, _, state = await join(server.url, tokens[1])
+            resumed = json.loads(await asyncio.wait_for(a.recv(), 5))
+            return paused, refused, state, resumed
+
+        paused, refused, state, resumed = asyncio.run(scenario())
+        assert paused["type"] == "paused" and paused["waiting_for"] == [1]
+        assert refused["code"] == "paused" and state["t"] == 0 and resumed["type"] == "resumed"
+        events = server.api("GET", f"/api/games/{game['game_id']}/trajectory").json()["events"]
+        kinds = [(e["kind"], e["seat"]) for e in events]
+        assert kinds[:6] == [("connected", 0), ("connected", 1), ("disconnected", 1), ("paused", 1),
+                             ("connected", 1), ("resumed", 1)]
+    finally:
+        server.kill(signal.SIGTERM)
+
+
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
 def test_two_browsers_play_a_three_seat_game_by_key_presses(tmp_path):
     from playwright.sync_api import sync_playwright
