@@ -428,7 +428,7 @@ def train(config: MappoConfig) -> Result:
 PRESETS = {
     "smoke": ("seconds on CPU; used by tests", MappoConfig(
         layout="cramped_room", num_games=4, rollout_steps=50, total_env_steps=800, hidden=16, minibatch=100,
-        epochs=2, run_dir="runs/smoke", progress=False, checkpoint_every=1, snapshot_every=2)),
+        epochs=2, run_dir="runs/smoke", progress=False, checkpoint_every=1, snapshot_every=2, threads=1)),
     "study": ("2 CPU cores: compact inputs, 2x64 MLPs, lr 1e-3, 4 epochs of 1024-sample minibatches, "
               "entropy 0.1 -> 0.01 (cramped_room SP reaches ~330 in 1M steps)",
               MappoConfig()),

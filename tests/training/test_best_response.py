@@ -32,7 +32,7 @@ def test_fcp_pool_holds_initial_middle_and_final_of_each_team(sp_run):
 
 @pytest.mark.parametrize("prioritized", [False, True])
 def test_best_response_trains_and_resumes(sp_run, tmp_path, prioritized):
-    config = BestResponseConfig(pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
                                 rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=2,
                                 run_dir=str(tmp_path / "br"), progress=False, checkpoint_every=1,
                                 prioritized=prioritized)

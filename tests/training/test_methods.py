@@ -9,7 +9,7 @@ from training.best_response import BestResponseConfig
 from training.best_response import train as train_br
 from training.mappo import PRESETS, train
 
-STUDY = PRESETS["study"][1]
+STUDY = dataclasses.replace(PRESETS["study"][1], threads=1)
 
 
 def improved(rows, margin):
@@ -37,7 +37,7 @@ def test_mep_population_improves(tmp_path):
 @pytest.mark.parametrize("method", ["fcp", "mep"])
 def test_best_responses_improve_against_their_pool(sp_pool, tmp_path, method):
     run, _ = sp_pool
-    config = BestResponseConfig(pool_run=str(run), method=method, pool_teams=2, games_per_slot=4 if method == "fcp"
+    config = BestResponseConfig(threads=1, pool_run=str(run), method=method, pool_teams=2, games_per_slot=4 if method == "fcp"
                                 else 8, total_env_steps=150_000, run_dir=str(tmp_path / method), progress=False,
                                 checkpoint_every=100)
     _, _, rows = train_br(config)
@@ -51,7 +51,7 @@ def test_trainers_run_for_more_agents(tmp_path, layout):
                                 run_dir=str(tmp_path / "pop"))
     result = train(smoke)
     assert result.population.actors.members == 2 * int(layout[-1])
-    br = BestResponseConfig(pool_run=str(tmp_path / "pop"), method="mep", pool_teams=2, games_per_slot=2,
+    br = BestResponseConfig(threads=1, pool_run=str(tmp_path / "pop"), method="mep", pool_teams=2, games_per_slot=2,
                             rollout_steps=50, total_env_steps=400, hidden=16, minibatch=100, epochs=1,
                             run_dir=str(tmp_path / "br"), progress=False)
     _, actors, rows = train_br(br)
