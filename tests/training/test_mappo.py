@@ -59,8 +59,9 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path, monkeypatch):
 
 
 def test_self_play_improves_over_the_initial_policy(tmp_path):
-    config = dataclasses.replace(PRESETS["study"][1], threads=1, layout="cramped_room", num_games=16, total_env_steps=192_000,
-                                 run_dir=str(tmp_path / "learn"), progress=False, checkpoint_every=100)
+    config = dataclasses.replace(PRESETS["study"][1], threads=1, layout="cramped_room", num_games=16,
+                                 total_env_steps=192_000, run_dir=str(tmp_path / "learn"), progress=False,
+                                 checkpoint_every=100)
     rows = train(config).metrics
     first = np.mean([r["score"] for r in rows[:3]])
     last = np.mean([r["score"] for r in rows[-3:]])

@@ -37,9 +37,9 @@ def test_mep_population_improves(tmp_path):
 @pytest.mark.parametrize("method", ["fcp", "mep"])
 def test_best_responses_improve_against_their_pool(sp_pool, tmp_path, method):
     run, _ = sp_pool
-    config = BestResponseConfig(threads=1, pool_run=str(run), method=method, pool_teams=2, games_per_slot=4 if method == "fcp"
-                                else 8, total_env_steps=150_000, run_dir=str(tmp_path / method), progress=False,
-                                checkpoint_every=100)
+    config = BestResponseConfig(threads=1, pool_run=str(run), method=method, pool_teams=2,
+                                games_per_slot=4 if method == "fcp" else 8, total_env_steps=150_000,
+                                run_dir=str(tmp_path / method), progress=False, checkpoint_every=100)
     _, _, rows = train_br(config)
     ok, scores = improved(rows, 3)
     assert ok, scores
