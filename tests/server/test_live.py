@@ -95,6 +95,44 @@ def test_sigterm_tells_clients_and_keeps_every_step(tmp_path):
         server.kill(signal.SIGTERM)
 
 
+def test_error_paths_over_real_sockets(tmp_path):
+    server = LiveServer(tmp_path / "db.sqlite3").start()
+    try:
+        game = server.api("POST", "/api/games", json={"layout": "cramped_room_3", "horizon": 3,
+                                                      "seats": ["human", "human", "agent:greedy"]}).json()
+
+        async def scenario():
+            ws, _, _ = await join(server.url, game["seat_tokens"][0])
+            codes = []
+            for frame in ["not json", '{"type": "dance"}', '{"type": "action", "t": 5, "action": 1}',
+                          '{"type": "action", "t": 0, "action": 6}', "x" * 5000]:
+                await ws.send(frame)
+                codes.append(json.loads(await ws.recv())["code"])
+            await ws.send('{"type": "action", "t": 0, "action": 4}')
+            ack = json.loads(await ws.recv())
+            await ws.send('{"type": "action", "t": 0, "action": 4}')
+            codes.append(json.loads(await ws.recv())["code"])
+            bad = await websockets.connect(server.url.replace("http", "ws") + "/ws")
+            await bad.send(json.dumps({"type": "hello", "seat_token": "forged", "protocol_version": 1}))
+            codes.append(json.loads(await bad.recv())["code"])
+            other, _, _ = await join(server.url, game["seat_tokens"][1])
+            for t in range(3):  # the game is unaffected and plays to the end
+                if t:
+                    await ws.send(json.dumps({"type": "action", "t": t, "action": 4}))
+                await other.send(json.dumps({"type": "action", "t": t, "action": 4}))
+            frames = [json.loads(await other.recv()) for _ in range(6)]
+            return codes, ack, frames
+
+        codes, ack, frames = asyncio.run(scenario())
+        assert codes == ["malformed", "unknown_type", "step_not_open", "malformed", "frame_too_large",
+                         "duplicate_action", "bad_token"]
+        assert ack == {"type": "ack", "t": 0} and frames[-1]["type"] == "game_over"
+        steps = server.api("GET", f"/api/games/{game['game_id']}/trajectory").json()["steps"]
+        assert [s["t"] for s in steps] == [0, 1, 2]
+    finally:
+        server.kill(signal.SIGTERM)
+
+
 def test_pause_after_grace_resume_on_reconnect_and_the_event_log(tmp_path):
     """Over one real event loop (TestClient runs each websocket in its own loop, so timers cannot be tested there)."""
     server = LiveServer(tmp_path / "db.sqlite3").start()  # grace period 0.5 s
