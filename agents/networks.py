@@ -59,6 +59,15 @@ class StackedMLP(nn.Module):
         }
 
     @classmethod
+    def from_state_dict(cls, state: dict[str, torch.Tensor]) -> StackedMLP:
+        """Rebuild a module from its `state_dict()` (shapes are read from the tensors)."""
+        layers = sum(1 for key in state if key.startswith("weights."))
+        sizes = [state["weights.0"].shape[1]] + [state[f"weights.{i}"].shape[2] for i in range(layers)]
+        module = cls(state["weights.0"].shape[0], sizes)
+        module.load_state_dict(state)
+        return module
+
+    @classmethod
     def from_members(cls, members: list[dict[str, torch.Tensor]]) -> StackedMLP:
         """Stack exported members (all of one shape) back into one module."""
         layers = sum(1 for key in members[0] if key.startswith("weight_"))

@@ -39,7 +39,7 @@ def verify(settings: Settings) -> int:
     failed = 0
     for game_id, stored_score in games:
         try:
-            room = registry._rebuild(game_id)
+            room = registry.rebuild(game_id)
         except ReplayMismatch as error:
             print(f"MISMATCH {error}")
             failed += 1

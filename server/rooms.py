@@ -51,12 +51,13 @@ class RoomRegistry:
         """The live room of a game, rebuilding it from the database if needed."""
         async with self._lock:
             if game_id not in self.rooms:
-                room = await asyncio.to_thread(self._rebuild, game_id)
+                room = await asyncio.to_thread(self.rebuild, game_id)
                 self.rooms[game_id] = room
                 await room.start()
             return self.rooms[game_id]
 
-    def _rebuild(self, game_id: int) -> GameRoom:
+    def rebuild(self, game_id: int) -> GameRoom:
+        """A room for a stored game, replayed from its logged actions (checked against its snapshots)."""
         with self.sessions() as db:
             game = crud.get_game(db=db, game_id=game_id)
             if game is None:

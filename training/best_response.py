@@ -64,14 +64,6 @@ class Pool:
     entries: list[str]
 
 
-def _load_stacked(state: dict[str, torch.Tensor]) -> StackedMLP:
-    layers = sum(1 for key in state if key.startswith("weights."))
-    sizes = [state["weights.0"].shape[1]] + [state[f"weights.{i}"].shape[2] for i in range(layers)]
-    module = StackedMLP(state["weights.0"].shape[0], sizes)
-    module.load_state_dict(state)
-    return module
-
-
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
     available = actors["weights.0"].shape[0] // n_agents
     if teams > available:
@@ -107,7 +99,7 @@ def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
     members: list[dict[str, torch.Tensor]] = []
     entries: list[str] = []
     for state, label, team in sorted(sources, key=lambda source: _LABEL_ORDER[source[1].split("@")[0]]):
-        stacked = _load_stacked(state)
+        stacked = StackedMLP.from_state_dict(state)
         members.extend(stacked.member(team * n_agents + a) for a in range(n_agents))
         entries.append(f"team{team}:{label}")
     return Pool(StackedMLP.from_members(members).requires_grad_(False), entries)

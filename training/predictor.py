@@ -28,7 +28,6 @@ from overcooked.env import VectorEnv
 from overcooked.features import predictor_features
 from overcooked.layouts import get_layout
 from overcooked.observe import encode_vector
-from training.best_response import _load_stacked
 
 
 @dataclass(frozen=True)
@@ -194,7 +193,7 @@ def main(config: PredictorConfig) -> int:
     run = Path(config.pool_run)
     info = json.loads((run / "config.json").read_text())
     layout = get_layout(info["config"]["layout"])
-    actors = _load_stacked(torch.load(run / "checkpoint.pt", weights_only=False)["actors"])
+    actors = StackedMLP.from_state_dict(torch.load(run / "checkpoint.pt", weights_only=False)["actors"])
     teams = actors.members // layout.n_agents
     features, scores = team_rollouts(actors, layout.name, teams, config.episodes, config.seed)
     shape = PredictorShape(n_agents=layout.n_agents, n_teams=teams, grid_size=max(layout.width, layout.height))
