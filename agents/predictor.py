@@ -13,10 +13,15 @@ one step of B games at a time, keeps the rolling window, and returns (c_t, p_t).
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file
 from torch import nn
 
 WINDOW = 20
@@ -135,3 +140,33 @@ def windows(features: np.ndarray, window: int = WINDOW) -> tuple[np.ndarray, np.
     index = np.arange(t_len)[:, None] + np.arange(window)[None, :]  # (T, window) rows of `padded`
     valid = index >= window
     return padded[index], valid
+
+
+PREDICTOR_FILE = "predictor.safetensors"
+PREDICTOR_META = "predictor.json"
+
+
+class PredictorError(ValueError):
+    """A predictor directory that cannot be used; the message names the directory and the problem."""
+
+
+def load_predictor(directory: Path) -> tuple[TrajectoryPredictor, list[float], dict[str, Any]]:
+    """(model in eval mode, quality scores S(m), meta) of a predictor directory (`training.predictor` output).
+
+    Raises:
+        PredictorError: a missing or unreadable file, or weights that do not fit the stored shape.
+    """
+    try:
+        meta = json.loads((directory / PREDICTOR_META).read_text())
+        shape = PredictorShape(**meta["shape"])
+        quality = [float(s) for s in meta["quality"]]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
+        raise PredictorError(f"{directory}: unreadable {PREDICTOR_META}: {error!r}") from error
+    if len(quality) != shape.n_teams:
+        raise PredictorError(f"{directory}: {len(quality)} quality scores for {shape.n_teams} teams")
+    model = TrajectoryPredictor(shape)
+    try:
+        model.load_state_dict(load_file(str(directory / PREDICTOR_FILE)))
+    except (SafetensorError, OSError, RuntimeError) as error:
+        raise PredictorError(f"{directory}: cannot load {PREDICTOR_FILE}: {error}") from error
+    return model.eval(), quality, meta

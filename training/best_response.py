@@ -13,6 +13,10 @@ Pools:
 
 The critic sees the global state and the learner's seat one-hot. The horizon is not bootstrapped
 (see `training.mappo`).
+
+Steering teachers (IBTS stage 3) are best responses with `--predictor`: a fixed `--seat`, the frozen
+trajectory predictor stepping inside the rollout, the actor's input (o_t, c_t), the critic's (global,
+seat, c_t), and the reward r_env + alpha * r_steer (`training.steering`).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from overcooked.observe import encode_global_vector, encode_vector, global_vecto
 from overcooked.rules import RulesConfig
 from training.mappo import N_ACTIONS, EpisodeTracker, Population, Rollout, update
 from training.ppo import PPOSettings, ValueNorm
+from training.steering import Steering
 from training.tracking import MetricsLog, write_config
 
 
@@ -54,6 +59,14 @@ class BestResponseConfig(PPOSettings):
     priority_alpha: float = 1.0
     total_env_steps: int = 5_000_000
     run_dir: str = "runs/br"
+    seat: int = -1
+    """The learner's seat; -1 draws one per game and episode (the seat-agnostic best response)."""
+    predictor: str = ""
+    """A trajectory predictor directory (training.predictor): train a steering teacher (IBTS stage 3)."""
+    steer_alpha: float = 0.5
+    """alpha: weight of the steering reward."""
+    steer_delta: int = 10
+    """Delta: look-ahead of the steering reward [steps]."""
 
 
 @dataclass
@@ -123,7 +136,19 @@ class _Partners:
             self.entry = torch.multinomial(weights, e, replacement=True, generator=self.generator)
         else:
             self.entry = torch.randperm(e, generator=self.generator)  # every entry once: uniform and balanced
-        self.seat = torch.randint(0, self.n_agents, (b,), generator=self.generator)
+        if self.config.seat >= 0:
+            self.seat = torch.full((b,), self.config.seat, dtype=torch.long)
+        else:
+            self.seat = torch.randint(0, self.n_agents, (b,), generator=self.generator)
+
+    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """Sampled actions (B, A) of every slot's partner team at every seat (the learner's get overwritten)."""
+        a = self.n_agents
+        grouped = obs.reshape(self.slots, -1, a, obs.shape[-1]).transpose(1, 2)  # (E, A, G, F)
+        members = (self.entry[:, None] * a + torch.arange(a)[None]).reshape(-1)
+        logits = self.pool.actors.forward_members(members, grouped.reshape(-1, *grouped.shape[2:]))
+        actions = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
+        return actions.reshape(self.slots, a, -1).transpose(1, 2).reshape(-1, a)
 
     def record(self, scores: np.ndarray) -> None:
         """Fold finished-episode scores (B,) into each entry's EMA (for prioritized sampling)."""
@@ -134,36 +159,38 @@ class _Partners:
             self.seen[entry] = 1
 
 
-def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int) -> torch.Tensor:
+def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int, steering: Steering | None) -> torch.Tensor:
     glob = torch.from_numpy(encode_global_vector(env.layout, env.state, env.rules))
-    return torch.cat([glob, torch.nn.functional.one_hot(seat, n_agents).float()], dim=1)[None]
+    parts = [glob, torch.nn.functional.one_hot(seat, n_agents).float()]
+    return torch.cat(parts + ([steering.context] if steering else []), dim=1)[None]
 
 
 def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partners: _Partners,
-            generator: torch.Generator, episodes: EpisodeTracker) -> Rollout:
+            generator: torch.Generator, episodes: EpisodeTracker, steering: Steering | None = None) -> Rollout:
     layout, a = env.layout, env.layout.n_agents
     b = env.num_games
     games = torch.arange(b)
     fields: dict[str, list[torch.Tensor]] = {k: [] for k in ("obs", "glob", "act", "logp", "val", "rew", "done")}
     scores: list[float] = []
     deliveries: list[float] = []
+    if steering:
+        steering.begin()
     for _ in range(config.rollout_steps):
         obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
-        glob = _global(env, partners.seat, a)
-        learner_obs = obs[games, partners.seat][None]  # (1, B, F)
+        glob = _global(env, partners.seat, a, steering)
+        learner_obs = obs[games, partners.seat]
+        learner_obs = torch.cat([learner_obs, steering.context], dim=1)[None] if steering else learner_obs[None]
         with torch.no_grad():
             logits = pop.actors(learner_obs)
             action = torch.multinomial(torch.softmax(logits[0], -1), 1, generator=generator).T  # (1, B)
             logp = torch.log_softmax(logits, -1).gather(-1, action.unsqueeze(-1)).squeeze(-1)
             value = pop.value_norm.denormalize(pop.critics(glob)[..., 0])
-            grouped = obs.reshape(partners.slots, -1, a, obs.shape[-1]).transpose(1, 2)  # (E, A, G, F)
-            members = (partners.entry[:, None] * a + torch.arange(a)[None]).reshape(-1)
-            partner_logits = partners.pool.actors.forward_members(members, grouped.reshape(-1, *grouped.shape[2:]))
-            partner_probs = torch.softmax(partner_logits, -1).reshape(-1, N_ACTIONS)
-            partner_act = torch.multinomial(partner_probs, 1, generator=generator).reshape(partners.slots, a, -1)
-        joint = partner_act.transpose(1, 2).reshape(b, a).clone()
+            joint = partners.act(obs, generator)
         joint[games, partners.seat] = action[0]
+        before = env.state
         out = env.step(joint.numpy())
+        if steering:
+            steering.observe(before, joint.numpy(), out.truncated)
         team = out.rewards.team_total.astype(np.float32)
         episodes.score += team
         episodes.deliveries += out.events.soup_delivered.sum(axis=1)
@@ -181,10 +208,15 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
         if out.truncated.all():
             partners.draw()  # a new episode: new partners and seats
     with torch.no_grad():
-        next_values = pop.value_norm.denormalize(pop.critics(_global(env, partners.seat, a))[..., 0])
+        next_values = pop.value_norm.denormalize(pop.critics(_global(env, partners.seat, a, steering))[..., 0])
+    rewards = torch.stack(fields["rew"])  # (T, 1, B) r_env
+    if steering:
+        steer = steering.rewards(env.rules.horizon)
+        steering.last_mean = float(steer.mean())
+        rewards = rewards + config.steer_alpha * steer[:, None]
     return Rollout(obs=torch.stack(fields["obs"]), global_obs=torch.stack(fields["glob"]),
                    actions=torch.stack(fields["act"]), logp=torch.stack(fields["logp"]),
-                   values=torch.stack(fields["val"]), rewards=torch.stack(fields["rew"]),
+                   values=torch.stack(fields["val"]), rewards=rewards,
                    dones=torch.stack(fields["done"]), next_values=next_values, scores=scores, deliveries=deliveries)
 
 
@@ -198,15 +230,21 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
     if config.rollout_steps % RulesConfig().horizon and RulesConfig().horizon % config.rollout_steps:
         raise ValueError("rollout_steps must divide the horizon or be a multiple of it")
     a = layout.n_agents
+    if config.seat >= a:
+        raise ValueError(f"--seat {config.seat}: {layout.name} has seats 0..{a - 1} (or -1 for any seat)")
+    if config.predictor and config.seat < 0:
+        raise ValueError("--predictor (a steering teacher) needs a fixed --seat")
     pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, a)
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
-    actors = StackedMLP(1, [vector_size(layout), config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
-    critics = StackedMLP(1, [global_vector_size(layout) + a, config.hidden, config.hidden, 1])
-    optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
-    pop = Population(actors, critics, optimizer, ValueNorm(1))
     partners = _Partners(config, pool, a, generator)
     env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
+    steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta) if config.predictor else None
+    context = steering.context_size if steering else 0
+    actors = StackedMLP(1, [vector_size(layout) + context, config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
+    critics = StackedMLP(1, [global_vector_size(layout) + a + context, config.hidden, config.hidden, 1])
+    optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
+    pop = Population(actors, critics, optimizer, ValueNorm(1))
     episodes = EpisodeTracker.zeros(env.num_games)
     run_dir = Path(config.run_dir)
     checkpoint = run_dir / "checkpoint.pt"
@@ -222,6 +260,8 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
         generator.set_state(payload["generator"])
         partners.entry, partners.seat = payload["partners"]["entry"], payload["partners"]["seat"]
         partners.returns, partners.seen = payload["partners"]["returns"], payload["partners"]["seen"]
+        if steering:
+            steering.load_state_dict(payload["steering"])
         counters = payload["counters"]
     else:
         write_config(run_dir, config, layout=layout.name, pool_entries=pool.entries)
@@ -232,7 +272,7 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
         began = time.perf_counter()
         progress = counters["update"] / max(updates - 1, 1)
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
-        rollout = collect(config, env, pop, partners, generator, episodes)
+        rollout = collect(config, env, pop, partners, generator, episodes, steering)
         stats = update(config, pop, rollout, entropy, generator, n_agents=1, teams=1)
         elapsed = time.perf_counter() - began
         counters["update"] += 1
@@ -242,6 +282,8 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
                "score": float(np.mean(rollout.scores)) if rollout.scores else float("nan"),
                "deliveries": float(np.mean(rollout.deliveries)) if rollout.deliveries else float("nan"),
                **stats, "env_steps_per_s": samples / elapsed, "wall_time": counters["wall_time"]}
+        if steering:
+            row["steer_reward"] = steering.last_mean
         log.append(row)
         metrics.append(row)
         bar.update(1)
@@ -251,7 +293,8 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
                        "optimizer": optimizer.state_dict(), "value_norm": pop.value_norm.state_dict(),
                        "generator": generator.get_state(), "counters": counters,
                        "partners": {"entry": partners.entry, "seat": partners.seat, "returns": partners.returns,
-                                    "seen": partners.seen}}
+                                    "seen": partners.seen},
+                       "steering": steering.state_dict() if steering else None}
             torch.save(payload, checkpoint.with_suffix(".tmp"))
             checkpoint.with_suffix(".tmp").replace(checkpoint)
     bar.close()
