@@ -45,13 +45,17 @@ def sha256(path: Path) -> str:
 
 
 def save_policy(directory: Path, actors: dict[str, dict[str, torch.Tensor]], meta: dict[str, Any],
-                card: str) -> None:
-    """Write a policy directory. `actors` maps a prefix ("any" or "seat0", ...) to one MLP's weights."""
+                card: str, extra_files: tuple[str, ...] = ()) -> None:
+    """Write a policy directory. `actors` maps a prefix ("any" or "seat0", ...) to one MLP's weights.
+
+    `extra_files` are other files already in the directory (an IBTS bundle's predictor) whose hashes
+    meta.json records too.
+    """
     directory.mkdir(parents=True, exist_ok=True)
     tensors = {f"{prefix}.{name}": t.contiguous() for prefix, member in actors.items() for name, t in member.items()}
     save_file(tensors, str(directory / WEIGHTS_FILE))
     meta = {**meta, "format": FORMAT_VERSION, "actors": sorted(actors),
-            "sha256": {WEIGHTS_FILE: sha256(directory / WEIGHTS_FILE)}}
+            "sha256": {name: sha256(directory / name) for name in (WEIGHTS_FILE, *extra_files)}}
     (directory / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
     (directory / "README.md").write_text(card)
 
@@ -85,10 +89,11 @@ def load_actors(directory: Path) -> tuple[dict[str, Any], dict[str, StackedMLP]]
     except (SafetensorError, OSError) as error:
         raise PolicyError(f"{directory}: cannot read {WEIGHTS_FILE}: {error}") from error
     actors = {}
+    inputs = encoder.get("size", 0) + meta.get("context_size", 0)  # IBTS students also take the predictor's c_t
     for prefix in meta["actors"]:
         member = {key.split(".", 1)[1]: t for key, t in tensors.items() if key.startswith(prefix + ".")}
-        if not member or member["weight_0"].shape[0] != encoder.get("size"):
-            raise PolicyError(f"{directory}: actor {prefix!r} is missing or does not take {encoder.get('size')} inputs")
+        if not member or member["weight_0"].shape[0] != inputs:
+            raise PolicyError(f"{directory}: actor {prefix!r} is missing or does not take {inputs} inputs")
         actors[prefix] = StackedMLP.from_members([member])
     return meta, actors
 

@@ -159,6 +159,12 @@ class _Partners:
             self.seen[entry] = 1
 
 
+def make_partners(config: BestResponseConfig, n_agents: int, generator: torch.Generator) -> _Partners:
+    """The partners a best response (or a teacher, or a distillation rollout) plays with."""
+    return _Partners(config, load_pool(Path(config.pool_run), config.method, config.pool_teams, n_agents), n_agents,
+                     generator)
+
+
 def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int, steering: Steering | None) -> torch.Tensor:
     glob = torch.from_numpy(encode_global_vector(env.layout, env.state, env.rules))
     parts = [glob, torch.nn.functional.one_hot(seat, n_agents).float()]
@@ -234,10 +240,9 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
         raise ValueError(f"--seat {config.seat}: {layout.name} has seats 0..{a - 1} (or -1 for any seat)")
     if config.predictor and config.seat < 0:
         raise ValueError("--predictor (a steering teacher) needs a fixed --seat")
-    pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, a)
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
-    partners = _Partners(config, pool, a, generator)
+    partners = make_partners(config, a, generator)
     env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
     steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta) if config.predictor else None
     context = steering.context_size if steering else 0
@@ -264,7 +269,7 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
             steering.load_state_dict(payload["steering"])
         counters = payload["counters"]
     else:
-        write_config(run_dir, config, layout=layout.name, pool_entries=pool.entries)
+        write_config(run_dir, config, layout=layout.name, pool_entries=partners.pool.entries)
     log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if checkpoint.exists() else None)
     metrics = []
     bar = tqdm(total=updates, initial=int(counters["update"]), disable=not config.progress, desc=f"{config.method} BR")

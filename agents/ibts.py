@@ -1,0 +1,119 @@
+"""The deployable IBTS policy: shared student + trajectory predictor + quality scores, as one bundle.
+
+    agents/zoo/<layout>/ibts/
+        meta.json              method "ibts", layout, n_agents, encoder, context_size (64), the
+                               predictor's shape and quality scores S(m), sha256 of both weight files
+        actor.safetensors      the student pi(a | o, c) ("any.": it plays any seat)
+        predictor.safetensors  the trajectory predictor
+        README.md
+
+At every step the agent pushes the steps it has not seen yet (normally one) into a one-game
+`OnlinePredictor`, so c_t comes from the last 20 completed steps of all agents, exactly as in training;
+then the student acts on (its ego observation, c_t). A bundle with a missing or damaged part, or one
+made for another layout or agent count, fails with `PolicyError` naming the problem.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file
+
+from agents.checkpoints import MLPPolicyAgent, PolicyError, load_actors, read_meta
+from agents.networks import StackedMLP
+from agents.policy import History
+from agents.predictor import PREDICTOR_FILE, OnlinePredictor, PredictorShape, TrajectoryPredictor
+from overcooked.features import predictor_features
+from overcooked.layouts import Layout
+from overcooked.observe import encode_vector
+from overcooked.rules import RulesConfig
+from overcooked.snapshot import from_snapshot
+from overcooked.state import State
+
+
+def load_bundle(directory: Path) -> tuple[dict[str, Any], StackedMLP, TrajectoryPredictor]:
+    """Verify and load an IBTS bundle: (meta, student, predictor in eval mode)."""
+    meta, actors = load_actors(directory)
+    if "any" not in actors:
+        raise PolicyError(f"{directory}: an IBTS bundle needs the seat-agnostic student ('any.'), has {sorted(actors)}")
+    if PREDICTOR_FILE not in meta["sha256"]:
+        raise PolicyError(f"{directory}: meta.json lists no {PREDICTOR_FILE}; the bundle lacks its predictor")
+    try:
+        shape = PredictorShape(**meta["predictor"]["shape"])
+        quality = meta["predictor"]["quality"]
+    except (KeyError, TypeError) as error:
+        raise PolicyError(f"{directory}: meta.json has no usable predictor shape and quality: {error!r}") from error
+    if shape.n_agents != meta["n_agents"] or len(quality) != shape.n_teams:
+        raise PolicyError(f"{directory}: predictor for {shape.n_agents} agents and {shape.n_teams} teams does not fit "
+                          f"a {meta['n_agents']}-agent bundle with {len(quality)} quality scores")
+    if meta.get("context_size") != shape.d_model:
+        raise PolicyError(f"{directory}: student context size {meta.get('context_size')} != predictor width "
+                          f"{shape.d_model}")
+    predictor = TrajectoryPredictor(shape)
+    try:
+        predictor.load_state_dict(load_file(str(directory / PREDICTOR_FILE)))
+    except (SafetensorError, OSError, RuntimeError) as error:
+        raise PolicyError(f"{directory}: cannot load {PREDICTOR_FILE}: {error}") from error
+    return meta, actors["any"], predictor.eval().requires_grad_(False)
+
+
+@lru_cache(maxsize=32)
+def _cached_bundle(directory: str, fingerprint: str) -> tuple[dict[str, Any], StackedMLP, TrajectoryPredictor]:
+    return load_bundle(Path(directory))
+
+
+def _fingerprint(directory: Path) -> str:
+    stats = [(p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(directory.glob("*.safetensors"))]
+    return repr([(directory / "meta.json").read_text(), stats])
+
+
+class IBTSAgent(MLPPolicyAgent):
+    """The IBTS student playing one seat; the predictor's window is rebuilt incrementally from the history."""
+
+    def __init__(self, directory: Path, deterministic: bool = False) -> None:
+        self.directory = directory
+        read_meta(directory)
+        self.meta, student, self.predictor = _cached_bundle(str(directory.resolve()), _fingerprint(directory))
+        self.actors = {"any": student}
+        self.deterministic = deterministic
+        self.rules = RulesConfig()
+
+    def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int) -> None:
+        super().reset(layout=layout, seat=seat, n_agents=n_agents, seed=seed)
+        self.online = OnlinePredictor(self.predictor, games=1)
+        self.seen = 0  # steps of the history already pushed into the window
+        self.last: State | None = None  # the state parsed at the previous call (snapshot `seen`)
+
+    def context(self, history: History) -> tuple[torch.Tensor, State]:
+        """c_t (1, d_model) for the history's current state, and that state."""
+        steps = len(history.actions)
+        if steps < self.seen:  # a different (restarted) game: start over
+            self.online.reset()
+            self.seen, self.last = 0, None
+        for t in range(max(self.seen, steps - self.predictor.shape.window), steps):
+            before = self.last if (t == self.seen and self.last is not None) else \
+                from_snapshot(self.layout, history.snapshots[t], self.rules)
+            self.online.push(predictor_features(self.layout, before, np.array([history.actions[t]])))
+        self.seen = steps
+        self.last = from_snapshot(self.layout, history.snapshots[-1], self.rules)
+        c, _ = self.online.current()
+        return c, self.last
+
+    def act(self, history: History) -> int:
+        c, state = self.context(history)
+        obs = torch.from_numpy(np.ascontiguousarray(encode_vector(self.layout, state, self.rules)[0, self.seat]))
+        with torch.no_grad():
+            logits = self.actor(torch.cat([obs[None], c], dim=1)[None])[0, 0]
+        if self.deterministic:
+            return int(logits.argmax())
+        return int(torch.multinomial(torch.softmax(logits, -1), 1, generator=self.generator))
+
+
+def load_ibts(directory: Path) -> IBTSAgent:
+    """The `agents.specs` loader for IBTS bundles."""
+    return IBTSAgent(directory)
