@@ -71,27 +71,37 @@ def export(config: ExportConfig) -> Path:
         "git_commit": info.get("git_commit"), "train_config": train_config,
     }
     save_policy(out, actors, meta, card="(evaluating)\n")
-    partners = {"itself": str(out), "greedy": "greedy", "random": "random"}
-    scores = {}
-    for name, spec in partners.items():
-        by_seat = []
-        for seat in range(layout.n_agents):
-            seats = [spec] * layout.n_agents
-            seats[seat] = str(out)
-            result = evaluate(layout.name, seats, config.episodes)
-            by_seat.append({"seat": seat, "score_mean": result.score_mean, "score_std": result.score_std,
-                            "deliveries_mean": result.deliveries_mean})
-        scores[name] = by_seat
-    meta["evaluation"] = {"episodes": config.episodes, "partners": scores}
+    meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}
     save_policy(out, actors, meta, card=_card(meta, config.command))
     return out
 
 
-def _card(meta: dict, command: str) -> str:
-    rows = "\n".join(
+def evaluate_partners(policy: Path, layout_name: str, episodes: int) -> dict[str, list[dict[str, float]]]:
+    """A policy directory's scores with itself, greedy and random partners, at every seat."""
+    n_agents = get_layout(layout_name).n_agents
+    scores = {}
+    for name, spec in {"itself": str(policy), "greedy": "greedy", "random": "random"}.items():
+        by_seat = []
+        for seat in range(n_agents):
+            seats = [spec] * n_agents
+            seats[seat] = str(policy)
+            result = evaluate(layout_name, seats, episodes)
+            by_seat.append({"seat": seat, "score_mean": result.score_mean, "score_std": result.score_std,
+                            "deliveries_mean": result.deliveries_mean})
+        scores[name] = by_seat
+    return scores
+
+
+def model_card_rows(meta: dict) -> str:
+    """The evaluation table's rows of a model card."""
+    return "\n".join(
         f"| {partner} | {r['seat']} | {r['score_mean']:.1f} ± {r['score_std']:.1f} | {r['deliveries_mean']:.1f} |"
         for partner, by_seat in meta["evaluation"]["partners"].items() for r in by_seat
     )
+
+
+def _card(meta: dict, command: str) -> str:
+    rows = model_card_rows(meta)
     hours = (meta["wall_time_s"] or 0) / 3600
     return f"""# {meta['method'].upper()} on {meta['layout']} ({meta['n_agents']} agents)
 

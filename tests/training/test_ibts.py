@@ -1,0 +1,143 @@
+"""IBTS stage 3: steering reward, teachers, distillation and the deployable bundle, end to end on smoke runs."""
+
+import dataclasses
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from agents.ibts import IBTSAgent
+from agents.match import play_game
+from agents.predictor import windows
+from agents.specs import AgentSpecError, load_agent
+from overcooked.features import predictor_features
+from overcooked.layouts import LAYOUTS
+from overcooked.observe import vector_size
+from overcooked.rules import RulesConfig
+from overcooked.snapshot import from_snapshot
+from training.best_response import BestResponseConfig, train
+from training.distill import DistillConfig, distill
+from training.mappo import PRESETS
+from training.mappo import train as train_mappo
+from training.predictor import PredictorConfig
+from training.predictor import main as train_predictor
+from training.steering import steering_rewards
+
+
+def test_steering_reward_on_a_hand_made_quality_sequence():
+    # Two games; Q(h_{t+1}) after each of 6 steps; delta 2; the episode's steps are 0..5 (horizon 6).
+    q_after = torch.tensor([[0.1, 0.9], [0.2, 0.8], [0.5, 0.7], [0.4, 0.6], [0.9, 0.5], [1.0, 0.4]])
+    q0 = torch.tensor([0.0, 1.0])
+    step = torch.arange(6)[:, None].expand(6, 2)
+    r = steering_rewards(q_after, q0, step, delta=2, horizon=6)
+    # t = 0, 1 have fewer than delta completed steps (invalid h_t); t = 5 looks past the episode end.
+    # t = 2: Q(h_4) - Q(h_2) = q_after[3] - q_after[1]; t = 3: q_after[4] - q_after[2]; t = 4: q_after[5] - q_after[3]
+    expected_game0 = [0, 0, 0.4 - 0.2, 0.9 - 0.5, 1.0 - 0.4, 0]
+    assert r[:, 0].tolist() == pytest.approx(expected_game0)
+    assert r[:, 1].tolist() == pytest.approx([0] * 6)  # quality only falls: no reward, never negative
+    # The same rollout starting at step 6 of a 10-step episode: h_t is valid from the first step on (the
+    # carried-over window q0 is Q(h_0)), and only steps 6..8 see t + delta within the episode.
+    late = steering_rewards(q_after[:4], q0, step[:4] + 6, delta=2, horizon=10)
+    assert late[:, 0].tolist() == pytest.approx([0.2 - 0.0, 0.5 - 0.1, 0.4 - 0.2, 0])
+
+
+@pytest.fixture(scope="module")
+def ibts_runs(tmp_path_factory):
+    """A smoke pool -> predictor -> two seat teachers on cramped_room."""
+    root = tmp_path_factory.mktemp("ibts")
+    pool = root / "pool"
+    train_mappo(dataclasses.replace(PRESETS["smoke"][1], run_dir=str(pool), teams=3, total_env_steps=800,
+                                    mep_lambda=0.01, influence_lambda=5.0))
+    predictor = root / "predictor"
+    train_predictor(PredictorConfig(pool_run=str(pool), out=str(predictor), episodes=3, max_epochs=2, threads=1))
+    teachers = []
+    for seat in (0, 1):
+        config = BestResponseConfig(threads=1, pool_run=str(pool), method="mep", pool_teams=3, games_per_slot=2,
+                                    rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=2,
+                                    run_dir=str(root / f"seat{seat}"), progress=False, checkpoint_every=1,
+                                    seat=seat, predictor=str(predictor))
+        teachers.append((config, *train(config)))
+    return root, pool, predictor, teachers
+
+
+def test_teachers_train_on_their_seat_with_the_context_and_resume(ibts_runs):
+    root, pool, predictor, teachers = ibts_runs
+    config, run, actors, metrics = teachers[0]
+    assert actors.sizes[0] == vector_size(LAYOUTS["cramped_room"]) + 64  # ego obs + c_t
+    assert len(metrics) == 2 and all("steer_reward" in row and row["steer_reward"] >= 0 for row in metrics)
+    _, _, rows = train(dataclasses.replace(config, total_env_steps=1200))  # continues from the checkpoint
+    assert [int(r["update"]) for r in rows] == [3, 4]
+    with pytest.raises(ValueError, match="needs a fixed --seat"):
+        train(dataclasses.replace(config, seat=-1, run_dir=str(root / "bad")))
+    with pytest.raises(ValueError, match="seats 0..1"):
+        train(dataclasses.replace(config, seat=2, run_dir=str(root / "bad")))
+
+
+@pytest.fixture(scope="module")
+def bundle(ibts_runs):
+    root, _, _, teachers = ibts_runs
+    out = distill(DistillConfig(teacher=[str(t[1]) for t in teachers], out=str(root / "zoo" / "ibts"), episodes=1,
+                                epochs=3, hidden=16, threads=1, eval_episodes=1))
+    return out
+
+
+def test_distillation_writes_a_bundle_that_plays_any_seat(bundle):
+    meta = json.loads((bundle / "meta.json").read_text())
+    assert meta["method"] == "ibts" and meta["context_size"] == 64 and len(meta["predictor"]["quality"]) == 3
+    d = meta["distillation"]
+    assert d["samples"] == 2 * 3 * 2 * 400  # two teachers, 3 slots x 2 games, one horizon each
+    assert 0 <= d["heldout_accuracy"] <= 1 and set(d["heldout_accuracy_by_teacher"]) == {"0", "1"}
+    assert set(meta["evaluation"]["partners"]) == {"itself", "greedy", "random"}
+    layout = LAYOUTS["cramped_room"]
+    for seat in (0, 1):
+        seats = [load_agent("greedy"), load_agent("greedy")]
+        seats[seat] = load_agent(str(bundle))
+        assert isinstance(seats[seat], IBTSAgent)
+        result = play_game(layout, seats, rules=RulesConfig(horizon=60), seed=seat)
+        assert len(result.history.actions) == 60
+
+
+def test_the_agent_sees_the_same_window_as_training(bundle):
+    """The student's c_t, rebuilt incrementally from the history, equals the predictor on `windows`."""
+    layout, rules = LAYOUTS["cramped_room"], RulesConfig(horizon=45)
+    result = play_game(layout, [load_agent(str(bundle)), load_agent("random")], rules=rules, seed=3)
+    history = result.history
+    features = np.stack([predictor_features(layout, from_snapshot(layout, s, rules), np.array([a]))[0]
+                         for s, a in zip(history.snapshots, history.actions, strict=False)])
+    probe = load_agent(str(bundle))
+    probe.reset(layout=layout, seat=0, n_agents=2, seed=0)
+    # Step by step, then a jump (a server rebuilding mid-game hands over a long history at once).
+    for steps in [*range(0, 12), 40, 44]:
+        got, _ = probe.context(type(history)(history.snapshots[: steps + 1], history.actions[:steps]))
+        f, valid = windows(features[: steps + 1])  # window `steps` holds steps steps-20 .. steps-1
+        with torch.no_grad():
+            expected, _ = probe.predictor(torch.from_numpy(f[steps : steps + 1]).long(),
+                                          torch.from_numpy(valid[steps : steps + 1]))
+        assert torch.allclose(got, expected, atol=1e-5), steps
+
+
+def test_damaged_or_mismatched_bundles_fail_clearly(bundle, tmp_path):
+    layout = LAYOUTS["forced_coordination"]
+    agent = load_agent(str(bundle))
+    with pytest.raises(ValueError, match="trained for 'cramped_room'"):
+        agent.reset(layout=layout, seat=0, n_agents=2, seed=0)
+    broken = tmp_path / "no_predictor"
+    shutil.copytree(bundle, broken)
+    (broken / "predictor.safetensors").unlink()
+    with pytest.raises(AgentSpecError, match="missing weight file predictor.safetensors"):
+        load_agent(str(broken))
+    truncated = tmp_path / "truncated"
+    shutil.copytree(bundle, truncated)
+    data = (truncated / "predictor.safetensors").read_bytes()
+    (truncated / "predictor.safetensors").write_bytes(data[: len(data) // 2])
+    with pytest.raises(AgentSpecError, match="corrupt or truncated"):
+        load_agent(str(truncated))
+    unlisted = tmp_path / "unlisted"
+    shutil.copytree(bundle, unlisted)
+    meta = json.loads((unlisted / "meta.json").read_text())
+    del meta["sha256"]["predictor.safetensors"]
+    (unlisted / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(AgentSpecError, match="lacks its predictor"):
+        load_agent(str(unlisted))
