@@ -138,13 +138,13 @@ def fit_student(data: Demonstrations, config: DistillConfig) -> tuple[StackedMLP
         order = train_index[torch.randperm(len(train_index), generator=generator)]
         total = 0.0
         for start in range(0, len(order), config.batch):
-            chosen = order[start : start + config.batch]
-            logp = torch.log_softmax(student(data.inputs[chosen][None])[0], -1)
-            loss = -(data.probs[chosen] * logp).sum(-1).mean()
+            batch = order[start : start + config.batch]
+            logp = torch.log_softmax(student(data.inputs[batch][None])[0], -1)
+            loss = -(data.probs[batch] * logp).sum(-1).mean()
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
-            total += loss.item() * len(chosen)
+            total += loss.item() * len(batch)
         losses.append(total / max(len(order), 1))
     with torch.no_grad():
         agree = (student(data.inputs[test_index][None])[0].argmax(-1) == data.probs[test_index].argmax(-1)).float()
