@@ -23,7 +23,7 @@ import tyro
 from safetensors.torch import save_file
 
 from agents.networks import StackedMLP
-from agents.predictor import PredictorShape, TrajectoryPredictor, windows
+from agents.predictor import PREDICTOR_FILE, PREDICTOR_META, PredictorShape, TrajectoryPredictor, windows
 from overcooked.env import VectorEnv
 from overcooked.features import predictor_features
 from overcooked.layouts import get_layout
@@ -172,6 +172,14 @@ def quality_scores(scores: np.ndarray) -> list[float]:
     return ((means - means.min()) / spread).tolist() if spread > 0 else [0.5] * len(means)
 
 
+def save_predictor(out: Path, model: TrajectoryPredictor, meta: dict) -> None:
+    """Write a predictor directory (`agents.predictor.load_predictor` reads it): weights + meta with the shape."""
+    out.mkdir(parents=True, exist_ok=True)
+    weights = {key: value.contiguous() for key, value in model.state_dict().items()}
+    save_file(weights, str(out / PREDICTOR_FILE))
+    (out / PREDICTOR_META).write_text(json.dumps({**meta, "shape": model.shape.to_dict()}, indent=1) + "\n")
+
+
 def draw_confusion(confusion: np.ndarray, out: Path) -> None:
     import matplotlib
 
@@ -199,12 +207,8 @@ def main(config: PredictorConfig) -> int:
     shape = PredictorShape(n_agents=layout.n_agents, n_teams=teams, grid_size=max(layout.width, layout.height))
     model, report = fit(make_dataset(features), shape, config)
     out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
-    weights = {key: value.contiguous() for key, value in model.state_dict().items()}
-    save_file(weights, str(out / "predictor.safetensors"))
-    meta = {"layout": layout.name, "pool_run": str(run), "shape": shape.to_dict(), "quality": quality_scores(scores),
-            "team_scores": scores.mean(axis=1).tolist(), "report": report}
-    (out / "predictor.json").write_text(json.dumps(meta, indent=1) + "\n")
+    save_predictor(out, model, {"layout": layout.name, "pool_run": str(run), "quality": quality_scores(scores),
+                                "team_scores": scores.mean(axis=1).tolist(), "report": report})
     draw_confusion(np.array(report["confusion"]), out / "confusion.png")
     print(json.dumps({k: v for k, v in report.items() if k != "confusion"}))
     return 0
