@@ -2,7 +2,7 @@
 
 * `greedy`, `random` - the scripted agents;
 * a path to a policy directory (holding `meta.json`) - a trained policy, loaded by the loader registered
-  for its `method` (sp, fcp, mep: `agents.checkpoints`; ibts: `agents.ibts`);
+  for its `method` (sp, fcp, mep, gamma: `agents.checkpoints`; ibts: `agents.ibts`);
 * `package.module:ClassName` - bring your own agent: the class is imported and instantiated without
   arguments and must provide `reset(...)` and `act(history)`.
 
@@ -40,7 +40,7 @@ def _load_ibts(path: Path) -> Agent:
 
 
 POLICY_LOADERS: dict[str, Callable[[Path], Agent]] = {
-    **{method: _load_mlp_policy for method in ("sp", "fcp", "mep")}, "ibts": _load_ibts}
+    **{method: _load_mlp_policy for method in ("sp", "fcp", "mep", "gamma")}, "ibts": _load_ibts}
 """Loaders of trained-policy directories by their meta.json `method`."""
 
 

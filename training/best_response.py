@@ -10,6 +10,9 @@ Pools:
 * `fcp`: for every self-play team of `pool_run` below `pool_teams`, its initial, middle (the snapshot
   whose score is closest to half of the team's final score) and final weights.
 * `mep`: the final actors of every team of an MEP population run (`training.mappo --mep-lambda`).
+* `gamma`: decoded partners of a GAMMA VAE (`training.gamma`, `--gamma-vae`), one z ~ N(0, I) per partner
+  seat and episode, in `pool_teams` slots; `--gamma-pool-mix` lets that fraction of the slots play
+  teams of the MEP pool `pool_run` instead.
 
 The critic sees the global state and the learner's seat one-hot. The horizon is not bootstrapped
 (see `training.mappo`).
@@ -36,6 +39,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
 from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
 from overcooked.rules import RulesConfig
+from training.gamma import GammaPartners, load_decoder
 from training.mappo import N_ACTIONS, EpisodeTracker, Population, Rollout, update
 from training.ppo import PPOSettings, ValueNorm
 from training.steering import Steering
@@ -49,9 +53,10 @@ class BestResponseConfig(PPOSettings):
     pool_run: str
     """Population run directory (training.mappo) whose teams form the pool."""
     method: str = "fcp"
-    """fcp (initial/middle/final snapshots of self-play teams) or mep (final MEP population)."""
+    """fcp (initial/middle/final snapshots of self-play teams), mep (final MEP population) or gamma
+    (decoded partners of --gamma-vae)."""
     pool_teams: int = 3
-    """Teams of the pool run used as partners; the rest stay held out for evaluation."""
+    """Teams of the pool run used as partners; the rest stay held out for evaluation (gamma: the slots)."""
     games_per_slot: int = 8
     """Games per partner slot; slots = pool size, so num_games = pool size * games_per_slot."""
     prioritized: bool = False
@@ -67,6 +72,10 @@ class BestResponseConfig(PPOSettings):
     """alpha: weight of the steering reward."""
     steer_delta: int = 10
     """Delta: look-ahead of the steering reward [steps]."""
+    gamma_vae: str = ""
+    """A GAMMA VAE directory (training.gamma) whose decoder plays the partners of --method gamma."""
+    gamma_pool_mix: float = 0.0
+    """gamma: fraction of slots that play a team of the MEP pool pool_run instead, drawn per episode."""
 
 
 @dataclass
@@ -171,7 +180,22 @@ def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int, steering: Steerin
     return torch.cat(parts + ([steering.context] if steering else []), dim=1)[None]
 
 
-def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partners: _Partners,
+def gamma_partners(config: BestResponseConfig, layout_name: str, n_agents: int,
+                   generator: torch.Generator) -> GammaPartners:
+    """The decoded partners of `--method gamma` (and MEP pool teams in a `gamma_pool_mix` of the slots)."""
+    if not config.gamma_vae:
+        raise ValueError("--method gamma needs --gamma-vae DIR (a VAE from training.gamma)")
+    if config.predictor:
+        raise ValueError("--predictor (a steering teacher) plays pool teams, not --method gamma")
+    decoder, meta = load_decoder(Path(config.gamma_vae), get_layout(layout_name))
+    pool = load_pool(Path(config.pool_run), "mep", config.pool_teams, n_agents) if config.gamma_pool_mix > 0 else None
+    return GammaPartners(decoder, meta["shape"]["z_dim"], slots=config.pool_teams,
+                         games_per_slot=config.games_per_slot, n_agents=n_agents, seat=config.seat,
+                         generator=generator, pool_actors=pool.actors if pool else None,
+                         pool_entries=pool.entries if pool else None, pool_mix=config.gamma_pool_mix)
+
+
+def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partners: _Partners | GammaPartners,
             generator: torch.Generator, episodes: EpisodeTracker, steering: Steering | None = None) -> Rollout:
     layout, a = env.layout, env.layout.n_agents
     b = env.num_games
@@ -242,7 +266,11 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
         raise ValueError("--predictor (a steering teacher) needs a fixed --seat")
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
-    partners = make_partners(config, a, generator)
+    partners: _Partners | GammaPartners
+    if config.method == "gamma":
+        partners = gamma_partners(config, layout.name, a, generator)
+    else:
+        partners = make_partners(config, a, generator)
     env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
     steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta) if config.predictor else None
     context = steering.context_size if steering else 0
@@ -263,13 +291,17 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
         optimizer.load_state_dict(payload["optimizer"])
         pop.value_norm.load_state_dict(payload["value_norm"])
         generator.set_state(payload["generator"])
-        partners.entry, partners.seat = payload["partners"]["entry"], payload["partners"]["seat"]
-        partners.returns, partners.seen = payload["partners"]["returns"], payload["partners"]["seen"]
+        if isinstance(partners, GammaPartners):
+            partners.load_state_dict(payload["partners"])
+        else:
+            partners.entry, partners.seat = payload["partners"]["entry"], payload["partners"]["seat"]
+            partners.returns, partners.seen = payload["partners"]["returns"], payload["partners"]["seen"]
         if steering:
             steering.load_state_dict(payload["steering"])
         counters = payload["counters"]
     else:
-        write_config(run_dir, config, layout=layout.name, pool_entries=partners.pool.entries)
+        entries = partners.entries if isinstance(partners, GammaPartners) else partners.pool.entries
+        write_config(run_dir, config, layout=layout.name, pool_entries=entries)
     log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if checkpoint.exists() else None)
     metrics = []
     bar = tqdm(total=updates, initial=int(counters["update"]), disable=not config.progress, desc=f"{config.method} BR")
@@ -297,8 +329,9 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
             payload = {"actors": actors.state_dict(), "critics": critics.state_dict(),
                        "optimizer": optimizer.state_dict(), "value_norm": pop.value_norm.state_dict(),
                        "generator": generator.get_state(), "counters": counters,
-                       "partners": {"entry": partners.entry, "seat": partners.seat, "returns": partners.returns,
-                                    "seen": partners.seen},
+                       "partners": partners.state_dict() if isinstance(partners, GammaPartners) else
+                       {"entry": partners.entry, "seat": partners.seat, "returns": partners.returns,
+                        "seen": partners.seen},
                        "steering": steering.state_dict() if steering else None}
             torch.save(payload, checkpoint.with_suffix(".tmp"))
             checkpoint.with_suffix(".tmp").replace(checkpoint)

@@ -34,7 +34,7 @@ class ExportConfig:
     out: str
     """Policy directory to write, e.g. agents/zoo/forced_coordination/sp."""
     method: str = "sp"
-    """sp (per-seat actors of one team) or fcp / mep (a best response's single actor)."""
+    """sp (per-seat actors of one team) or fcp / mep / gamma (a best response's single actor)."""
     team: int = 0
     """Which team (self-play) or learner (best response) of the run to export."""
     episodes: int = 5
@@ -70,6 +70,8 @@ def export(config: ExportConfig) -> Path:
         "wall_time_s": done.get("wall_time"), "seeds": {"train": train_config["seed"], "team": config.team},
         "git_commit": info.get("git_commit"), "train_config": train_config,
     }
+    if config.method == "gamma":
+        meta["vae"] = _vae_summary(Path(train_config["gamma_vae"]))
     save_policy(out, actors, meta, card="(evaluating)\n")
     meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}
     save_policy(out, actors, meta, card=_card(meta, config.command))
@@ -100,6 +102,29 @@ def model_card_rows(meta: dict) -> str:
     )
 
 
+def _vae_summary(directory: Path) -> dict:
+    """What a GAMMA best response's card says about the VAE its partners were decoded from."""
+    vae = json.loads((directory / "vae.json").read_text())
+    report = {key: value for key, value in vae["report"].items() if key != "history"}
+    return {"dir": str(directory), "pool_run": vae["pool_run"], "shape": vae["shape"],
+            "episodes_per_team": vae["config"]["episodes"], "chunk": vae["config"]["chunk"], "report": report}
+
+
+def _vae_paragraph(meta: dict) -> str:
+    if "vae" not in meta:
+        return ""
+    vae, held = meta["vae"], meta["vae"]["report"]["heldout"]
+    mix = meta["train_config"].get("gamma_pool_mix", 0.0)
+    return (f"\nPartners: decoded by a GAMMA VAE (`training.gamma`, z {vae['shape']['z_dim']}-d, one z ~ N(0, I) per "
+            f"partner seat and episode{f', {mix:.0%} of the slots MEP pool teams' if mix else ''}) trained on "
+            f"{vae['episodes_per_team']} self-play episodes of each team of `{vae['pool_run']}` in "
+            f"{vae['chunk']}-step chunks; held-out action log-likelihood {held['logp']:.3f} per step "
+            f"(untrained {vae['report']['untrained_heldout']['logp']:.3f}, z from the prior "
+            f"{held['prior_logp']:.3f}), accuracy {held['accuracy']:.3f} "
+            f"({held['accuracy_without_stay']:.3f} without STAY), KL {held['kl']:.2f} nats per chunk, "
+            f"epoch {vae['report']['best_epoch']} of {vae['report']['epochs']}.\n")
+
+
 def _card(meta: dict, command: str) -> str:
     rows = model_card_rows(meta)
     hours = (meta["wall_time_s"] or 0) / 3600
@@ -109,7 +134,7 @@ Made by `training.mappo` (MAPPO, compact vector observations, 2x{meta['train_con
 {meta['env_steps'] or 0:,} env-steps per team, {hours:.2f} h wall time on 2 CPU cores for the whole run
 ({meta['train_config'].get('teams', 1)} team(s) trained together), seed
 {meta['seeds']['train']}, team {meta['seeds']['team']}, git {meta['git_commit']}.
-
+{_vae_paragraph(meta)}
 Reproduce: `{command or 'see meta.json train_config'}`
 
 Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all sparse + shaped rewards):

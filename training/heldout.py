@@ -1,9 +1,9 @@
 """Held-out evaluation of the zoo: `python -m training.heldout --layout L [--layout L ...]`.
 
-Every best response in `agents/zoo/<layout>/` (sp, fcp, mep, ...) plays with partners it never trained
+Every best response in `agents/zoo/<layout>/` (sp, fcp, mep, gamma, ...) plays with partners it never trained
 with - self-play teams of unseen seeds (`sp-heldout-*`), the scripted greedy agent and a random agent -
 at every seat. Prints a markdown table (mean ± std over partners' seats and episodes) and writes
-`agents/zoo/heldout.json`.
+`agents/zoo/heldout.json` (merged per layout and method, so evaluating one method keeps the others).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ class HeldoutConfig:
     """Evaluate zoo policies with held-out partners."""
 
     layout: tyro.conf.UseAppendAction[list[str]] = field(default_factory=list)
-    methods: tuple[str, ...] = ("sp", "fcp", "mep")
+    methods: tuple[str, ...] = ("sp", "fcp", "mep", "gamma")
     episodes: int = 5
     """Episodes per partner and seat."""
     zoo: str = "agents/zoo"
@@ -78,7 +78,8 @@ def main(config: HeldoutConfig) -> int:
     results = heldout(config)
     out = Path(config.zoo) / "heldout.json"
     previous = json.loads(out.read_text()) if out.exists() else {}
-    out.write_text(json.dumps({**previous, **results}, indent=1) + "\n")
+    merged = {**previous, **{name: {**previous.get(name, {}), **methods} for name, methods in results.items()}}
+    out.write_text(json.dumps(merged, indent=1) + "\n")
     print(table(results))
     return 0
 
