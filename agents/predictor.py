@@ -78,14 +78,39 @@ class TrajectoryPredictor(nn.Module):
         Returns:
             c: (N, d_model) pooled embedding; logits: (N, M).
         """
-        n = features.shape[0]
+        return self.encode(self.tokens(features), valid)
+
+    def tokens(self, features: torch.Tensor) -> torch.Tensor:
+        """Step tokens (..., d_model) of per-step features (..., A, 5); each step's token depends on that step only."""
         parts = [self.x(features[..., 0]), self.y(features[..., 1]), self.facing(features[..., 2]),
                  self.held(features[..., 3]), self.action(features[..., 4])]
-        tokens = self.project(torch.cat(parts, dim=-1).reshape(n, self.shape.window, -1))
+        joined = torch.cat(parts, dim=-1)
+        return self.project(joined.reshape(*joined.shape[:-2], -1))
+
+    def encode(self, tokens: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(c, logits) of windows of step tokens (N, window, d_model)."""
+        n = tokens.shape[0]
         tokens = torch.cat([self.summary.expand(n, -1, -1), tokens], dim=1) + self.position
-        padding = torch.cat([torch.zeros(n, 1, dtype=torch.bool, device=valid.device), ~valid], dim=1)
-        c = self.encoder(tokens, src_key_padding_mask=padding)[:, 0]
+        # Full windows (all but the first 20 steps of an episode) need no mask: the unmasked softmax is
+        # several times faster on CPU than the masked one, and the result is the same.
+        padding = None if bool(valid.all()) else \
+            torch.cat([torch.zeros(n, 1, dtype=torch.bool, device=valid.device), ~valid], dim=1)
+        if self.training:
+            c = self.encoder(tokens, src_key_padding_mask=padding)[:, 0]
+        else:  # the same function; the last layer computes only the summary token's output
+            for layer in self.encoder.layers[:-1]:
+                tokens = layer(tokens, src_key_padding_mask=padding)
+            c = _summary_output(self.encoder.layers[-1], tokens, padding)
         return c, self.head(c)
+
+
+def _summary_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
+    """Output of a (post-norm) encoder layer at position 0 only: attention with the one query, then feed-forward."""
+    query = x[:, :1]
+    attended = layer.self_attn(query, x, x, key_padding_mask=padding, need_weights=False)[0]
+    y = layer.norm1(query + layer.dropout1(attended))
+    y = layer.norm2(y + layer.dropout2(layer.linear2(layer.dropout(layer.activation(layer.linear1(y))))))
+    return y[:, 0]
 
 
 class OnlinePredictor:
@@ -104,6 +129,12 @@ class OnlinePredictor:
         shape = model.shape
         self.features = torch.zeros(games, shape.window, shape.n_agents, N_FEATURES, dtype=torch.long)
         self.valid = torch.zeros(games, shape.window, dtype=torch.bool)
+        self.sync()
+
+    @torch.no_grad()
+    def sync(self) -> None:
+        """Recompute the cached step tokens from `features` (after `features` was set directly)."""
+        self.tokens = self.model.tokens(self.features)
 
     def reset(self, games: np.ndarray | None = None) -> None:
         """Empty the window of some games (all when None), e.g. at an episode start."""
@@ -111,17 +142,18 @@ class OnlinePredictor:
         self.features[index] = 0
         self.valid[index] = False
 
+    @torch.no_grad()
     def push(self, step_features: np.ndarray) -> None:
         """Append one completed step: (B, A, 5) from `overcooked.features.predictor_features`."""
-        self.features = torch.roll(self.features, -1, dims=1)
-        self.valid = torch.roll(self.valid, -1, dims=1)
-        self.features[:, -1] = torch.as_tensor(step_features, dtype=torch.long)
-        self.valid[:, -1] = True
+        new = torch.as_tensor(step_features, dtype=torch.long)
+        self.features = torch.cat([self.features[:, 1:], new[:, None]], dim=1)
+        self.valid = torch.cat([self.valid[:, 1:], torch.ones_like(self.valid[:, :1])], dim=1)
+        self.tokens = torch.cat([self.tokens[:, 1:], self.model.tokens(new)[:, None]], dim=1)
 
     @torch.no_grad()
     def current(self) -> tuple[torch.Tensor, torch.Tensor]:
         """(c_t (B, d_model), p_t (B, M)) for the window as it stands."""
-        c, logits = self.model(self.features, self.valid)
+        c, logits = self.model.encode(self.tokens, self.valid)
         return c, torch.softmax(logits, dim=-1)
 
 

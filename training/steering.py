@@ -100,6 +100,7 @@ class Steering:
 
     def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
         self.online.features, self.online.valid = state["features"], state["valid"]
+        self.online.sync()
         self.context, self.q = state["context"], state["q"]
 
     def rewards(self, horizon: int) -> torch.Tensor:

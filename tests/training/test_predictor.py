@@ -68,3 +68,23 @@ def test_online_predictor_equals_the_batched_predictor():
 def test_quality_scores_are_min_max_normalised():
     assert quality_scores(np.array([[10.0, 30.0], [40.0, 40.0], [0.0, 0.0]])) == [0.5, 1.0, 0.0]
     assert quality_scores(np.array([[5.0], [5.0]])) == [0.5, 0.5]
+
+
+def test_the_inference_path_equals_the_full_encoder():
+    """In eval mode the last layer computes only the summary token; without dropout training mode is the reference."""
+    model = TrajectoryPredictor(PredictorShape(n_agents=2, n_teams=5, grid_size=6)).eval()
+    x = torch.randint(0, 4, (32, 20, 2, 5))
+    valid = torch.rand(32, 20) > 0.4
+    valid[:, -1] = True
+    full = torch.ones(32, 20, dtype=torch.bool)
+    with torch.no_grad():
+        fast = [model(x, v)[0] for v in (valid, full)]
+        model.train()
+        for module in model.modules():
+            if isinstance(module, torch.nn.Dropout):
+                module.p = 0.0
+            if isinstance(module, torch.nn.MultiheadAttention):
+                module.dropout = 0.0
+        reference = [model(x, v)[0] for v in (valid, full)]
+    for got, expected in zip(fast, reference, strict=True):
+        torch.testing.assert_close(got, expected, atol=1e-5, rtol=1e-5)
