@@ -321,6 +321,7 @@ def train(config: BestResponseConfig) -> tuple[Path, StackedMLP, list[dict[str, 
                **stats, "env_steps_per_s": samples / elapsed, "wall_time": counters["wall_time"]}
         if steering:
             row["steer_reward"] = steering.last_mean
+            row["predictor_seconds"] = steering.seconds
         log.append(row)
         metrics.append(row)
         bar.update(1)
