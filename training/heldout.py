@@ -28,7 +28,7 @@ class HeldoutConfig:
     """Evaluate zoo policies with held-out partners."""
 
     layout: tyro.conf.UseAppendAction[list[str]] = field(default_factory=list)
-    methods: tuple[str, ...] = ("sp", "fcp", "mep", "gamma")
+    methods: tuple[str, ...] = ("sp", "fcp", "mep", "gamma", "ibts")
     episodes: int = 5
     """Episodes per partner and seat."""
     zoo: str = "agents/zoo"
