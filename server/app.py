@@ -11,8 +11,8 @@ from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
-from fastapi import FastAPI, HTTPException, WebSocket, WebSocketDisconnect
-from fastapi.responses import FileResponse
+from fastapi import FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, Field
 from sqlalchemy import text
@@ -28,7 +28,10 @@ from server.db import make_engine, make_sessions
 from server.deps import Admin, DbSession
 from server.game_loop import GameRoom, RoomConfig
 from server.rooms import RoomRegistry
+from server.routes import admin, participant
+from server.study_flow import StudyError, StudyFlow
 from server.version import VERSION, git_commit
+from study.protocol import agent_problem, load_config
 
 
 class CreateGame(BaseModel):
@@ -107,6 +110,10 @@ def warm_up() -> list[str]:
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.warmed = await asyncio.to_thread(warm_up)
+    settings: Settings = app.state.settings
+    if settings.study_config is not None:  # e.g. `make serve`: the demo study is open at once
+        config = await asyncio.to_thread(load_config, settings.study_config, agent_check=agent_problem)
+        app.state.study_run_id = await asyncio.to_thread(app.state.study.ensure_run, config)
     yield
     await app.state.rooms.drain()
 
@@ -120,6 +127,13 @@ def create_app(settings: Settings) -> FastAPI:
                              grace_s=settings.grace_s)
     app.state.settings, app.state.engine, app.state.sessions = settings, engine, sessions
     app.state.rooms = RoomRegistry(sessions=sessions, config=room_config)
+    app.state.study = StudyFlow(sessions)
+    app.include_router(participant.router)
+    app.include_router(admin.router)
+
+    @app.exception_handler(StudyError)
+    async def study_error(request: Request, error: StudyError) -> JSONResponse:
+        return JSONResponse({"detail": str(error)}, status_code=error.status)
 
     @app.get("/healthz")
     def healthz(db: DbSession) -> dict[str, Any]:
@@ -180,6 +194,14 @@ def create_app(settings: Settings) -> FastAPI:
     @app.get("/play", include_in_schema=False)
     def play_page() -> FileResponse:
         return FileResponse(WEB / "play.html")
+
+    @app.get("/study", include_in_schema=False)
+    def study_page() -> FileResponse:
+        return FileResponse(WEB / "study.html")
+
+    @app.get("/admin", include_in_schema=False)
+    def admin_page() -> FileResponse:
+        return FileResponse(WEB / "admin.html")
 
     app.mount("/static", StaticFiles(directory=WEB), name="static")
 

@@ -27,5 +27,9 @@ class Settings(BaseSettings):
     """Default steps per game."""
     hello_timeout_s: float = 10.0
     """A websocket must send `hello` within this time [s]."""
+    study_config: Path | None = None
+    """A study config (TOML) opened at start: a run for it is created unless one with the same hash is open."""
+    admin_session_s: float = 8 * 3600.0
+    """How long an admin login lasts [s]."""
     rate_per_s: float = 30.0
     """Frames per second a client may send on average before being throttled."""

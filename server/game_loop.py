@@ -92,6 +92,10 @@ class GameRoom:
         self.clients: dict[int, Send] = {}
         self.absent: set[int] = set()
         self.paused = False
+        self.is_held = False
+        """Paused by the experimenter: only the experimenter resumes it."""
+        self.fill_absent = self.config.on_absent == "fill"
+        """Absent seats get STAY (`absent_fill`) instead of pausing: set when the experimenter resumes a game."""
         self.open: _Open | None = None
         self._lock = asyncio.Lock()
         self._timers: dict[str, asyncio.Task[None]] = {}
@@ -149,7 +153,7 @@ class GameRoom:
             await send(messages.GameOver(score=self.score, deliveries=self.deliveries))
             return
         await send(self.state_message())
-        if self.paused and was_absent and not (self.absent & set(self.humans())):
+        if self.paused and was_absent and not self.is_held and not (self.absent & set(self.humans())):
             self.paused = False
             await self._broadcast(messages.Resumed())
             await self.log("resumed", seat, "the seat is back")
@@ -169,7 +173,7 @@ class GameRoom:
             if seat in self.clients or self.is_over:
                 return
             self.absent.add(seat)
-            if self.config.on_absent == "pause":
+            if not self.fill_absent:
                 self.paused = True
                 await self._broadcast(messages.Paused(reason=f"seat {seat} disconnected", waiting_for=[seat]))
                 await self.log("paused", seat, f"grace period of {self.config.grace_s} s ran out")
@@ -201,6 +205,43 @@ class GameRoom:
             await self._maybe_close()
             return ack
 
+    async def hold(self, reason: str) -> None:
+        """The experimenter pauses the game; it stays paused until `release`."""
+        async with self._lock:
+            self.is_held = self.paused = True
+            await self._broadcast(messages.Paused(reason=reason, waiting_for=[]))
+            await self.log("paused", None, f"experimenter: {reason}")
+
+    async def release(self) -> None:
+        """The experimenter resumes the game; seats still absent are filled with STAY from now on."""
+        async with self._lock:
+            self.is_held = self.paused = False
+            self.fill_absent = True
+            await self._broadcast(messages.Resumed())
+            await self.log("resumed", None, "experimenter; absent seats get STAY")
+            if self.open:
+                for seat in self.absent:
+                    self.open.actions.setdefault(seat, (int(Action.STAY), "absent_fill", None))
+                await self._maybe_close()
+
+    async def replace(self, seat: int, agent: Agent, spec: str) -> None:
+        """Put an agent (already reset for this seat) in a human seat; the game resumes if nobody else is missing."""
+        async with self._lock:
+            self.agents[seat], self.seat_kinds[seat] = agent, "agent"
+            self.absent.discard(seat)
+            self._cancel(f"grace{seat}")
+            old = self.clients.pop(seat, None)
+            if old is not None:
+                await _quietly(old, messages.Superseded())
+            await self.log("replaced", seat, f"experimenter: seat taken by agent {spec}")
+            if self.paused and not self.is_held and not (self.absent & set(self.humans())):
+                self.paused = False
+                await self._broadcast(messages.Resumed())
+                await self.log("resumed", seat, "the seat is played by an agent")
+            if self.open and seat not in self.open.actions:
+                self.open.actions[seat] = (int(agent.act(self.history)), "agent", None)
+                await self._maybe_close()
+
     async def _open_step(self) -> None:
         wait = self._last_open + self.config.min_period_s - time.monotonic()
         if wait > 0:
@@ -210,7 +251,7 @@ class GameRoom:
         for seat, agent in self.agents.items():  # the AI acts on the same pre-step state as the humans
             self.open.actions[seat] = (int(agent.act(self.history)), "agent", None)
         for seat in self.absent:
-            if self.config.on_absent == "fill":
+            if self.fill_absent:
                 self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
         await self._broadcast(self.state_message())
         if self.config.deadline_s is not None:

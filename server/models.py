@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import JSON, DateTime, ForeignKey, Integer, MetaData, String, UniqueConstraint
+from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, MetaData, String, UniqueConstraint
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 NAMING = {
@@ -88,4 +88,140 @@ class GameEvent(Base):
     kind: Mapped[str] = mapped_column(String(16))
     seat: Mapped[int | None] = mapped_column(Integer, nullable=True)
     detail: Mapped[str] = mapped_column(String(256), default="")
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class StudyRun(Base):
+    """One run of a study config: the config as validated, its version and hash, and the key of its seat tokens."""
+
+    __tablename__ = "study_run"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(String(64))
+    config_version: Mapped[str] = mapped_column(String(64))
+    config_sha256: Mapped[str] = mapped_column(String(64))
+    config: Mapped[dict[str, Any]] = mapped_column(JSON)
+    token_key: Mapped[str] = mapped_column(String(64))
+    """Seat tokens of study games are HMACs under this key, so a participant's code recovers them after a reload."""
+    status: Mapped[str] = mapped_column(String(16), default="open")
+    """open | closed."""
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class Team(Base):
+    """A counterbalancing unit: one participant in 1h1a, two in 2h1a; holds its partner order by slot."""
+
+    __tablename__ = "team"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    study_run_id: Mapped[int] = mapped_column(ForeignKey("study_run.id", ondelete="CASCADE"), index=True)
+    condition: Mapped[str] = mapped_column(String(16))
+    slot: Mapped[int] = mapped_column(Integer)
+    """Position in the seeded order cycle; a dropped team's slot is taken by the next team (backfill)."""
+    partner_order: Mapped[list[str]] = mapped_column(JSON)
+    shown_names: Mapped[dict[str, str]] = mapped_column(JSON)
+    """Partner label -> the name participants see ("Partner A")."""
+    status: Mapped[str] = mapped_column(String(16), default="active")
+    """active | complete | dropped (ended early or withdrawn: frees the slot)."""
+    replaced_seats: Mapped[dict[str, str]] = mapped_column(JSON, default=dict)
+    """Human seat (as text) -> agent spec that replaced a dropped participant for the team's remaining games."""
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class Participant(Base):
+    """A person in the study, known by a pseudonymous code; nothing personal beyond what the config asks for."""
+
+    __tablename__ = "participant"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    study_run_id: Mapped[int] = mapped_column(ForeignKey("study_run.id", ondelete="CASCADE"), index=True)
+    code: Mapped[str] = mapped_column(String(32), unique=True)
+    external_id: Mapped[str | None] = mapped_column(String(128), nullable=True)
+    """A recruitment panel's id (e.g. from the link), stored apart from the code."""
+    condition: Mapped[str] = mapped_column(String(16))
+    team_id: Mapped[int | None] = mapped_column(ForeignKey("team.id", ondelete="SET NULL"), nullable=True)
+    team_seat: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    """0 or 1: which of the team's humans (their game seats skip the AI's)."""
+    phase_index: Mapped[int] = mapped_column(Integer, default=0)
+    status: Mapped[str] = mapped_column(String(16), default="active")
+    """active | complete | no_match | partial | dropped | withdrawn | deleted."""
+    is_pilot: Mapped[bool] = mapped_column(default=False)
+    consent_version: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    completion_code: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    waiting_since: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    last_seen_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class Assignment(Base):
+    """One game a unit plays: block, position, layout, partner (label, shown name, spec) and the AI's seat."""
+
+    __tablename__ = "assignment"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    study_run_id: Mapped[int] = mapped_column(ForeignKey("study_run.id", ondelete="CASCADE"), index=True)
+    team_id: Mapped[int | None] = mapped_column(ForeignKey("team.id", ondelete="CASCADE"), nullable=True, index=True)
+    participant_id: Mapped[int | None] = mapped_column(ForeignKey("participant.id", ondelete="CASCADE"),
+                                                       nullable=True)
+    """Set for practice games (played alone before matching)."""
+    block: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    """0-based block; None for practice."""
+    position: Mapped[int] = mapped_column(Integer)
+    layout: Mapped[str] = mapped_column(String(64))
+    partner_label: Mapped[str] = mapped_column(String(32))
+    shown_name: Mapped[str] = mapped_column(String(32))
+    agent_spec: Mapped[str] = mapped_column(String(512))
+    ai_seat: Mapped[int] = mapped_column(Integer)
+    game_id: Mapped[int | None] = mapped_column(ForeignKey("game.id", ondelete="SET NULL"), nullable=True)
+
+
+class PhaseEvent(Base):
+    """A participant's way through the phases: entered, left, matched, withdrew, no_match, ..."""
+
+    __tablename__ = "phase_event"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participant.id", ondelete="CASCADE"), index=True)
+    phase_index: Mapped[int] = mapped_column(Integer)
+    phase: Mapped[str] = mapped_column(String(64))
+    kind: Mapped[str] = mapped_column(String(16))
+    detail: Mapped[str] = mapped_column(String(256), default="")
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class QuestionnaireResponse(Base):
+    """One answer, stored when given: instrument id and version, item, the wording shown, raw and scored values."""
+
+    __tablename__ = "questionnaire_response"
+    __table_args__ = (UniqueConstraint("participant_id", "phase_index", "item_id"),)
+    id: Mapped[int] = mapped_column(primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participant.id", ondelete="CASCADE"), index=True)
+    phase_index: Mapped[int] = mapped_column(Integer)
+    block: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    partner_label: Mapped[str | None] = mapped_column(String(32), nullable=True)
+    instrument_id: Mapped[str] = mapped_column(String(64))
+    instrument_version: Mapped[str] = mapped_column(String(32))
+    item_id: Mapped[str] = mapped_column(String(64))
+    wording: Mapped[str] = mapped_column(String(512))
+    raw: Mapped[Any] = mapped_column(JSON)
+    """An integer on the instrument's scale, or the text / number of a demographics or final question."""
+    scored: Mapped[float | None] = mapped_column(Float, nullable=True)
+    """After reverse keying; None for demographics and free text."""
+    answered_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class AdminAction(Base):
+    """The audit log: every experimenter action, with its target and details."""
+
+    __tablename__ = "admin_action"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    study_run_id: Mapped[int | None] = mapped_column(ForeignKey("study_run.id", ondelete="SET NULL"), nullable=True)
+    action: Mapped[str] = mapped_column(String(32))
+    target: Mapped[str] = mapped_column(String(64), default="")
+    detail: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class Exclusion(Base):
+    """A participant excluded from analysis by the experimenter, with the reason."""
+
+    __tablename__ = "exclusion"
+    id: Mapped[int] = mapped_column(primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participant.id", ondelete="CASCADE"), index=True)
+    reason: Mapped[str] = mapped_column(String(512))
     at: Mapped[datetime] = mapped_column(DateTime(timezone=True))

@@ -22,8 +22,8 @@ def free_port() -> int:
 
 
 class LiveServer:
-    def __init__(self, database: Path | str, port: int | None = None) -> None:
-        self.database, self.port = database, port or free_port()
+    def __init__(self, database: Path | str, port: int | None = None, env: dict[str, str] | None = None) -> None:
+        self.database, self.port, self.env = database, port or free_port(), env or {}
         self.process: subprocess.Popen | None = None
 
     @property
@@ -33,7 +33,7 @@ class LiveServer:
     def start(self) -> LiveServer:
         url = self.database if isinstance(self.database, str) else f"sqlite:///{self.database}"
         env = {**os.environ, "IBTS_DATABASE_URL": url, "IBTS_ADMIN_SECRET": SECRET,
-               "IBTS_GRACE_S": "0.5"}
+               "IBTS_GRACE_S": "0.5", **self.env}
         self.process = subprocess.Popen([sys.executable, "-m", "server", "--port", str(self.port)], env=env,
                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         deadline = time.monotonic() + 30

@@ -1,0 +1,127 @@
+"""Queries of the study tables: keyword-only functions taking the session."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.crud import now
+from server.models import (
+    AdminAction,
+    Assignment,
+    Exclusion,
+    Game,
+    Participant,
+    PhaseEvent,
+    QuestionnaireResponse,
+    StudyRun,
+    Team,
+)
+
+
+def runs(*, db: Session) -> Sequence[StudyRun]:
+    return db.scalars(select(StudyRun).order_by(StudyRun.id)).all()
+
+
+def participant_by_code(*, db: Session, code: str) -> Participant | None:
+    return db.scalars(select(Participant).where(Participant.code == code.strip().upper())).first()
+
+
+def participants_of(*, db: Session, study_run_id: int) -> Sequence[Participant]:
+    rows = select(Participant).where(Participant.study_run_id == study_run_id).order_by(Participant.id)
+    return db.scalars(rows).all()
+
+
+def teams_of(*, db: Session, study_run_id: int) -> Sequence[Team]:
+    return db.scalars(select(Team).where(Team.study_run_id == study_run_id).order_by(Team.id)).all()
+
+
+def members(*, db: Session, team_id: int) -> Sequence[Participant]:
+    return db.scalars(select(Participant).where(Participant.team_id == team_id).order_by(Participant.team_seat)).all()
+
+
+def held_slots(*, db: Session, study_run_id: int, condition: str) -> list[int]:
+    """Slots of live and finished teams; dropped teams' slots are free again."""
+    return list(db.scalars(select(Team.slot).where(Team.study_run_id == study_run_id, Team.condition == condition,
+                                                  Team.status != "dropped")).all())
+
+
+def waiting(*, db: Session, study_run_id: int, condition: str, phase_index: int,
+            seen_after: datetime) -> Sequence[Participant]:
+    """Unmatched, active participants in the waiting room whose tab was heard from after `seen_after`."""
+    return db.scalars(select(Participant).where(
+        Participant.study_run_id == study_run_id, Participant.condition == condition,
+        Participant.phase_index == phase_index, Participant.status == "active", Participant.team_id.is_(None),
+        Participant.last_seen_at >= seen_after).order_by(Participant.waiting_since, Participant.id)).all()
+
+
+def assignment_for(*, db: Session, team_id: int, block: int, position: int) -> Assignment | None:
+    return db.scalars(select(Assignment).where(Assignment.team_id == team_id, Assignment.block == block,
+                                               Assignment.position == position)).first()
+
+
+def assignments_of(*, db: Session, study_run_id: int) -> Sequence[Assignment]:
+    return db.scalars(select(Assignment).where(Assignment.study_run_id == study_run_id).order_by(Assignment.id)).all()
+
+
+def practice_of(*, db: Session, participant_id: int) -> Sequence[Assignment]:
+    return db.scalars(select(Assignment).where(Assignment.participant_id == participant_id,
+                                               Assignment.block.is_(None)).order_by(Assignment.position)).all()
+
+
+def games_by_id(*, db: Session, game_ids: list[int]) -> dict[int, Game]:
+    return {g.id: g for g in db.scalars(select(Game).where(Game.id.in_(game_ids))).all()} if game_ids else {}
+
+
+def add_phase_event(*, db: Session, participant: Participant, phase: str, kind: str, detail: str = "") -> None:
+    db.add(PhaseEvent(participant_id=participant.id, phase_index=participant.phase_index, phase=phase, kind=kind,
+                      detail=detail[:256], at=now()))
+
+
+def phase_events_of(*, db: Session, participant_ids: list[int]) -> Sequence[PhaseEvent]:
+    return db.scalars(select(PhaseEvent).where(PhaseEvent.participant_id.in_(participant_ids))
+                      .order_by(PhaseEvent.id)).all()
+
+
+def responses_of(*, db: Session, participant_ids: list[int]) -> Sequence[QuestionnaireResponse]:
+    return db.scalars(select(QuestionnaireResponse).where(QuestionnaireResponse.participant_id.in_(participant_ids))
+                      .order_by(QuestionnaireResponse.id)).all()
+
+
+def answers_at(*, db: Session, participant_id: int, phase_index: int) -> dict[str, Any]:
+    rows = db.scalars(select(QuestionnaireResponse).where(QuestionnaireResponse.participant_id == participant_id,
+                                                          QuestionnaireResponse.phase_index == phase_index)).all()
+    return {row.item_id: row.raw for row in rows}
+
+
+def put_answer(*, db: Session, participant: Participant, phase_index: int, block: int | None,
+               partner_label: str | None, instrument_id: str, instrument_version: str, item_id: str, wording: str,
+               raw: Any, scored: float | None) -> None:
+    """Insert or overwrite one answer (a participant may change an answer until they leave the page)."""
+    row = db.scalars(select(QuestionnaireResponse).where(QuestionnaireResponse.participant_id == participant.id,
+                                                         QuestionnaireResponse.phase_index == phase_index,
+                                                         QuestionnaireResponse.item_id == item_id)).first()
+    if row is None:
+        row = QuestionnaireResponse(participant_id=participant.id, phase_index=phase_index, item_id=item_id)
+        db.add(row)
+    row.block, row.partner_label, row.instrument_id = block, partner_label, instrument_id
+    row.instrument_version, row.wording, row.raw, row.scored, row.answered_at = (
+        instrument_version, wording[:512], raw, scored, now())
+
+
+def add_admin_action(*, db: Session, study_run_id: int | None, action: str, target: str = "",
+                     detail: dict[str, Any] | None = None) -> None:
+    db.add(AdminAction(study_run_id=study_run_id, action=action, target=target, detail=detail or {}, at=now()))
+
+
+def admin_actions_of(*, db: Session, study_run_id: int) -> Sequence[AdminAction]:
+    return db.scalars(select(AdminAction).where(AdminAction.study_run_id == study_run_id)
+                      .order_by(AdminAction.id)).all()
+
+
+def exclusions_of(*, db: Session, participant_ids: list[int]) -> Sequence[Exclusion]:
+    return db.scalars(select(Exclusion).where(Exclusion.participant_id.in_(participant_ids))).all()

@@ -1,0 +1,77 @@
+"""Participant REST: thin handlers over `StudyFlow` (the protocol lives in `study/`)."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+from fastapi import APIRouter
+from pydantic import BaseModel, Field
+
+from server import crud_study
+from server.deps import Flow
+
+router = APIRouter(prefix="/api/study")
+
+
+class Answer(BaseModel):
+    phase_index: int = Field(ge=0)
+    item_id: str = Field(min_length=1, max_length=64)
+    value: int | str | None
+
+
+class Advance(BaseModel):
+    phase_index: int = Field(ge=0)
+    consent_version: str | None = None
+
+
+class Enroll(BaseModel):
+    condition: str | None = None
+    external_id: str | None = Field(default=None, max_length=128)
+
+
+@router.get("/p/{code}")
+async def view(code: str, flow: Flow, pid: str | None = None) -> dict[str, Any]:
+    """The current phase; `pid` is a recruitment panel's id, stored apart from the code. Counts as a heartbeat."""
+    return await asyncio.to_thread(flow.view, code, external_id=pid)
+
+
+@router.post("/p/{code}/heartbeat")
+async def heartbeat(code: str, flow: Flow) -> dict[str, bool]:
+    await asyncio.to_thread(flow.heartbeat, code)
+    return {"ok": True}
+
+
+@router.post("/p/{code}/answer")
+async def answer(code: str, body: Answer, flow: Flow) -> dict[str, Any]:
+    return await asyncio.to_thread(flow.answer, code, body.phase_index, body.item_id, body.value)
+
+
+@router.post("/p/{code}/advance")
+async def advance(code: str, body: Advance, flow: Flow) -> dict[str, Any]:
+    return await asyncio.to_thread(flow.advance, code, body.phase_index, consent_version=body.consent_version)
+
+
+@router.post("/p/{code}/practice")
+async def practice(code: str, flow: Flow) -> dict[str, Any]:
+    return await asyncio.to_thread(flow.practice, code)
+
+
+@router.post("/p/{code}/withdraw")
+async def withdraw(code: str, flow: Flow) -> dict[str, Any]:
+    return await asyncio.to_thread(flow.withdraw, code)
+
+
+@router.post("/runs/{run_id}/enroll")
+async def enroll(run_id: int, body: Enroll, flow: Flow) -> dict[str, str]:
+    return {"code": await asyncio.to_thread(flow.enroll, run_id, body.condition, body.external_id)}
+
+
+@router.get("/open")
+def open_studies(flow: Flow) -> list[dict[str, Any]]:
+    """Runs anyone may join (open enrollment), for the home page."""
+    with flow.sessions() as db:
+        runs = [run for run in crud_study.runs(db=db) if run.status == "open"]
+        return [{"run_id": run.id, "name": run.name, "version": run.config_version,
+                 "conditions": list(flow.config(run).conditions)}
+                for run in runs if flow.config(run).is_open_enrollment]

@@ -1,0 +1,282 @@
+"""What the experimenter sees and does: the live monitor, controls (with the audit log), summary and raw export.
+
+Database work only (run in a worker thread); the handlers in `routes/admin.py` add what needs the live rooms.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import zipfile
+from collections.abc import Iterable
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import delete, select
+from sqlalchemy.orm import Session
+
+from agents.specs import AgentSpecError, load_agent
+from overcooked.layouts import LAYOUTS
+from server import crud
+from server import crud_study as q
+from server.game_loop import GameRoom
+from server.models import (
+    Assignment,
+    Game,
+    GameEvent,
+    Participant,
+    PhaseEvent,
+    QuestionnaireResponse,
+    Step,
+    StudyRun,
+    Team,
+)
+from server.study_flow import StudyError, StudyFlow, _aware
+from study.protocol import phases
+
+
+def monitor(flow: StudyFlow, run_id: int, rooms: dict[int, GameRoom]) -> dict[str, Any]:
+    """Every participant and team: phase, current game (layout, partner, step, score, waiting for), connection."""
+    with flow.sessions() as db:
+        run = flow._run(db, run_id)
+        config = flow.config(run)
+        people = q.participants_of(db=db, study_run_id=run_id)
+        excluded = {e.participant_id: e.reason for e in q.exclusions_of(db=db, participant_ids=[p.id for p in people])}
+        assignments = q.assignments_of(db=db, study_run_id=run_id)
+        games = q.games_by_id(db=db, game_ids=[a.game_id for a in assignments if a.game_id])
+        now = crud.now()
+        participants = []
+        for p in people:
+            sequence = phases(config, p.condition)
+            phase = sequence[p.phase_index]
+            seen = _aware(p.last_seen_at)
+            current = None
+            if p.status == "active" and phase.kind in ("game", "practice"):
+                mine = [a for a in assignments if a.game_id and (
+                    (phase.kind == "practice" and a.participant_id == p.id) or
+                    (phase.kind == "game" and a.team_id == p.team_id and a.block == phase.block
+                     and a.position == phase.game))]
+                if mine:
+                    current = _game_line(mine[-1].game_id or 0, mine[-1].layout, mine[-1].partner_label,
+                                         games, rooms)
+            participants.append({
+                "id": p.id, "code": p.code, "external_id": p.external_id, "condition": p.condition,
+                "team_id": p.team_id, "phase": phase.name, "phase_index": p.phase_index, "n_phases": len(sequence),
+                "status": p.status, "is_pilot": p.is_pilot, "excluded": excluded.get(p.id),
+                "is_online": seen is not None and (now - seen).total_seconds() < config.stale_s,
+                "last_seen_at": seen.isoformat() if seen else None, "game": current})
+        teams = []
+        for team in q.teams_of(db=db, study_run_id=run_id):
+            mine = [a for a in assignments if a.team_id == team.id]
+            running = [a for a in mine if a.game_id and games[a.game_id].status == "running"]
+            teams.append({"id": team.id, "condition": team.condition, "slot": team.slot,
+                          "order": team.partner_order, "shown_names": team.shown_names, "status": team.status,
+                          "replaced_seats": team.replaced_seats,
+                          "games_done": sum(1 for a in mine if a.game_id and games[a.game_id].status == "finished"),
+                          "n_games": len(mine),
+                          "game": _game_line(running[0].game_id or 0, running[0].layout, running[0].partner_label,
+                                             games, rooms) if running else None})
+        notes = [{"target": a.target, "text": a.detail.get("text", ""), "at": a.at.isoformat()}
+                 for a in q.admin_actions_of(db=db, study_run_id=run_id) if a.action == "note"]
+        return {"run": {"id": run.id, "name": run.name, "version": run.config_version, "status": run.status,
+                        "conditions": {name: {"n_humans": c.n_humans, "target_n": c.target_n,
+                                              "units": len(q.held_slots(db=db, study_run_id=run_id, condition=name))}
+                                       for name, c in config.conditions.items()},
+                        "is_open_enrollment": config.is_open_enrollment},
+                "participants": participants, "teams": teams, "notes": notes}
+
+
+def _game_line(game_id: int, layout: str, partner: str, games: dict[int, Game],
+               rooms: dict[int, GameRoom]) -> dict[str, Any]:
+    game = games[game_id]
+    room = rooms.get(game_id)
+    line: dict[str, Any] = {"game_id": game_id, "layout": layout, "partner": partner, "status": game.status,
+                            "score": game.score}
+    if room is not None:
+        line.update(t=room.t, score=room.score, waiting_for=room.waiting_for(), paused=room.paused,
+                    connected=sorted(room.clients), seat_kinds=list(room.seat_kinds))
+    else:
+        line.update(t=None, waiting_for=[], paused=False, connected=[], seat_kinds=[])
+    return line
+
+
+def audit(flow: StudyFlow, run_id: int | None, action: str, target: str, detail: dict[str, Any]) -> None:
+    with flow.sessions() as db:
+        q.add_admin_action(db=db, study_run_id=run_id, action=action, target=target, detail=detail)
+        db.commit()
+
+
+def set_pilot(flow: StudyFlow, participant_id: int, is_pilot: bool) -> None:
+    with flow.sessions() as db:
+        participant = _participant(db, participant_id)
+        participant.is_pilot = is_pilot
+        q.add_admin_action(db=db, study_run_id=participant.study_run_id, action="pilot", target=participant.code,
+                           detail={"is_pilot": is_pilot})
+        db.commit()
+
+
+def delete_data(flow: StudyFlow, participant_id: int) -> None:
+    """Delete a withdrawn participant's answers, phase events and external id; games they played alone go too.
+
+    Shared games of a 2h1a team stay (they are the teammate's data as well); the code row stays, marked
+    `deleted`, so counterbalancing history and the audit log keep their references.
+    """
+    with flow.sessions() as db:
+        participant = _participant(db, participant_id)
+        if participant.status != "withdrawn":
+            raise StudyError(f"only a withdrawn participant's data can be deleted ({participant.code} is "
+                             f"{participant.status})", 409)
+        db.execute(delete(QuestionnaireResponse).where(QuestionnaireResponse.participant_id == participant_id))
+        db.execute(delete(PhaseEvent).where(PhaseEvent.participant_id == participant_id))
+        game_ids = [a.game_id for a in q.practice_of(db=db, participant_id=participant_id) if a.game_id]
+        if participant.team_id is not None and len(q.members(db=db, team_id=participant.team_id)) == 1:
+            game_ids += [a.game_id for a in q.assignments_of(db=db, study_run_id=participant.study_run_id)
+                         if a.team_id == participant.team_id and a.game_id]
+        for game_id in game_ids:
+            game = db.get(Game, game_id)
+            if game is not None:
+                db.delete(game)
+        participant.external_id, participant.status = None, "deleted"
+        q.add_admin_action(db=db, study_run_id=participant.study_run_id, action="delete_data",
+                           target=participant.code, detail={"games_deleted": game_ids})
+        db.commit()
+
+
+def end_team(flow: StudyFlow, team_id: int, reason: str) -> list[int]:
+    """End a team early: members still active get the partial-completion code; returns its running games."""
+    with flow.lock, flow.sessions() as db:
+        team = db.get(Team, team_id)
+        if team is None:
+            raise StudyError(f"no team {team_id}", 404)
+        run = db.get(StudyRun, team.study_run_id)
+        assert run is not None
+        config = flow.config(run)
+        team.status = "dropped"
+        for member in q.members(db=db, team_id=team_id):
+            if member.status == "active":
+                flow.finish(db, run, member, "partial", config.completion_codes.partial, f"team ended: {reason}")
+        running = [a.game_id for a in q.assignments_of(db=db, study_run_id=run.id)
+                   if a.team_id == team_id and a.game_id]
+        games = q.games_by_id(db=db, game_ids=[g for g in running if g])
+        running = [g for g in running if g and games[g].status == "running"]
+        for game_id in running:
+            games[game_id].status = "ended"
+        q.add_admin_action(db=db, study_run_id=run.id, action="end_team", target=f"team {team_id}",
+                           detail={"reason": reason, "games_ended": running})
+        db.commit()
+        return [g for g in running if g]
+
+
+def replacement(flow: StudyFlow, game_id: int, seat: int) -> tuple[str, Any, int | None]:
+    """Record that an agent takes a human seat (for the rest of the team's games); returns spec, agent, run id."""
+    with flow.lock, flow.sessions() as db:
+        game = crud.get_game(db=db, game_id=game_id)
+        if game is None:
+            raise StudyError(f"no game {game_id}", 404)
+        row = next((s for s in game.seats if s.seat == seat), None)
+        if row is None or row.kind != "human":
+            raise StudyError(f"seat {seat} of game {game_id} is not a human seat", 422)
+        assignment = db.scalars(select(Assignment).where(Assignment.game_id == game_id)).first()
+        run = db.get(StudyRun, assignment.study_run_id) if assignment else None
+        spec = flow.config(run).replacement_agent if run else "greedy"
+        try:
+            agent = load_agent(spec)
+            layout = LAYOUTS[game.layout]
+            agent.reset(layout=layout, seat=seat, n_agents=layout.n_agents, seed=game.seed + seat)
+        except (AgentSpecError, ValueError) as error:
+            raise StudyError(f"replacement agent {spec!r}: {error}", 422) from None
+        row.kind, row.agent_spec, row.token_sha256 = "agent", spec, None
+        if assignment is not None and assignment.team_id is not None:
+            team = db.get(Team, assignment.team_id)
+            assert team is not None
+            humans = [s for s in range(LAYOUTS[game.layout].n_agents) if s != assignment.ai_seat]
+            team.replaced_seats = {**team.replaced_seats, str(seat): spec}
+            for member in q.members(db=db, team_id=team.id):
+                if humans[member.team_seat or 0] == seat and member.status == "active" and run is not None:
+                    flow.finish(db, run, member, "dropped", None, f"seat {seat} of game {game_id} given to {spec}")
+        q.add_admin_action(db=db, study_run_id=run.id if run else None, action="replace_seat",
+                           target=f"game {game_id} seat {seat}", detail={"agent": spec})
+        db.commit()
+        return spec, agent, run.id if run else None
+
+
+def _participant(db: Session, participant_id: int) -> Participant:
+    participant = db.get(Participant, participant_id)
+    if participant is None:
+        raise StudyError(f"no participant {participant_id}", 404)
+    return participant
+
+
+def summary(flow: StudyFlow, run_id: int, *, include_pilot: bool = False) -> list[dict[str, Any]]:
+    """Per condition and partner: games finished and their mean score (pilot participants left out)."""
+    with flow.sessions() as db:
+        teams = {t.id: t for t in q.teams_of(db=db, study_run_id=run_id)}
+        pilots = _pilot_teams(db, run_id) if not include_pilot else set()
+        assignments = [a for a in q.assignments_of(db=db, study_run_id=run_id)
+                       if a.block is not None and a.game_id and a.team_id not in pilots]
+        games = q.games_by_id(db=db, game_ids=[a.game_id for a in assignments if a.game_id])
+        cells: dict[tuple[str, str], list[int]] = {}
+        for a in assignments:
+            assert a.team_id is not None and a.game_id is not None
+            if games[a.game_id].status == "finished":
+                cells.setdefault((teams[a.team_id].condition, a.partner_label), []).append(games[a.game_id].score)
+        return [{"condition": c, "partner": p, "games_done": len(s), "mean_score": sum(s) / len(s)}
+                for (c, p), s in sorted(cells.items())]
+
+
+def _pilot_teams(db: Session, run_id: int) -> set[int]:
+    return {p.team_id for p in q.participants_of(db=db, study_run_id=run_id) if p.is_pilot and p.team_id}
+
+
+def _csv(rows: Iterable[dict[str, Any]]) -> str:
+    rows = list(rows)
+    out = io.StringIO()
+    if rows:
+        writer = csv.DictWriter(out, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in row.items()})
+    return out.getvalue()
+
+
+def _row(obj: Any) -> dict[str, Any]:
+    return {c.key: (v.isoformat() if isinstance(v := getattr(obj, c.key), datetime) else v)
+            for c in obj.__table__.columns if c.key not in ("token_key", "token_sha256")}
+
+
+def export(flow: StudyFlow, run_id: int, *, include_pilot: bool = False) -> bytes:
+    """The raw export: a zip of one CSV per table (this run's rows) and the config; pilots left out by default."""
+    with flow.sessions() as db:
+        run = flow._run(db, run_id)
+        people = [p for p in q.participants_of(db=db, study_run_id=run_id) if include_pilot or not p.is_pilot]
+        pilots = set() if include_pilot else _pilot_teams(db, run_id)
+        ids = [p.id for p in people]
+        assignments = [a for a in q.assignments_of(db=db, study_run_id=run_id)
+                       if a.team_id not in pilots and (a.participant_id is None or a.participant_id in ids)]
+        game_ids = [a.game_id for a in assignments if a.game_id]
+        games = list(q.games_by_id(db=db, game_ids=game_ids).values())
+        tables = {
+            "participant": [_row(p) for p in people],
+            "team": [_row(t) for t in q.teams_of(db=db, study_run_id=run_id) if t.id not in pilots],
+            "assignment": [_row(a) for a in assignments],
+            "phase_event": [_row(e) for e in q.phase_events_of(db=db, participant_ids=ids)],
+            "questionnaire_response": [_row(r) for r in q.responses_of(db=db, participant_ids=ids)],
+            "exclusion": [_row(e) for e in q.exclusions_of(db=db, participant_ids=ids)],
+            "admin_action": [_row(a) for a in q.admin_actions_of(db=db, study_run_id=run_id)],
+            "game": [_row(g) for g in games],
+            "seat": [_row(s) for g in games for s in g.seats],
+            "step": [_row(s) for s in db.scalars(select(Step).where(Step.game_id.in_(game_ids)).order_by(Step.id))],
+            "game_event": [_row(e) for e in db.scalars(select(GameEvent).where(GameEvent.game_id.in_(game_ids))
+                                                        .order_by(GameEvent.id))],
+        }
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("config.json", json.dumps(run.config, indent=2))
+            archive.writestr("README.txt", f"Raw export of study run {run.id} ({run.name} {run.config_version}), "
+                             f"{datetime.now(UTC).isoformat()}; pilot participants "
+                             f"{'included' if include_pilot else 'left out'}. One CSV per table; JSON in cells.\n")
+            for name, rows in tables.items():
+                archive.writestr(f"{name}.csv", _csv(rows))
+        return buffer.getvalue()
+

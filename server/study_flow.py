@@ -1,0 +1,499 @@
+"""The server's walk through a study: participants' phases, matching, study games, answers. No FastAPI here.
+
+The protocol itself (phases, completion rules, assignment, instruments) is data and pure functions in `study/`;
+this module stores what happens and creates the games. Everything is synchronous database work, run by the
+handlers in a worker thread; one lock serialises matching and game creation, so two tabs never race.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import secrets
+import threading
+from datetime import timedelta
+from typing import Any
+
+from sqlalchemy.orm import Session, sessionmaker
+
+from overcooked.layouts import LAYOUTS
+from overcooked.rules import RulesConfig
+from server import crud, messages
+from server import crud_study as q
+from server.models import Assignment, Exclusion, Participant, StudyRun, Team
+from server.version import git_commit
+from study.assign import new_code, next_slot, order_for_slot, partner_orders, shown_names
+from study.instruments import INSTRUMENTS, AnswerError, score_answers
+from study.protocol import Phase, Progress, QuestionConfig, StudyConfig, blocking_reason, parse_config, phases
+
+
+class StudyError(ValueError):
+    """A request the study cannot take (unknown code, wrong phase, bad answer); the message says why."""
+
+    def __init__(self, message: str, status: int = 409) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+def _aware(moment: Any) -> Any:
+    """SQLite hands back naive datetimes (stored as UTC); make them comparable with `crud.now()`."""
+    from datetime import UTC
+
+    return moment.replace(tzinfo=UTC) if moment is not None and moment.tzinfo is None else moment
+
+
+def seat_token(run: StudyRun, assignment_id: int, seat: int) -> str:
+    """The seat token of a study game: recomputed from the run's key, so the participant code is enough."""
+    return hmac.new(run.token_key.encode(), f"{assignment_id}:{seat}".encode(), hashlib.sha256).hexdigest()[:40]
+
+
+class StudyFlow:
+    def __init__(self, sessions: sessionmaker[Session]) -> None:
+        self.sessions = sessions
+        self.lock = threading.Lock()
+        self._configs: dict[int, StudyConfig] = {}
+
+    def config(self, run: StudyRun) -> StudyConfig:
+        if run.id not in self._configs:
+            self._configs[run.id] = parse_config(run.config)
+        return self._configs[run.id]
+
+    # --- runs and codes -------------------------------------------------------------------------------------------
+    def create_run(self, config: StudyConfig) -> int:
+        with self.sessions() as db:
+            run = StudyRun(name=config.name, config_version=config.version, config_sha256=config.sha256,
+                           config=config.to_json(), token_key=secrets.token_hex(32), status="open",
+                           created_at=crud.now())
+            db.add(run)
+            db.flush()
+            q.add_admin_action(db=db, study_run_id=run.id, action="create_run",
+                               detail={"name": config.name, "version": config.version, "sha256": config.sha256})
+            db.commit()
+            return run.id
+
+    def ensure_run(self, config: StudyConfig) -> int:
+        """The open run of exactly this config (by hash), created if there is none (`make serve`)."""
+        with self.sessions() as db:
+            for run in q.runs(db=db):
+                if run.config_sha256 == config.sha256 and run.status == "open":
+                    return run.id
+        return self.create_run(config)
+
+    def make_codes(self, run_id: int, condition: str, n: int, *, is_pilot: bool = False) -> list[str]:
+        with self.sessions() as db:
+            run = self._run(db, run_id)
+            if condition not in self.config(run).conditions:
+                raise StudyError(f"no condition {condition!r} in this study "
+                                 f"(known: {', '.join(self.config(run).conditions)})", 422)
+            codes = [self._new_participant(db, run, condition, None, is_pilot).code for _ in range(n)]
+            q.add_admin_action(db=db, study_run_id=run_id, action="make_codes", target=condition,
+                               detail={"n": n, "is_pilot": is_pilot, "codes": codes})
+            db.commit()
+            return codes
+
+    def enroll(self, run_id: int, condition: str | None, external_id: str | None) -> str:
+        """Open enrollment: a new code in `condition` (or the condition furthest from its target)."""
+        with self.lock, self.sessions() as db:
+            run = self._run(db, run_id)
+            config = self.config(run)
+            if not config.is_open_enrollment or run.status != "open":
+                raise StudyError("this study takes participants by their personal link only", 403)
+            if condition is None:
+                counts = {name: len(q.held_slots(db=db, study_run_id=run.id, condition=name)) / spec.target_n
+                          for name, spec in config.conditions.items()}
+                condition = min(counts, key=lambda name: counts[name])
+            if condition not in config.conditions:
+                raise StudyError(f"no condition {condition!r} in this study", 422)
+            code = self._new_participant(db, run, condition, external_id, False).code
+            db.commit()
+            return code
+
+    def _new_participant(self, db: Session, run: StudyRun, condition: str, external_id: str | None,
+                         is_pilot: bool) -> Participant:
+        code = new_code()
+        while q.participant_by_code(db=db, code=code) is not None:
+            code = new_code()
+        participant = Participant(study_run_id=run.id, code=code, external_id=external_id, condition=condition,
+                                  phase_index=0, status="active", is_pilot=is_pilot, created_at=crud.now())
+        db.add(participant)
+        db.flush()
+        return participant
+
+    # --- the participant's view -----------------------------------------------------------------------------------
+    def view(self, code: str, *, external_id: str | None = None) -> dict[str, Any]:
+        """Everything the participant page needs for the current phase; also the heartbeat and the matcher."""
+        with self.lock, self.sessions() as db:
+            participant = self._participant(db, code)
+            participant.last_seen_at = crud.now()
+            if external_id and not participant.external_id:
+                participant.external_id = external_id[:128]
+            run = db.get(StudyRun, participant.study_run_id)
+            assert run is not None
+            if participant.status == "active" and self._phase(run, participant).kind == "waiting":
+                self._match(db, run, participant)
+            return self._commit(db, run, participant)
+
+    def _commit(self, db: Session, run: StudyRun, participant: Participant) -> dict[str, Any]:
+        """Describe the participant's phase (which may create its game), then commit everything at once."""
+        out = self._describe(db, run, participant)
+        db.commit()
+        return out
+
+    def heartbeat(self, code: str) -> None:
+        with self.sessions() as db:
+            self._participant(db, code).last_seen_at = crud.now()
+            db.commit()
+
+    def _describe(self, db: Session, run: StudyRun, participant: Participant) -> dict[str, Any]:
+        config = self.config(run)
+        sequence = phases(config, participant.condition)
+        phase = sequence[participant.phase_index]
+        condition = config.conditions[participant.condition]
+        out: dict[str, Any] = {
+            "code": participant.code, "study": config.name, "condition": participant.condition,
+            "n_humans": condition.n_humans, "status": participant.status,
+            "phase": {"index": participant.phase_index, "total": len(sequence), "kind": phase.kind,
+                      "name": phase.name, "block": phase.block, "game": phase.game,
+                      "n_blocks": len(condition.partners), "n_games": len(condition.layouts)},
+        }
+        if participant.status != "active":
+            out["completion"] = self._completion(config, participant)
+            return out
+        answers = q.answers_at(db=db, participant_id=participant.id, phase_index=participant.phase_index)
+        if phase.kind == "consent":
+            out["consent"] = {"text": config.consent_text.strip(), "version": config.consent_version}
+        elif phase.kind == "instructions":
+            out["instructions"] = config.instructions.strip()
+        elif phase.kind in ("demographics", "final"):
+            questions = config.demographics if phase.kind == "demographics" else config.final_questions
+            out["questions"] = [_question(question) for question in questions]
+            out["answers"] = answers
+        elif phase.kind == "questionnaire":
+            out["questionnaire"] = self._instrument(db, run, participant, phase)
+            out["answers"] = answers
+        elif phase.kind == "practice":
+            practice = q.practice_of(db=db, participant_id=participant.id)
+            out["practice"] = {"n_played": len(practice)}
+            if practice:
+                out["game"] = self._game_view(db, run, practice[-1], human_seat=0)
+        elif phase.kind == "waiting":
+            assert participant.waiting_since is not None
+            waited = (crud.now() - _aware(participant.waiting_since)).total_seconds()
+            out["waiting"] = {"waited_s": round(waited, 1), "limit_s": config.waiting_s,
+                              "is_matched": participant.team_id is not None}
+        elif phase.kind == "game":
+            assignment = self._assignment(db, run, participant, phase)
+            out["game"] = self._game_view(db, run, assignment, human_seat=self._human_seat(participant, assignment))
+        if participant.team_id is not None:
+            out["teammates"] = [self._teammate(run, config, member) for member in q.members(
+                db=db, team_id=participant.team_id) if member.id != participant.id]
+        return out
+
+    def _teammate(self, run: StudyRun, config: StudyConfig, member: Participant) -> dict[str, Any]:
+        seen = _aware(member.last_seen_at)
+        is_online = seen is not None and (crud.now() - seen).total_seconds() < config.stale_s
+        phase = phases(config, member.condition)[member.phase_index]
+        return {"phase": phase.name, "status": member.status, "is_online": is_online}
+
+    def _completion(self, config: StudyConfig, participant: Participant) -> dict[str, Any]:
+        code = participant.completion_code
+        url = config.completion_url.replace("{code}", code) if config.completion_url and code else None
+        return {"code": code, "url": url, "status": participant.status}
+
+    def _instrument(self, db: Session, run: StudyRun, participant: Participant, phase: Phase) -> dict[str, Any]:
+        instrument = INSTRUMENTS[phase.instrument or ""]
+        partner = self._partner_shown(db, participant, phase)
+        return {"id": instrument.id, "version": instrument.version, "title": instrument.title,
+                "instructions": instrument.instructions.format(partner=partner or "your partner"),
+                "scale": {"kind": instrument.scale.kind, "minimum": instrument.scale.minimum,
+                          "maximum": instrument.scale.maximum, "step": instrument.scale.step,
+                          "labels": list(instrument.scale.labels)},
+                "items": [{"id": item.id, "text": instrument.wording(item, partner or "your partner"),
+                           "left": item.left, "right": item.right} for item in instrument.items],
+                "citation": instrument.citation}
+
+    def _partner_shown(self, db: Session, participant: Participant, phase: Phase) -> str | None:
+        if phase.block is None or participant.team_id is None:
+            return None
+        team = db.get(Team, participant.team_id)
+        assert team is not None
+        return team.shown_names[team.partner_order[phase.block]]
+
+    # --- answers and advancing ------------------------------------------------------------------------------------
+    def answer(self, code: str, phase_index: int, item_id: str, value: Any) -> dict[str, Any]:
+        """Store one answer at once (so a reload loses nothing); refuse values off the scale, naming them."""
+        with self.lock, self.sessions() as db:
+            participant, run, phase = self._current(db, code, phase_index)
+            if phase.kind == "questionnaire":
+                instrument = INSTRUMENTS[phase.instrument or ""]
+                try:
+                    scored = score_answers(instrument, {item_id: value}, is_partial=True)[0]
+                except AnswerError as error:
+                    raise StudyError(str(error), 422) from None
+                item = next(i for i in instrument.items if i.id == item_id)
+                partner = self._partner_shown(db, participant, phase) or "your partner"
+                team = db.get(Team, participant.team_id) if participant.team_id else None
+                label = team.partner_order[phase.block] if team and phase.block is not None else None
+                q.put_answer(db=db, participant=participant, phase_index=phase_index, block=phase.block,
+                             partner_label=label, instrument_id=instrument.id, instrument_version=instrument.version,
+                             item_id=item_id, wording=instrument.wording(item, partner), raw=scored.raw,
+                             scored=scored.scored)
+            elif phase.kind in ("demographics", "final"):
+                config = self.config(run)
+                questions = config.demographics if phase.kind == "demographics" else config.final_questions
+                question = next((x for x in questions if x.id == item_id), None)
+                if question is None:
+                    raise StudyError(f"{phase.kind}: unknown question {item_id!r}", 422)
+                q.put_answer(db=db, participant=participant, phase_index=phase_index, block=None, partner_label=None,
+                             instrument_id=phase.kind, instrument_version=config.version, item_id=item_id,
+                             wording=question.label, raw=_check_question(question, value), scored=None)
+            else:
+                raise StudyError(f"the current phase {phase.name} takes no answers")
+            db.commit()
+            return {"stored": item_id}
+
+    def advance(self, code: str, phase_index: int, *, consent_version: str | None = None) -> dict[str, Any]:
+        """Leave the current phase when its completion rules allow.
+
+        A repeated request for a phase already left changes nothing (a double click or a reload never skips one).
+        """
+        with self.lock, self.sessions() as db:
+            participant = self._participant(db, code)
+            run = db.get(StudyRun, participant.study_run_id)
+            assert run is not None
+            if phase_index < participant.phase_index or participant.status != "active":
+                return self._commit(db, run, participant)
+            participant, run, phase = self._current(db, code, phase_index)
+            config = self.config(run)
+            if phase.kind == "consent" and consent_version is not None and consent_version != config.consent_version:
+                raise StudyError(f"consent version {consent_version!r} is not the current {config.consent_version!r}",
+                                 422)
+            reason = blocking_reason(phase, self._progress(db, run, participant, phase, consent_version))
+            if reason:
+                raise StudyError(f"cannot leave {phase.name}: {reason}")
+            if phase.kind == "consent":
+                participant.consent_version = config.consent_version
+            q.add_phase_event(db=db, participant=participant, phase=phase.name, kind="completed")
+            condition = config.conditions[participant.condition]
+            if phase.kind == "practice" and condition.n_humans == 1:
+                self._form_team(db, run, participant.condition, [participant])
+            if phase.kind == "game" and phase.block == len(condition.partners) - 1 and \
+                    phase.game == len(condition.layouts) - 1 and participant.team_id is not None:
+                team = db.get(Team, participant.team_id)
+                assert team is not None
+                team.status = "complete"
+            self._enter(db, run, participant, participant.phase_index + 1)
+            return self._commit(db, run, participant)
+
+    def _progress(self, db: Session, run: StudyRun, participant: Participant, phase: Phase,
+                  consent_version: str | None) -> Progress:
+        config = self.config(run)
+        answers = q.answers_at(db=db, participant_id=participant.id, phase_index=participant.phase_index)
+        missing: list[str] = []
+        if phase.kind == "questionnaire":
+            missing = [item.id for item in INSTRUMENTS[phase.instrument or ""].items if item.id not in answers]
+        elif phase.kind in ("demographics", "final"):
+            questions = config.demographics if phase.kind == "demographics" else config.final_questions
+            missing = [x.id for x in questions if x.is_required and answers.get(x.id) in (None, "")]
+        is_finished = False
+        if phase.kind == "game":
+            assignment = self._assignment(db, run, participant, phase)
+            game = crud.get_game(db=db, game_id=assignment.game_id) if assignment.game_id else None
+            is_finished = game is not None and game.status == "finished"
+        return Progress(has_consented=consent_version == config.consent_version, missing_answers=tuple(missing),
+                        is_matched=participant.team_id is not None, is_game_finished=is_finished)
+
+    def _enter(self, db: Session, run: StudyRun, participant: Participant, index: int) -> None:
+        config = self.config(run)
+        participant.phase_index = index
+        phase = phases(config, participant.condition)[index]
+        q.add_phase_event(db=db, participant=participant, phase=phase.name, kind="entered")
+        if phase.kind == "waiting":
+            participant.waiting_since = crud.now()
+        if phase.kind == "complete" and participant.status == "active":
+            participant.status, participant.completion_code = "complete", config.completion_codes.complete
+
+    def finish(self, db: Session, run: StudyRun, participant: Participant, status: str, code: str | None,
+               detail: str) -> None:
+        """Send a participant to the completion page with `status` (no_match, partial, withdrawn, dropped)."""
+        q.add_phase_event(db=db, participant=participant, phase=self._phase(run, participant).name, kind=status,
+                          detail=detail)
+        participant.status, participant.completion_code = status, code
+        participant.phase_index = len(phases(self.config(run), participant.condition)) - 1
+
+    def practice(self, code: str) -> dict[str, Any]:
+        """Start another practice game (unlimited practice), alternating the practice layouts."""
+        with self.lock, self.sessions() as db:
+            participant = self._participant(db, code)
+            run = db.get(StudyRun, participant.study_run_id)
+            assert run is not None
+            phase = self._phase(run, participant)
+            if participant.status != "active" or phase.kind != "practice":
+                raise StudyError(f"practice games are for the practice phase (you are at {phase.name})")
+            config = self.config(run)
+            layouts = config.conditions[participant.condition].practice_layouts
+            played = q.practice_of(db=db, participant_id=participant.id)
+            layout = layouts[len(played) % len(layouts)]
+            assignment = Assignment(study_run_id=run.id, participant_id=participant.id, block=None,
+                                    position=len(played), layout=layout, partner_label="practice",
+                                    shown_name="practice partner", agent_spec=config.practice_partner, ai_seat=1)
+            db.add(assignment)
+            db.flush()
+            self._create_game(db, run, assignment, human_seats=[0], horizon=config.practice_horizon)
+            q.add_phase_event(db=db, participant=participant, phase=phase.name, kind="practice_game",
+                              detail=f"game {assignment.game_id} on {layout}")
+            return self._commit(db, run, participant)
+
+    def withdraw(self, code: str) -> dict[str, Any]:
+        with self.lock, self.sessions() as db:
+            participant = self._participant(db, code)
+            run = db.get(StudyRun, participant.study_run_id)
+            assert run is not None
+            if participant.status in ("active", "complete"):
+                team = db.get(Team, participant.team_id) if participant.team_id else None
+                if team is not None and team.status == "active" and \
+                        self.config(run).conditions[participant.condition].n_humans == 1:
+                    team.status = "dropped"  # frees the unit's order for the next participant
+                self.finish(db, run, participant, "withdrawn", None, "the participant withdrew")
+            return self._commit(db, run, participant)
+
+    # --- matching, teams and games --------------------------------------------------------------------------------
+    def _match(self, db: Session, run: StudyRun, participant: Participant) -> None:
+        """Pair the longest-waiting fresh participant with this one, or give the no-match code after the limit."""
+        if participant.team_id is not None:
+            return
+        config = self.config(run)
+        assert participant.waiting_since is not None
+        if (crud.now() - _aware(participant.waiting_since)).total_seconds() > config.waiting_s:
+            self.finish(db, run, participant, "no_match", config.completion_codes.no_match,
+                        f"no teammate within {config.waiting_s} s")
+            return
+        fresh = crud.now() - timedelta(seconds=config.stale_s)
+        others = [p for p in q.waiting(db=db, study_run_id=run.id, condition=participant.condition,
+                                       phase_index=participant.phase_index, seen_after=fresh)
+                  if p.id != participant.id]
+        if others:
+            self._form_team(db, run, participant.condition, [others[0], participant])
+
+    def _form_team(self, db: Session, run: StudyRun, condition: str, people: list[Participant]) -> Team:
+        config = self.config(run)
+        spec = config.conditions[condition]
+        slot = next_slot(q.held_slots(db=db, study_run_id=run.id, condition=condition))
+        order = order_for_slot(partner_orders(tuple(spec.partners), seed=config.seed, condition=condition), slot)
+        names = shown_names(order)
+        team = Team(study_run_id=run.id, condition=condition, slot=slot, partner_order=list(order),
+                    shown_names=names, status="active", replaced_seats={}, created_at=crud.now())
+        db.add(team)
+        db.flush()
+        for block, label in enumerate(order):
+            for position, layout in enumerate(spec.layouts):
+                db.add(Assignment(study_run_id=run.id, team_id=team.id, block=block, position=position,
+                                  layout=layout, partner_label=label, shown_name=names[label],
+                                  agent_spec=spec.spec(label, layout), ai_seat=spec.seat_of_ai(layout)))
+        for seat, person in enumerate(people):
+            person.team_id, person.team_seat = team.id, seat
+            q.add_phase_event(db=db, participant=person, phase=self._phase(run, person).name, kind="matched",
+                              detail=f"team {team.id}, slot {slot}, order {'/'.join(order)}")
+        return team
+
+    def _assignment(self, db: Session, run: StudyRun, participant: Participant, phase: Phase) -> Assignment:
+        """The unit's assignment for a game phase, with its game created on first request."""
+        assert participant.team_id is not None and phase.block is not None and phase.game is not None
+        assignment = q.assignment_for(db=db, team_id=participant.team_id, block=phase.block, position=phase.game)
+        assert assignment is not None
+        if assignment.game_id is None:
+            team = db.get(Team, participant.team_id)
+            assert team is not None
+            n_seats = LAYOUTS[assignment.layout].n_agents
+            humans = [s for s in range(n_seats) if s != assignment.ai_seat]
+            self._create_game(db, run, assignment, human_seats=humans, horizon=self.config(run).horizon,
+                              replaced={int(k): v for k, v in team.replaced_seats.items()})
+        return assignment
+
+    def _create_game(self, db: Session, run: StudyRun, assignment: Assignment, *, human_seats: list[int],
+                     horizon: int, replaced: dict[int, str] | None = None) -> None:
+        layout = LAYOUTS[assignment.layout]
+        seats: list[dict[str, Any]] = []
+        for seat in range(layout.n_agents):
+            if seat in human_seats and seat not in (replaced or {}):
+                seats.append({"kind": "human", "token_sha256": crud.token_hash(seat_token(run, assignment.id, seat))})
+            else:
+                spec = (replaced or {}).get(seat, assignment.agent_spec)
+                seats.append({"kind": "agent", "agent_spec": spec, "agent_sha256": None})
+        game = crud.create_game(db=db, layout=layout.name, grid=list(layout.grid),
+                                rules=RulesConfig(horizon=horizon).to_dict(),
+                                seed=self.config(run).seed * 100_000 + assignment.id,
+                                protocol_version=messages.PROTOCOL_VERSION, server_commit=git_commit(), seats=seats)
+        assignment.game_id = game.id
+
+    def _game_view(self, db: Session, run: StudyRun, assignment: Assignment, human_seat: int) -> dict[str, Any]:
+        game = crud.get_game(db=db, game_id=assignment.game_id) if assignment.game_id else None
+        assert game is not None
+        return {"game_id": game.id, "token": seat_token(run, assignment.id, human_seat), "layout": game.layout,
+                "partner": assignment.shown_name, "horizon": game.rules["horizon"],
+                "is_finished": game.status == "finished", "score": game.score}
+
+    def _human_seat(self, participant: Participant, assignment: Assignment) -> int:
+        humans = [s for s in range(LAYOUTS[assignment.layout].n_agents) if s != assignment.ai_seat]
+        return humans[participant.team_seat or 0]
+
+    # --- helpers --------------------------------------------------------------------------------------------------
+    def _run(self, db: Session, run_id: int) -> StudyRun:
+        run = db.get(StudyRun, run_id)
+        if run is None:
+            raise StudyError(f"no study run {run_id}", 404)
+        return run
+
+    def _participant(self, db: Session, code: str) -> Participant:
+        participant = q.participant_by_code(db=db, code=code)
+        if participant is None or participant.status == "deleted":
+            raise StudyError("unknown participant code: check the link or the code you typed", 404)
+        return participant
+
+    def _phase(self, run: StudyRun, participant: Participant) -> Phase:
+        return phases(self.config(run), participant.condition)[participant.phase_index]
+
+    def _current(self, db: Session, code: str, phase_index: int) -> tuple[Participant, StudyRun, Phase]:
+        participant = self._participant(db, code)
+        run = db.get(StudyRun, participant.study_run_id)
+        assert run is not None
+        if participant.status != "active":
+            raise StudyError(f"this participation is over ({participant.status})")
+        if phase_index != participant.phase_index:
+            raise StudyError(f"phase {phase_index} is not the current phase ({participant.phase_index}); reload")
+        return participant, run, self._phase(run, participant)
+
+    def exclude(self, participant_id: int, reason: str) -> None:
+        with self.sessions() as db:
+            participant = db.get(Participant, participant_id)
+            if participant is None:
+                raise StudyError(f"no participant {participant_id}", 404)
+            db.add(Exclusion(participant_id=participant_id, reason=reason, at=crud.now()))
+            q.add_admin_action(db=db, study_run_id=participant.study_run_id, action="exclude",
+                               target=participant.code, detail={"reason": reason})
+            db.commit()
+
+
+def _question(question: QuestionConfig) -> dict[str, Any]:
+    return {"id": question.id, "label": question.label, "kind": question.kind, "options": list(question.options),
+            "is_required": question.is_required, "minimum": question.minimum, "maximum": question.maximum}
+
+
+def _check_question(question: QuestionConfig, value: Any) -> Any:
+    """The stored value of a demographics or final answer, or `StudyError` naming what is wrong."""
+    if value in (None, "") and not question.is_required:
+        return ""
+    if question.kind == "number":
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise StudyError(f"{question.id}: expected a whole number, got {value!r}", 422)
+        low, high = question.minimum, question.maximum
+        if (low is not None and value < low) or (high is not None and value > high):
+            raise StudyError(f"{question.id}: {value} is outside {low}..{high}", 422)
+        return value
+    if question.kind == "choice":
+        if value not in question.options:
+            raise StudyError(f"{question.id}: {value!r} is not one of {list(question.options)}", 422)
+        return value
+    if not isinstance(value, str) or len(value) > 2000:
+        raise StudyError(f"{question.id}: expected text of at most 2000 characters", 422)
+    return value

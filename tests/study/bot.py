@@ -1,0 +1,130 @@
+"""A scripted participant: REST for the phases, the real websocket protocol for games, the greedy agent's moves.
+
+It walks the study exactly as the participant page does (view -> answer/advance), so a test can run a whole
+study without a browser and then check the database.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import random
+from dataclasses import dataclass, field
+from typing import Any
+
+import httpx
+import websockets
+
+from agents.policy import History
+from agents.scripted import GreedyAgent
+from overcooked.layouts import parse_layout
+
+
+@dataclass
+class Bot:
+    base_url: str
+    code: str
+    seed: int = 0
+    practice_games: int = 1
+    answers: dict[tuple[int, str], Any] = field(default_factory=dict)
+    """(phase index, item id) -> the value sent."""
+    phases_seen: list[str] = field(default_factory=list)
+    games: list[int] = field(default_factory=list)
+    reload_after: int | None = None
+    """Close the socket after this many steps of the first block game and rejoin (a reload mid-block)."""
+
+    async def run(self, *, timeout_s: float = 120.0) -> dict[str, Any]:
+        async with httpx.AsyncClient(base_url=self.base_url, timeout=20) as client:
+            return await asyncio.wait_for(self._walk(client), timeout_s)
+
+    async def _walk(self, client: httpx.AsyncClient) -> dict[str, Any]:
+        rng = random.Random(self.seed)
+        while True:
+            view = await self._get(client)
+            phase = view["phase"]
+            if not self.phases_seen or self.phases_seen[-1] != phase["name"]:
+                self.phases_seen.append(phase["name"])
+            if view["status"] != "active" or phase["kind"] == "complete":
+                return view
+            kind, index = phase["kind"], phase["index"]
+            if kind == "consent":
+                await self._post(client, "advance", phase_index=index, consent_version=view["consent"]["version"])
+            elif kind in ("demographics", "final"):
+                for question in view["questions"]:
+                    value = {"number": question["minimum"] or 30, "text": "bot"}.get(question["kind"])
+                    if question["kind"] == "choice":
+                        value = rng.choice(question["options"])
+                    await self._answer(client, index, question["id"], value)
+                await self._post(client, "advance", phase_index=index)
+            elif kind == "questionnaire":
+                scale = view["questionnaire"]["scale"]
+                values = list(range(scale["minimum"], scale["maximum"] + 1, scale["step"]))
+                for item in view["questionnaire"]["items"]:
+                    await self._answer(client, index, item["id"], rng.choice(values))
+                await self._post(client, "advance", phase_index=index)
+            elif kind == "instructions":
+                await self._post(client, "advance", phase_index=index)
+            elif kind == "practice":
+                if view["practice"]["n_played"] < self.practice_games:
+                    started = await self._post(client, "practice")
+                    await self.play(started["game"]["token"])
+                else:
+                    await self._post(client, "advance", phase_index=index)
+            elif kind == "waiting":
+                if view["waiting"]["is_matched"]:
+                    await self._post(client, "advance", phase_index=index)
+                else:
+                    await asyncio.sleep(0.2)
+            elif kind == "game":
+                if not view["game"]["is_finished"]:
+                    reload_after = self.reload_after if phase["block"] == 0 and phase["game"] == 0 else None
+                    await self.play(view["game"]["token"], reload_after=reload_after)
+                else:
+                    await self._post(client, "advance", phase_index=index)
+
+    async def _get(self, client: httpx.AsyncClient) -> dict[str, Any]:
+        response = await client.get(f"/api/study/p/{self.code}")
+        response.raise_for_status()
+        return response.json()  # type: ignore[no-any-return]
+
+    async def _post(self, client: httpx.AsyncClient, what: str, **body: Any) -> dict[str, Any]:
+        response = await client.post(f"/api/study/p/{self.code}/{what}", json=body)
+        if response.status_code == 409 and what == "advance":
+            return {}  # e.g. the game finished for the teammate first: the next view says what to do
+        response.raise_for_status()
+        return response.json()  # type: ignore[no-any-return]
+
+    async def _answer(self, client: httpx.AsyncClient, index: int, item: str, value: Any) -> None:
+        self.answers[(index, item)] = value
+        await self._post(client, "answer", phase_index=index, item_id=item, value=value)
+
+    async def play(self, token: str, reload_after: int | None = None) -> None:
+        """Play one game to its end over the websocket, moving like the greedy agent."""
+        url = self.base_url.replace("http", "ws") + "/ws"
+        steps = 0
+        while True:
+            async with websockets.connect(url) as ws:
+                await ws.send(json.dumps({"type": "hello", "seat_token": token, "protocol_version": 1}))
+                agent, history, seat = GreedyAgent(), History(), -1
+                async for frame in ws:
+                    message = json.loads(frame)
+                    if message["type"] == "welcome":
+                        seat = message["seat"]
+                        self.games.append(message["game_id"]) if message["game_id"] not in self.games else None
+                        layout = parse_layout(message["layout"]["grid"], name=message["layout"]["name"])
+                        agent.reset(layout=layout, seat=seat, n_agents=message["n_seats"], seed=self.seed)
+                    elif message["type"] == "state":
+                        history.snapshots.append(message["snapshot"])
+                        if seat in message["waiting_for"]:
+                            if reload_after is not None and steps == reload_after:
+                                reload_after = None
+                                break  # drop the socket and join again, as a page reload does
+                            steps += 1
+                            action = agent.act(history)
+                            await ws.send(json.dumps({"type": "action", "t": message["t"], "action": action}))
+                    elif message["type"] == "game_over":
+                        return
+                    elif message["type"] == "error" and message["code"] == "game_over":
+                        return
+                else:
+                    return
