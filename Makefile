@@ -12,11 +12,12 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench]'
 	touch $(STAMP)
 
-# The play server on 127.0.0.1:8000 (SQLite under ./data/); prints the admin secret it generates.
+# The study server on 127.0.0.1:8000 (SQLite under ./data/) with the demo study open; prints the admin secret.
 serve: $(STAMP)
 	@secret=$${IBTS_ADMIN_SECRET:-$$($(PY) -c "import secrets; print(secrets.token_urlsafe(18))")}; \
-	echo "ibts: open http://127.0.0.1:8000  (admin secret: $$secret)"; \
-	IBTS_ADMIN_SECRET=$$secret $(PY) -m server --host 127.0.0.1 --port 8000
+	echo "ibts: open http://127.0.0.1:8000  (experimenter: http://127.0.0.1:8000/admin, admin secret: $$secret)"; \
+	IBTS_ADMIN_SECRET=$$secret IBTS_STUDY_CONFIG=$${IBTS_STUDY_CONFIG:-study/configs/demo.toml} \
+	$(PY) -m server --host 127.0.0.1 --port 8000
 
 test: lint pytest
 

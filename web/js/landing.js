@@ -30,4 +30,23 @@ document.getElementById("start").addEventListener("submit", async (event) => {
   }
 });
 
+const CONDITIONS = { "1h1a": "you and an AI partner", "2h1a": "you, another person and an AI partner" };
+
+async function loadStudies() {
+  const studies = await (await fetch("/api/study/open")).json();
+  const list = document.getElementById("study-links");
+  for (const study of studies) {
+    for (const condition of study.conditions) {
+      const item = document.createElement("li");
+      const link = document.createElement("a");
+      link.href = `/study?run=${study.run_id}&condition=${encodeURIComponent(condition)}`;
+      link.textContent = `${study.name} study, ${condition}: ${CONDITIONS[condition] ?? condition}`;
+      item.append(link);
+      list.append(item);
+    }
+  }
+  document.getElementById("studies").hidden = studies.length === 0;
+}
+
 load();
+loadStudies();

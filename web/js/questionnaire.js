@@ -1,0 +1,35 @@
+// Pure helpers for the participant page: questionnaire controls from an instrument definition, required-answer
+// checks, phase titles. No DOM here (tested with node --test).
+
+/**
+ * The controls of an instrument: Likert items become radio groups (one option per scale point, labelled),
+ * sliders become range inputs with their two anchors.
+ * @param {{scale: {kind: string, minimum: number, maximum: number, step: number, labels: string[]}, items: Array<{id: string, text: string, left: string, right: string}>}} questionnaire
+ */
+export function itemControls(questionnaire) {
+  const { scale } = questionnaire;
+  return questionnaire.items.map((item) => {
+    if (scale.kind === "likert") {
+      const options = [];
+      for (let v = scale.minimum; v <= scale.maximum; v += scale.step) {
+        options.push({ value: v, label: scale.labels[(v - scale.minimum) / scale.step] ?? String(v) });
+      }
+      return { id: item.id, text: item.text, kind: "radio", options };
+    }
+    return { id: item.id, text: item.text, kind: "range", min: scale.minimum, max: scale.maximum, step: scale.step,
+      left: item.left || String(scale.minimum), right: item.right || String(scale.maximum) };
+  });
+}
+
+/** Ids of required items without an answer, in item order. */
+export function missingItems(ids, answers) {
+  return ids.filter((id) => answers[id] === undefined || answers[id] === null || answers[id] === "");
+}
+
+/** A short title of where the participant is, without method names. */
+export function phaseTitle(phase) {
+  if (phase.kind === "game") return `Partner ${phase.block + 1} of ${phase.n_blocks} · kitchen ${phase.game + 1} of ${phase.n_games}`;
+  if (phase.kind === "questionnaire") return phase.block === null ? "Questions about you" : `Questions after partner ${phase.block + 1} of ${phase.n_blocks}`;
+  return { consent: "Consent", demographics: "About you", instructions: "How to play", practice: "Practice",
+    waiting: "Waiting room", final: "Last questions", complete: "Thank you" }[phase.kind] ?? phase.kind;
+}

@@ -1,0 +1,222 @@
+// The participant page: renders the current phase the server describes (GET /api/study/p/<code>) and sends
+// answers and "next" back. The protocol lives on the server; this page only draws it. No globals.
+import { startGame } from "./game.js";
+import { itemControls, missingItems, phaseTitle } from "./questionnaire.js";
+
+const params = new URLSearchParams(location.search);
+const app = document.getElementById("app");
+const errorBox = document.getElementById("error");
+const where = document.getElementById("where");
+const withdrawButton = document.getElementById("withdraw");
+let code = params.get("code");
+let game = null; // the running game view, closed when the phase changes
+let poll = null;
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [key, value] of Object.entries(attrs)) {
+    if (key === "text") node.textContent = value;
+    else if (key.startsWith("on")) node.addEventListener(key.slice(2), value);
+    else if (value !== false && value !== null && value !== undefined) node.setAttribute(key, value === true ? "" : value);
+  }
+  node.append(...children);
+  return node;
+}
+
+function showError(message) { errorBox.hidden = !message; errorBox.textContent = message || ""; }
+
+async function api(path, body) {
+  const response = await fetch(`/api/study/p/${encodeURIComponent(code)}${path}`, body === undefined ? {} :
+    { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+  const data = await response.json().catch(() => ({}));
+  if (!response.ok) throw new Error(typeof data.detail === "string" ? data.detail : `error ${response.status}`);
+  return data;
+}
+
+async function load() {
+  try {
+    const pid = params.get("PROLIFIC_PID") || params.get("pid");
+    render(await api(pid ? `?pid=${encodeURIComponent(pid)}` : ""));
+  } catch (error) { codeForm(error.message); }
+}
+
+async function next(view, extra = {}) {
+  try { showError(""); render(await api("/advance", { phase_index: view.phase.index, ...extra })); }
+  catch (error) { showError(error.message); }
+}
+
+function screen(title, ...children) {
+  if (game) { game.close(); game = null; }
+  if (poll) { clearTimeout(poll); poll = null; }
+  app.replaceChildren(el("h1", { text: title, tabindex: "-1" }), ...children);
+  app.querySelector("h1").focus();
+}
+
+function paragraphs(text) { return text.split(/\n\s*\n/).map((p) => el("p", { text: p.replace(/\s*\n\s*/g, " ") })); }
+
+function render(view) {
+  where.textContent = `Overcooked study · ${phaseTitle(view.phase)} · step ${view.phase.index + 1} of ${view.phase.total}`;
+  withdrawButton.hidden = view.status !== "active";
+  if (view.status !== "active" || view.phase.kind === "complete") return completion(view);
+  ({ consent, demographics: questions, final: questions, instructions, practice, waiting, game: block,
+    questionnaire }[view.phase.kind])(view);
+}
+
+function consent(view) {
+  const box = el("input", { type: "checkbox", id: "agree" });
+  screen("Consent", ...paragraphs(view.consent.text),
+    el("p", {}, box, el("label", { for: "agree", text: " I have read this and agree to take part." })),
+    el("p", { class: "small", text: `Consent form version ${view.consent.version}` }),
+    el("button", { type: "button", text: "Continue", onclick: () => box.checked ? next(view, { consent_version: view.consent.version }) : showError("Please tick the box to agree, or withdraw.") }));
+}
+
+async function save(view, id, value) {
+  try { showError(""); await api("/answer", { phase_index: view.phase.index, item_id: id, value }); view.answers[id] = value; }
+  catch (error) { showError(error.message); }
+}
+
+function questions(view) {
+  const fields = view.questions.map((q) => {
+    const id = `q-${q.id}`;
+    const saved = view.answers[q.id];
+    let input;
+    if (q.kind === "choice") {
+      input = el("select", { id, required: q.is_required, onchange: (e) => save(view, q.id, e.target.value) },
+        el("option", { value: "", text: "Choose…" }), ...q.options.map((o) => el("option", { value: o, text: o, selected: saved === o })));
+    } else if (q.kind === "number") {
+      input = el("input", { id, type: "number", min: q.minimum, max: q.maximum, value: saved ?? "", required: q.is_required,
+        onchange: (e) => e.target.value !== "" && save(view, q.id, Number(e.target.value)) });
+    } else {
+      input = el("textarea", { id, rows: 3, required: q.is_required, onchange: (e) => save(view, q.id, e.target.value) });
+      input.value = saved ?? "";
+    }
+    return el("p", {}, el("label", { for: id, text: q.label }), el("br"), input);
+  });
+  screen(phaseTitle(view.phase), ...fields, el("button", { type: "button", text: "Continue", onclick: () => {
+    const missing = missingItems(view.questions.filter((q) => q.is_required).map((q) => q.id), view.answers);
+    if (missing.length) showError(`Please answer: ${view.questions.filter((q) => missing.includes(q.id)).map((q) => q.label).join("; ")}`);
+    else next(view);
+  } }));
+}
+
+function instructions(view) {
+  screen("How to play", ...paragraphs(view.instructions),
+    el("p", {}, "Keys: ", el("kbd", { text: "↑ ↓ ← →" }), " or ", el("kbd", { text: "W A S D" }), " move · ",
+      el("kbd", { text: "Space" }), " interact · ", el("kbd", { text: "X" }), " stay."),
+    el("button", { type: "button", text: "Continue to practice", onclick: () => next(view) }));
+}
+
+function gameArea(view, onOver) {
+  const parts = { status: el("strong", { "aria-live": "polite", text: "Connecting…" }), step: el("span", { text: "Step –" }),
+    score: el("span", { text: "Score 0" }), notice: el("p", { class: "notice", role: "alert", hidden: true, text: "Disconnected — reconnecting…" }),
+    who: el("p", {}), canvas: el("canvas", { id: "kitchen", width: 640, height: 400, "aria-label": "The kitchen" }) };
+  const area = el("section", { "aria-label": "game" }, parts.who,
+    el("p", { class: "bar" }, parts.step, " · ", parts.score, " · ", parts.status), parts.notice, parts.canvas,
+    el("p", { class: "help", text: "Move: arrow keys (or WASD) · Interact: Space · Stay: X. The game moves on once every chef has chosen." }));
+  return { area, start: () => { game = startGame(parts, view.game.token, { onOver }); } };
+}
+
+function practice(view) {
+  const ready = el("button", { type: "button", text: "I'm ready: start the study", onclick: () => next(view) });
+  const another = el("button", { type: "button", text: view.practice.n_played ? "Start another practice game" : "Start a practice game",
+    onclick: async () => { try { render(await api("/practice", {})); } catch (error) { showError(error.message); } } });
+  if (view.game && !view.game.is_finished) {
+    const { area, start } = gameArea(view, () => { another.disabled = false; });
+    another.disabled = true;
+    screen("Practice", el("p", { text: `Practice with a computer partner on the ${view.game.layout.replaceAll("_", " ")} kitchen. ` +
+      "Practise as long as you like; this does not count." }), area, el("p", {}, another, " ", ready));
+    start();
+  } else {
+    screen("Practice", el("p", { text: `You have played ${view.practice.n_played} practice game(s). Practise as long as you like, then start the study.` }),
+      el("p", {}, another, " ", ready));
+  }
+}
+
+function waiting(view) {
+  const status = (view.teammates || []).map((t) => `${t.is_online ? "online" : "offline"}`);
+  if (view.waiting.is_matched) {
+    screen("Waiting room", el("p", { text: `A teammate has joined (${status.join(", ") || "online"}). You can start.` }),
+      el("button", { type: "button", text: "Start the first game", onclick: () => next(view) }));
+    return;
+  }
+  const left = Math.max(0, Math.round(view.waiting.limit_s - view.waiting.waited_s));
+  screen("Waiting room", el("p", { text: "Waiting for a teammate to join. Please keep this tab open." }),
+    el("p", { class: "small", text: `You: online · teammate: not yet · you have waited ${Math.round(view.waiting.waited_s)} s (at most ${left} s more).` }));
+  poll = setTimeout(load, 1500);
+}
+
+function block(view) {
+  const title = `${view.game.partner} · kitchen ${view.phase.game + 1} of ${view.phase.n_games}`;
+  const go = el("button", { type: "button", text: "Continue", onclick: () => next(view) });
+  const team = (view.teammates || []).map((t) => `human teammate: ${t.is_online ? "online" : "offline"}`).join(" · ");
+  const intro = el("p", { text: `You play with ${view.game.partner}${team ? ` and your human teammate (${team})` : ""}.` });
+  if (view.game.is_finished) { screen(title, intro, el("p", { text: `This game is over (score ${view.game.score}).` }), go); return; }
+  const { area, start } = gameArea(view, () => { go.hidden = false; go.focus(); });
+  go.hidden = true;
+  screen(title, intro, area, go);
+  start();
+}
+
+function questionnaire(view) {
+  const q = view.questionnaire;
+  const items = itemControls(q).map((item) => {
+    const saved = view.answers[item.id];
+    if (item.kind === "radio") {
+      return el("fieldset", { class: "likert" }, el("legend", { text: item.text }),
+        ...item.options.map((o) => el("label", {}, el("input", { type: "radio", name: item.id, value: o.value, checked: saved === o.value,
+          onchange: () => save(view, item.id, o.value) }), ` ${o.label}`)));
+    }
+    const out = el("output", { text: saved === undefined ? "not answered" : "answered" });
+    const input = el("input", { type: "range", min: item.min, max: item.max, step: item.step, value: saved ?? 50,
+      "aria-label": item.text, "aria-valuetext": saved === undefined ? "not answered" : String(saved),
+      onchange: (e) => { const v = Number(e.target.value); e.target.setAttribute("aria-valuetext", String(v)); out.textContent = "answered"; save(view, item.id, v); } });
+    return el("fieldset", { class: "slider" }, el("legend", { text: item.text }),
+      el("div", { class: "range" }, el("span", { text: item.left }), input, el("span", { text: item.right })), out);
+  });
+  screen(q.title, el("p", { text: q.instructions }), ...items,
+    el("button", { type: "button", text: "Continue", onclick: () => {
+      const missing = missingItems(q.items.map((i) => i.id), view.answers);
+      if (missing.length) showError(`Please answer every question (${missing.length} left).`); else next(view);
+    } }),
+    el("p", { class: "small", text: q.citation }));
+}
+
+function completion(view) {
+  const done = view.completion || {};
+  const messages = { complete: "You have finished the study. Thank you!", no_match: "We could not find a teammate in time. Thank you for waiting!",
+    partial: "The experimenter ended your session early. Thank you!", withdrawn: "You have withdrawn from the study. Nothing more will be recorded.",
+    dropped: "Your seat was handed to a computer partner. Thank you!" };
+  const parts = [el("p", { text: messages[done.status || view.status] || "This participation is over." })];
+  if (done.code) parts.push(el("p", {}, "Your completion code: ", el("strong", { id: "completion-code", text: done.code })));
+  if (done.url) {
+    parts.push(el("p", {}, el("a", { href: done.url, text: "Return to the recruitment site" })));
+    setTimeout(() => { location.href = done.url; }, 8000);
+  }
+  screen("Thank you", ...parts);
+}
+
+function codeForm(message) {
+  const input = el("input", { id: "code", autocomplete: "off", required: true });
+  screen("Overcooked study", el("p", { text: message || "Enter the participant code you were given." }),
+    el("form", { onsubmit: (e) => { e.preventDefault(); code = input.value.trim().toUpperCase(); history.replaceState(null, "", `?code=${code}`); load(); } },
+      el("label", { for: "code", text: "Participant code " }), input, " ", el("button", { type: "submit", text: "Start" })));
+}
+
+withdrawButton.addEventListener("click", async () => {
+  if (!confirm("Withdraw from the study? You cannot come back, and the experimenter may delete your data.")) return;
+  try { render(await api("/withdraw", {})); } catch (error) { showError(error.message); }
+});
+
+async function enroll() {
+  const response = await fetch(`/api/study/runs/${encodeURIComponent(params.get("run"))}/enroll`, { method: "POST",
+    headers: { "Content-Type": "application/json" },
+    body: JSON.stringify({ condition: params.get("condition"), external_id: params.get("PROLIFIC_PID") || params.get("pid") }) });
+  const data = await response.json();
+  if (!response.ok) { codeForm(data.detail); return; }
+  code = data.code;
+  history.replaceState(null, "", `?code=${code}`);
+  load();
+}
+
+setInterval(() => { if (code) fetch(`/api/study/p/${encodeURIComponent(code)}/heartbeat`, { method: "POST" }).catch(() => {}); }, 5000);
+if (code) load(); else if (params.get("run")) enroll(); else codeForm();
