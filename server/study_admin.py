@@ -133,10 +133,8 @@ def delete_data(flow: StudyFlow, participant_id: int) -> None:
         if participant.team_id is not None and len(q.members(db=db, team_id=participant.team_id)) == 1:
             game_ids += [a.game_id for a in q.assignments_of(db=db, study_run_id=participant.study_run_id)
                          if a.team_id == participant.team_id and a.game_id]
-        for game_id in game_ids:
-            game = db.get(Game, game_id)
-            if game is not None:
-                db.delete(game)
+        if game_ids:  # seats, steps and events go with them (ON DELETE CASCADE)
+            db.execute(delete(Game).where(Game.id.in_(game_ids)))
         participant.external_id, participant.status = None, "deleted"
         q.add_admin_action(db=db, study_run_id=participant.study_run_id, action="delete_data",
                            target=participant.code, detail={"games_deleted": game_ids})
