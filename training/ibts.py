@@ -9,6 +9,14 @@ Steps, each skipped when its output already exists (so an interrupted build resu
 4. the shared student and the bundle `agents/zoo/<layout>/ibts` (`training.distill`).
 
 `--stage` stops after a step (pool, predictor, teachers), so two layouts can share the 2 cores.
+
+Presets: the PPO settings of `training.mappo`'s preset serve the pool and the teachers.
+* `smoke`: seconds, for tests (tiny budgets, 16-unit networks, 2 predictor epochs);
+* `study`: what runs on 2 CPU cores — pool 5M env-steps per team with 2 agents (3M with more), 3M per
+  teacher, full predictor training;
+* `paper`: Table 3 (lr 1e-4, 6 epochs, clip 0.15, ...), 30M env-steps per pool team, 50M per teacher,
+  ~64 games per update. Teacher rollouts are 1200 steps (three whole episodes) instead of 1024, so that
+  the steering reward never loses credit at a rollout boundary.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import tyro
 
 from overcooked.layouts import get_layout
 from training import best_response, distill, mappo, predictor
+from training.ppo import PPOSettings
 
 
 @dataclass(frozen=True)
@@ -31,10 +40,11 @@ class IbtsConfig:
     """Train and export IBTS for one layout with the study preset."""
 
     layout: str = "pipeline"
+    preset: Literal["smoke", "study", "paper"] = "study"
     pool_env_steps: int = 0
-    """Budget per pool team [env-steps]; 0: 5M with 2 agents, 3M with more (the SP/MEP pools' budgets)."""
-    teacher_env_steps: int = 3_000_000
-    """Budget per seat teacher [env-steps]."""
+    """Budget per pool team [env-steps]; 0: the preset's (study: 5M with 2 agents, 3M with more)."""
+    teacher_env_steps: int = 0
+    """Budget per seat teacher [env-steps]; 0: the preset's (study 3M, paper 50M)."""
     influence_lambda: float = 5.0
     mep_lambda: float = 0.01
     seed: int = 200
@@ -47,35 +57,51 @@ class IbtsConfig:
     """Evaluation episodes per partner and seat in the card."""
 
 
+def _budgets(config: IbtsConfig, n_agents: int) -> tuple[int, int]:
+    """(pool env-steps per team, teacher env-steps) of the preset, unless given."""
+    pool, teacher = {"smoke": (800, 800), "study": (5_000_000 if n_agents == 2 else 3_000_000, 3_000_000),
+                     "paper": (30_000_000, 50_000_000)}[config.preset]
+    return config.pool_env_steps or pool, config.teacher_env_steps or teacher
+
+
 def build(config: IbtsConfig) -> Path | None:
     layout = get_layout(config.layout)
     runs = Path(config.runs)
     pool, pred = runs / "ibts_pool" / layout.name, runs / "predictor" / layout.name
-    steps = config.pool_env_steps or (5_000_000 if layout.n_agents == 2 else 3_000_000)
+    pool_steps, teacher_steps = _budgets(config, layout.n_agents)
+    preset = mappo.PRESETS[config.preset][1]
+    smoke = config.preset == "smoke"
     if not (pool / "done.json").exists():
-        mappo.train(dataclasses.replace(mappo.PRESETS["study"][1], layout=layout.name, teams=5, total_env_steps=steps,
-                                        mep_lambda=config.mep_lambda, influence_lambda=config.influence_lambda,
-                                        seed=config.seed, threads=config.threads, progress=False, run_dir=str(pool)))
+        mappo.train(dataclasses.replace(preset, layout=layout.name, teams=5 if not smoke else 3,
+                                        total_env_steps=pool_steps, mep_lambda=config.mep_lambda,
+                                        influence_lambda=config.influence_lambda, seed=config.seed,
+                                        threads=config.threads, progress=False, run_dir=str(pool)))
     if config.stage == "pool":
         return None
     if not (pred / "predictor.json").exists():
-        predictor.main(predictor.PredictorConfig(pool_run=str(pool), out=str(pred), threads=config.threads))
+        predictor.main(predictor.PredictorConfig(pool_run=str(pool), out=str(pred), threads=config.threads,
+                                                 **({"episodes": 3, "max_epochs": 2} if smoke else {})))
     if config.stage == "predictor":
         return None
+    ppo = {f.name: getattr(preset, f.name) for f in dataclasses.fields(PPOSettings)}
+    teams = 3 if smoke else 5
+    games_per_slot = {"smoke": 2, "study": 8, "paper": 13}[config.preset]  # study: as the MEP best responses
+    rollout = 1200 if config.preset == "paper" else preset.rollout_steps
     teachers = [runs / "teacher" / layout.name / f"seat{seat}" for seat in range(layout.n_agents)]
     for seat, run in enumerate(teachers):
         if not (run / "done.json").exists():
-            best_response.train(best_response.BestResponseConfig(
-                pool_run=str(pool), method="mep", pool_teams=5, seat=seat, predictor=str(pred),
-                total_env_steps=config.teacher_env_steps, seed=config.seed + 1 + seat, threads=config.threads,
-                progress=False, run_dir=str(run)))
+            best_response.train(best_response.BestResponseConfig(**{
+                **ppo, "pool_run": str(pool), "method": "mep", "pool_teams": teams, "seat": seat,
+                "predictor": str(pred), "games_per_slot": games_per_slot, "rollout_steps": rollout,
+                "total_env_steps": teacher_steps, "seed": config.seed + 1 + seat, "threads": config.threads,
+                "progress": False, "run_dir": str(run)}))
     if config.stage == "teachers":
         return None
     command = "python -m training.ibts " + shlex.join(sys.argv[1:])
-    return distill.distill(distill.DistillConfig(teacher=[str(t) for t in teachers],
-                                                 out=str(Path(config.zoo) / layout.name / "ibts"),
-                                                 threads=config.threads, eval_episodes=config.episodes,
-                                                 command=command))
+    return distill.distill(distill.DistillConfig(
+        teacher=[str(t) for t in teachers], out=str(Path(config.zoo) / layout.name / "ibts"), threads=config.threads,
+        eval_episodes=config.episodes, command=command,
+        **({"episodes": 1, "epochs": 3, "hidden": 16} if smoke else {})))
 
 
 def main(config: IbtsConfig) -> int:

@@ -141,3 +141,17 @@ def test_damaged_or_mismatched_bundles_fail_clearly(bundle, tmp_path):
     (unlisted / "meta.json").write_text(json.dumps(meta))
     with pytest.raises(AgentSpecError, match="lacks its predictor"):
         load_agent(str(unlisted))
+
+
+def test_the_ibts_pipeline_builds_a_bundle_and_resumes(tmp_path):
+    from training.ibts import IbtsConfig, build
+
+    config = IbtsConfig(layout="cramped_room", preset="smoke", runs=str(tmp_path / "runs"), zoo=str(tmp_path / "zoo"),
+                        episodes=1, stage="predictor")
+    assert build(config) is None and (tmp_path / "runs" / "predictor" / "cramped_room" / "predictor.json").exists()
+    assert not (tmp_path / "runs" / "teacher").exists()
+    bundle = build(dataclasses.replace(config, stage="all"))  # picks up after the predictor
+    meta = json.loads((bundle / "meta.json").read_text())
+    assert meta["method"] == "ibts" and meta["teachers"][1].endswith("seat1")
+    assert meta["env_steps"] == 2 * 600  # two teachers, two updates of 3 slots x 2 games x 50 steps each
+    assert isinstance(load_agent(str(bundle)), IBTSAgent)
