@@ -56,3 +56,18 @@ def test_trainers_run_for_more_agents(tmp_path, layout):
                             run_dir=str(tmp_path / "br"), progress=False)
     _, actors, rows = train_br(br)
     assert actors.members == 1 and len(rows) == 2
+
+
+def test_ablation_table_scores_every_team(tmp_path, capsys):
+    import json
+
+    from training.ablation import AblationConfig, main
+
+    run = tmp_path / "run"
+    train(dataclasses.replace(PRESETS["smoke"][1], run_dir=str(run), teams=2, total_env_steps=200))
+    out = tmp_path / "ablation.json"
+    assert main(AblationConfig(run=[f"A={run}"], episodes=2, out=str(out))) == 0
+    result = json.loads(out.read_text())["A"]
+    assert len(result["team_scores"]) == 2 and result["layout"] == "cramped_room"
+    assert "| A | 2 |" in capsys.readouterr().out
+    assert main(AblationConfig(run=[str(run)])) == 2  # no NAME=
