@@ -122,7 +122,9 @@ def _vae_paragraph(meta: dict) -> str:
             f"(untrained {vae['report']['untrained_heldout']['logp']:.3f}, z from the prior "
             f"{held['prior_logp']:.3f}), accuracy {held['accuracy']:.3f} "
             f"({held['accuracy_without_stay']:.3f} without STAY), KL {held['kl']:.2f} nats per chunk, "
-            f"epoch {vae['report']['best_epoch']} of {vae['report']['epochs']}.\n")
+            f"epoch {vae['report']['best_epoch']} of {vae['report']['epochs']}; the posterior mean tells the pool's "
+            f"teams apart at {vae['report'].get('heldout_team_accuracy', float('nan')):.2f} (nearest centroid, "
+            f"chance 1/{vae['report'].get('teams', '?')}).\n")
 
 
 def _card(meta: dict, command: str) -> str:

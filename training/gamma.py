@@ -286,7 +286,8 @@ def fit(data: PartnerData, shape: VaeShape, config: GammaConfig) -> tuple[ChunkE
         raise RuntimeError(f"no epoch had held-out KL <= max_kl={config.max_kl}; raise --max-kl or train longer")
     encoder.load_state_dict(best["state"][0])
     decoder.load_state_dict(best["state"][1])
-    report = {"epochs": config.epochs, "best_epoch": best["epoch"], "best_beta": best["beta"],
+    report = {"teams": len(np.unique(data.team)), "epochs": config.epochs, "best_epoch": best["epoch"],
+              "best_beta": best["beta"],
               "train_chunks": len(train_index), "heldout_chunks": len(held_index),
               "heldout": best["heldout"], "train": evaluate_vae(encoder, decoder, data, train_index),
               "heldout_team_accuracy": team_accuracy(encoder, data, train_index, held_index),
