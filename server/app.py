@@ -126,8 +126,8 @@ def create_app(settings: Settings) -> FastAPI:
     room_config = RoomConfig(deadline_s=settings.deadline_s, min_period_s=settings.min_step_period_s,
                              grace_s=settings.grace_s)
     app.state.settings, app.state.engine, app.state.sessions = settings, engine, sessions
-    app.state.rooms = RoomRegistry(sessions=sessions, config=room_config)
     app.state.study = StudyFlow(sessions)
+    app.state.rooms = RoomRegistry(sessions=sessions, config=room_config, grace_for=app.state.study.grace_for)
     app.include_router(participant.router)
     app.include_router(admin.router)
 

@@ -125,3 +125,7 @@ def admin_actions_of(*, db: Session, study_run_id: int) -> Sequence[AdminAction]
 
 def exclusions_of(*, db: Session, participant_ids: list[int]) -> Sequence[Exclusion]:
     return db.scalars(select(Exclusion).where(Exclusion.participant_id.in_(participant_ids))).all()
+
+
+def assignment_of_game(*, db: Session, game_id: int) -> Assignment | None:
+    return db.scalars(select(Assignment).where(Assignment.game_id == game_id)).first()

@@ -94,8 +94,8 @@ class GameRoom:
         self.paused = False
         self.is_held = False
         """Paused by the experimenter: only the experimenter resumes it."""
-        self.fill_absent = self.config.on_absent == "fill"
-        """Absent seats get STAY (`absent_fill`) instead of pausing: set when the experimenter resumes a game."""
+        self.played_without: set[int] = set()
+        """Absent seats the experimenter resumed the game without: they get STAY (`absent_fill`) until they return."""
         self.open: _Open | None = None
         self._lock = asyncio.Lock()
         self._timers: dict[str, asyncio.Task[None]] = {}
@@ -136,6 +136,9 @@ class GameRoom:
                 self.finished.set()
                 return
             await self._open_step()
+            for seat in self.humans():  # a seat that never shows up pauses the game like one that left
+                if seat not in self.clients and f"grace{seat}" not in self._timers:
+                    self._timers[f"grace{seat}"] = asyncio.create_task(self._grace_expired(seat))
 
     async def attach(self, seat: int, send: Send) -> None:
         """Connect a client to a human seat; an older connection of the seat is superseded."""
@@ -149,14 +152,13 @@ class GameRoom:
         await send(self.welcome(seat))
         was_absent = seat in self.absent
         self.absent.discard(seat)
+        self.played_without.discard(seat)  # if it leaves again, the dropout rule applies again
         if self.is_over:
             await send(messages.GameOver(score=self.score, deliveries=self.deliveries))
             return
         await send(self.state_message())
         if self.paused and was_absent and not self.is_held and not (self.absent & set(self.humans())):
-            self.paused = False
-            await self._broadcast(messages.Resumed())
-            await self.log("resumed", seat, "the seat is back")
+            await self._resume(seat, "the seat is back")
 
     async def detach(self, seat: int, send: Send) -> None:
         """A client went away; after the grace period the seat is absent (pause or fill)."""
@@ -170,16 +172,42 @@ class GameRoom:
     async def _grace_expired(self, seat: int) -> None:
         await asyncio.sleep(self.config.grace_s)
         async with self._lock:
-            if seat in self.clients or self.is_over:
+            if seat in self.clients or self.is_over or self.seat_kinds[seat] != "human":
                 return
-            self.absent.add(seat)
-            if not self.fill_absent:
-                self.paused = True
-                await self._broadcast(messages.Paused(reason=f"seat {seat} disconnected", waiting_for=[seat]))
-                await self.log("paused", seat, f"grace period of {self.config.grace_s} s ran out")
-            elif self.open and seat not in self.open.actions:
-                self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
-                await self._maybe_close()
+            await self._absent(seat, f"seat {seat} disconnected", f"grace period of {self.config.grace_s} s ran out")
+
+    def _is_filled(self, seat: int) -> bool:
+        return self.config.on_absent == "fill" or seat in self.played_without
+
+    async def seat_left(self, seat: int, reason: str) -> None:
+        """The participant of a human seat left the study (withdrew): the dropout rule applies now, no grace."""
+        async with self._lock:
+            if self.is_over or self.seat_kinds[seat] != "human" or seat in self.absent:
+                return
+            self._cancel(f"grace{seat}")
+            old = self.clients.pop(seat, None)
+            if old is not None:
+                await _quietly(old, messages.Superseded())
+            await self._absent(seat, reason, "the participant left the study")
+
+    async def _absent(self, seat: int, reason: str, detail: str) -> None:
+        """Mark a seat absent and apply the dropout rule: pause, or fill with STAY (call with the lock held)."""
+        self.absent.add(seat)
+        if not self._is_filled(seat):
+            self.paused = True
+            await self._broadcast(messages.Paused(reason=reason, waiting_for=[seat]))
+            await self.log("paused", seat, detail)
+        elif self.open and seat not in self.open.actions:
+            self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
+            await self._maybe_close()
+
+    async def _resume(self, seat: int | None, detail: str) -> None:
+        """Unpause and re-send the open step: an action refused while paused must be sent again (lock held)."""
+        self.paused = False
+        await self._broadcast(messages.Resumed())
+        await self.log("resumed", seat, detail)
+        if self.open is not None:
+            await self._broadcast(self.state_message())
 
     async def submit(self, seat: int, t: int, action: int, reply: Send | None = None) -> messages.Ack | messages.Error:
         """Take one human action.
@@ -215,14 +243,15 @@ class GameRoom:
     async def release(self) -> None:
         """The experimenter resumes the game; seats still absent are filled with STAY from now on."""
         async with self._lock:
-            self.is_held = self.paused = False
-            self.fill_absent = True
-            await self._broadcast(messages.Resumed())
-            await self.log("resumed", None, "experimenter; absent seats get STAY")
+            if self.is_over:
+                return
+            self.is_held = False
+            self.played_without |= self.absent
             if self.open:
                 for seat in self.absent:
                     self.open.actions.setdefault(seat, (int(Action.STAY), "absent_fill", None))
-                await self._maybe_close()
+            await self._resume(None, "experimenter; absent seats get STAY")
+            await self._maybe_close()
 
     async def replace(self, seat: int, agent: Agent, spec: str) -> None:
         """Put an agent (already reset for this seat) in a human seat; the game resumes if nobody else is missing."""
@@ -234,12 +263,11 @@ class GameRoom:
             if old is not None:
                 await _quietly(old, messages.Superseded())
             await self.log("replaced", seat, f"experimenter: seat taken by agent {spec}")
-            if self.paused and not self.is_held and not (self.absent & set(self.humans())):
-                self.paused = False
-                await self._broadcast(messages.Resumed())
-                await self.log("resumed", seat, "the seat is played by an agent")
             if self.open and seat not in self.open.actions:
                 self.open.actions[seat] = (int(agent.act(self.history)), "agent", None)
+            if self.paused and not self.is_held and not (self.absent & set(self.humans())):
+                await self._resume(seat, "the seat is played by an agent")
+            if not self.paused:
                 await self._maybe_close()
 
     async def _open_step(self) -> None:
@@ -251,7 +279,7 @@ class GameRoom:
         for seat, agent in self.agents.items():  # the AI acts on the same pre-step state as the humans
             self.open.actions[seat] = (int(agent.act(self.history)), "agent", None)
         for seat in self.absent:
-            if self.fill_absent:
+            if self._is_filled(seat):
                 self.open.actions[seat] = (int(Action.STAY), "absent_fill", None)
         await self._broadcast(self.state_message())
         if self.config.deadline_s is not None:
@@ -268,8 +296,8 @@ class GameRoom:
             await self._maybe_close()
 
     async def _maybe_close(self) -> None:
-        """Close the open step once every seat has acted (call with the lock held)."""
-        if self.open is None or len(self.open.actions) < len(self.seat_kinds):
+        """Close the open step once every seat has acted and the game is not paused (call with the lock held)."""
+        if self.paused or self.open is None or len(self.open.actions) < len(self.seat_kinds):
             return
         opened = self.open
         self.open = None
@@ -291,6 +319,7 @@ class GameRoom:
         self.state, self.score, self.deliveries = state, score, deliveries
         self.history.append(joint, snapshot)
         if self.is_over:
+            self.close()
             await self._broadcast(messages.GameOver(score=score, deliveries=deliveries))
             self.finished.set()
             return

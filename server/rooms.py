@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timedelta
 from typing import Any
 
@@ -43,6 +44,8 @@ class RoomRegistry:
 
     sessions: sessionmaker[Session]
     config: RoomConfig
+    grace_for: Callable[[Session, int], float | None] | None = None
+    """A game's own grace period (a study config's dropout rule), or None for `config.grace_s`."""
     rooms: dict[int, GameRoom] = field(default_factory=dict)
     _lock: asyncio.Lock = field(default_factory=asyncio.Lock)
     _writer: ThreadPoolExecutor = field(default_factory=lambda: ThreadPoolExecutor(1, thread_name_prefix="db-writer"))
@@ -85,9 +88,11 @@ class RoomRegistry:
                 history.append(record.actions, snapshot)
             last = steps[-1] if steps else None
             seat_kinds = [seat.kind for seat in game.seats]
+            grace_s = self.grace_for(db, game_id) if self.grace_for is not None else None
+        config = self.config if grace_s is None else replace(self.config, grace_s=grace_s)
         anchor = (time.monotonic(), crud.now())
         return GameRoom(game_id=game_id, layout=layout, rules=rules, seat_kinds=seat_kinds, agents=agents,
-                        commit=lambda record: self._commit(record, anchor, rules.horizon), config=self.config,
+                        commit=lambda record: self._commit(record, anchor, rules.horizon), config=config,
                         log=lambda kind, seat, detail: self._log(game_id, kind, seat, detail), state=state,
                         score=last.score if last else 0, deliveries=last.deliveries if last else 0,
                         history=history)

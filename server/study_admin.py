@@ -193,6 +193,8 @@ def replacement(flow: StudyFlow, game_id: int, seat: int) -> tuple[str, Any, int
             for member in q.members(db=db, team_id=team.id):
                 if humans[member.team_seat or 0] == seat and member.status == "active" and run is not None:
                     flow.finish(db, run, member, "dropped", None, f"seat {seat} of game {game_id} given to {spec}")
+            if team.status == "active" and all(m.status != "active" for m in q.members(db=db, team_id=team.id)):
+                team.status = "dropped"  # nobody is left to play its other games; its order goes to the next unit
         q.add_admin_action(db=db, study_run_id=run.id if run else None, action="replace_seat",
                            target=f"game {game_id} seat {seat}", detail={"agent": spec})
         db.commit()

@@ -58,6 +58,12 @@ class StudyFlow:
             self._configs[run.id] = parse_config(run.config)
         return self._configs[run.id]
 
+    def grace_for(self, db: Session, game_id: int) -> float | None:
+        """The grace period of a study game's config (None: not a study game, or the server's default)."""
+        assignment = q.assignment_of_game(db=db, game_id=game_id)
+        run = db.get(StudyRun, assignment.study_run_id) if assignment is not None else None
+        return self.config(run).grace_s if run is not None else None
+
     # --- runs and codes -------------------------------------------------------------------------------------------
     def create_run(self, config: StudyConfig) -> int:
         with self.sessions() as db:
@@ -139,10 +145,14 @@ class StudyFlow:
         db.commit()
         return out
 
-    def heartbeat(self, code: str) -> None:
+    def heartbeat(self, code: str) -> str:
+        """Mark the participant as seen now; return their status."""
         with self.sessions() as db:
-            self._participant(db, code).last_seen_at = crud.now()
+            participant = self._participant(db, code)
+            participant.last_seen_at = crud.now()
+            status = participant.status
             db.commit()
+            return status
 
     def _describe(self, db: Session, run: StudyRun, participant: Participant) -> dict[str, Any]:
         config = self.config(run)
@@ -343,6 +353,24 @@ class StudyFlow:
             q.add_phase_event(db=db, participant=participant, phase=phase.name, kind="practice_game",
                               detail=f"game {assignment.game_id} on {layout}")
             return self._commit(db, run, participant)
+
+    def running_seats(self, code: str) -> list[tuple[int, int]]:
+        """(game id, seat) of every running game in which this participant holds a human seat."""
+        with self.sessions() as db:
+            participant = self._participant(db, code)
+            if participant.team_id is None:
+                return []
+            mine = [a for a in q.assignments_of(db=db, study_run_id=participant.study_run_id)
+                    if a.team_id == participant.team_id and a.game_id is not None]
+            games = q.games_by_id(db=db, game_ids=[a.game_id for a in mine if a.game_id is not None])
+            found = []
+            for a in mine:
+                assert a.game_id is not None
+                seat = self._human_seat(participant, a)
+                if games[a.game_id].status == "running" and any(
+                        s.seat == seat and s.kind == "human" for s in games[a.game_id].seats):
+                    found.append((a.game_id, seat))
+            return found
 
     def withdraw(self, code: str) -> dict[str, Any]:
         with self.lock, self.sessions() as db:

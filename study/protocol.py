@@ -28,6 +28,7 @@ from study.instruments import INSTRUMENTS
 DEMO_CONFIG = Path(__file__).parent / "configs" / "demo.toml"
 PAPER_CONFIG = Path(__file__).parent / "configs" / "paper.toml"
 _STRICT = ConfigDict(extra="forbid")
+MAX_GRACE_S = 3600.0
 
 
 class ConfigError(ValueError):
@@ -117,6 +118,9 @@ class StudyConfig:
     """A participant still unmatched after this long in the waiting room gets the no-match code [s]."""
     stale_s: float = 10.0
     """A participant not heard from for this long is offline and is not matched [s]."""
+    grace_s: float | None = None
+    """Dropout rule: a human seat disconnected (or never joined) this long pauses the game until it returns or the
+    experimenter resumes, replaces the seat or ends the team [s]; None: the server's IBTS_GRACE_S."""
     completion_url: str | None = None
     """Where the completion page sends the participant (e.g. a panel's return link); `{code}` is filled in."""
     is_open_enrollment: bool = False
@@ -219,6 +223,9 @@ def validate_config(config: StudyConfig, *, agent_check: Callable[[str, str, int
             problems.append(f"{where}: question ids must be unique, got {ids}")
         problems += [f"{where}.{q.id}: a choice question needs options" for q in questions
                      if q.kind == "choice" and not q.options]
+    if config.grace_s is not None and not 0 <= config.grace_s <= MAX_GRACE_S:
+        problems.append(f"grace_s: must be between 0 and {MAX_GRACE_S:g} s (or left out for the server's "
+                        f"IBTS_GRACE_S), got {config.grace_s:g}")
     if config.horizon < 1 or config.practice_horizon < 1:
         problems.append("horizon and practice_horizon must be at least 1 step")
     if len(set(config.completion_codes.__dict__.values())) != 3:

@@ -5,11 +5,12 @@ from __future__ import annotations
 import asyncio
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from pydantic import BaseModel, Field
 
 from server import crud_study
 from server.deps import Flow
+from server.rooms import RoomRegistry
 
 router = APIRouter(prefix="/api/study")
 
@@ -37,9 +38,9 @@ async def view(code: str, flow: Flow, pid: str | None = None) -> dict[str, Any]:
 
 
 @router.post("/p/{code}/heartbeat")
-async def heartbeat(code: str, flow: Flow) -> dict[str, bool]:
-    await asyncio.to_thread(flow.heartbeat, code)
-    return {"ok": True}
+async def heartbeat(code: str, flow: Flow) -> dict[str, str]:
+    """Mark the participant online; the reply's status lets the page notice an experimenter ending the team."""
+    return {"status": await asyncio.to_thread(flow.heartbeat, code)}
 
 
 @router.post("/p/{code}/answer")
@@ -58,8 +59,15 @@ async def practice(code: str, flow: Flow) -> dict[str, Any]:
 
 
 @router.post("/p/{code}/withdraw")
-async def withdraw(code: str, flow: Flow) -> dict[str, Any]:
-    return await asyncio.to_thread(flow.withdraw, code)
+async def withdraw(code: str, request: Request, flow: Flow) -> dict[str, Any]:
+    """Withdraw; a game the participant was playing pauses at once (the dropout rule, without the grace period)."""
+    seats = await asyncio.to_thread(flow.running_seats, code)
+    view = await asyncio.to_thread(flow.withdraw, code)
+    rooms: RoomRegistry = request.app.state.rooms
+    for game_id, seat in seats:
+        if game_id in rooms.rooms:
+            await rooms.rooms[game_id].seat_left(seat, "your teammate left the study")
+    return view
 
 
 @router.post("/runs/{run_id}/enroll")

@@ -174,3 +174,58 @@ def test_agents_play_on_the_same_pre_step_state(layout):
     for record in commits:
         assert replay.act(history) == record.actions[2]
         history.append(record.actions, record.snapshot)
+
+
+def test_an_experimenter_pause_holds_the_game_and_resume_resends_the_open_step():
+    async def scenario():
+        room, commits = make_room(horizon=3, config=RoomConfig(grace_s=0.01, on_absent="fill"))
+        a, b = Client(), Client()
+        await room.attach(0, a.send)
+        await room.attach(1, b.send)
+        await room.start()
+        await room.submit(0, 0, 4)
+        await room.hold("a break")
+        assert (await room.submit(1, 0, 4)).code == "paused"
+        await room.detach(1, b.send)  # an absent seat filled with STAY must not close a held step
+        await asyncio.sleep(0.05)
+        assert not commits and room.paused
+        await room.release()
+        after = [m.type for m in a.inbox][-3:]
+        assert after == ["resumed", "state", "state"] and [m.t for m in a.inbox[-2:]] == [0, 1]
+        assert [c.t for c in commits] == [0] and commits[0].sources == ["human", "absent_fill", "agent"]
+
+    asyncio.run(scenario())
+
+
+def test_a_seat_that_never_connects_pauses_and_an_agent_can_take_it():
+    async def scenario():
+        room, commits = make_room(horizon=3, config=RoomConfig(grace_s=0.02))
+        a = Client()
+        await room.attach(0, a.send)
+        await room.start()
+        await room.submit(0, 0, 4)
+        await asyncio.sleep(0.06)
+        assert room.paused and a.last("paused").waiting_for == [1]
+        agent = GreedyAgent()
+        agent.reset(layout=room.layout, seat=1, n_agents=3, seed=0)
+        await room.replace(1, agent, "greedy")
+        assert not room.paused and [c.t for c in commits] == [0] and commits[0].sources == ["human", "agent", "agent"]
+        for t in (1, 2):
+            await room.submit(0, t, 4)
+        assert room.finished.is_set() and room.seat_kinds == ["human", "agent", "agent"]
+
+    asyncio.run(scenario())
+
+
+def test_a_seat_whose_participant_left_pauses_at_once():
+    async def scenario():
+        room, commits = make_room(horizon=3, config=RoomConfig(grace_s=60))
+        a, b = Client(), Client()
+        await room.attach(0, a.send)
+        await room.attach(1, b.send)
+        await room.start()
+        await room.seat_left(1, "your teammate left the study")
+        assert room.paused and a.last("paused").reason == "your teammate left the study"
+        assert b.last("superseded") and 1 not in room.clients
+
+    asyncio.run(scenario())

@@ -32,6 +32,14 @@ class Bot:
     games: list[int] = field(default_factory=list)
     reload_after: int | None = None
     """Close the socket after this many steps of the first block game and rejoin (a reload mid-block)."""
+    drop_after: int | None = None
+    """Close the socket after this many steps of the first block game and stop for good (a dropout)."""
+    withdraw_after: int | None = None
+    """Withdraw from the study after this many steps of the first block game."""
+    pace_s: float = 0.0
+    """Think this long before each move of the first block game (so a test can act while it runs) [s]."""
+    messages_seen: list[dict[str, Any]] = field(default_factory=list)
+    """Every `paused` and `resumed` message received."""
 
     async def run(self, *, timeout_s: float = 120.0) -> dict[str, Any]:
         async with httpx.AsyncClient(base_url=self.base_url, timeout=20) as client:
@@ -77,8 +85,13 @@ class Bot:
                     await asyncio.sleep(0.2)
             elif kind == "game":
                 if not view["game"]["is_finished"]:
-                    reload_after = self.reload_after if phase["block"] == 0 and phase["game"] == 0 else None
-                    await self.play(view["game"]["token"], reload_after=reload_after)
+                    first = phase["block"] == 0 and phase["game"] == 0
+                    stop = await self.play(view["game"]["token"], reload_after=self.reload_after if first else None,
+                                           drop_after=self.drop_after if first else None,
+                                           withdraw_after=self.withdraw_after if first else None,
+                                           pace_s=self.pace_s if first else 0.0, client=client)
+                    if stop == "dropped":
+                        return await self._get(client)
                 else:
                     await self._post(client, "advance", phase_index=index)
 
@@ -98,15 +111,29 @@ class Bot:
         self.answers[(index, item)] = value
         await self._post(client, "answer", phase_index=index, item_id=item, value=value)
 
-    async def play(self, token: str, reload_after: int | None = None) -> None:
-        """Play one game to its end over the websocket, moving like the greedy agent."""
+    async def play(self, token: str, reload_after: int | None = None, drop_after: int | None = None,
+                   withdraw_after: int | None = None, pace_s: float = 0.0,
+                   client: httpx.AsyncClient | None = None) -> str:
+        """Play one game to its end over the websocket, moving like the greedy agent.
+
+        Returns "over", or "dropped" after `drop_after` steps; while no frame comes, the bot checks (as the page's
+        heartbeat does) whether its participation is still active and stops when it is not ("ended").
+        """
         url = self.base_url.replace("http", "ws") + "/ws"
         steps = 0
         while True:
             async with websockets.connect(url) as ws:
                 await ws.send(json.dumps({"type": "hello", "seat_token": token, "protocol_version": 1}))
-                agent, history, seat = GreedyAgent(), History(), -1
-                async for frame in ws:
+                agent, history, seat, last_t = GreedyAgent(), History(), -1, -1
+                while True:
+                    try:
+                        frame = await asyncio.wait_for(ws.recv(), 0.5)
+                    except TimeoutError:
+                        if client is not None and (await self._get(client))["status"] != "active":
+                            return "ended"
+                        continue
+                    except websockets.ConnectionClosed:
+                        return "over"
                     message = json.loads(frame)
                     if message["type"] == "welcome":
                         seat = message["seat"]
@@ -114,17 +141,26 @@ class Bot:
                         layout = parse_layout(message["layout"]["grid"], name=message["layout"]["name"])
                         agent.reset(layout=layout, seat=seat, n_agents=message["n_seats"], seed=self.seed)
                     elif message["type"] == "state":
-                        history.snapshots.append(message["snapshot"])
+                        if message["t"] != last_t:  # a resume sends the open step again
+                            history.snapshots.append(message["snapshot"])
+                            last_t = message["t"]
                         if seat in message["waiting_for"]:
                             if reload_after is not None and steps == reload_after:
                                 reload_after = None
                                 break  # drop the socket and join again, as a page reload does
+                            if drop_after is not None and steps == drop_after:
+                                return "dropped"
+                            if withdraw_after is not None and steps == withdraw_after and client is not None:
+                                withdraw_after = None
+                                await self._post(client, "withdraw")
+                                return "dropped"
+                            await asyncio.sleep(pace_s)
                             steps += 1
                             action = agent.act(history)
                             await ws.send(json.dumps({"type": "action", "t": message["t"], "action": action}))
+                    elif message["type"] in ("paused", "resumed"):
+                        self.messages_seen.append(message)
                     elif message["type"] == "game_over":
-                        return
+                        return "over"
                     elif message["type"] == "error" and message["code"] == "game_over":
-                        return
-                else:
-                    return
+                        return "over"

@@ -60,6 +60,9 @@ def test_paper_config_follows_the_protocol():
     (lambda t: t.replace('kind = "choice"\noptions = ["Woman", "Man", "Non-binary", "Prefer not to say"]',
                          'kind = "choice"'), "demographics.gender: a choice question needs options"),
     (lambda t: t + "\n[oops", "not valid TOML"),
+    (lambda t: t.replace("stale_s = 10", "stale_s = 10\ngrace_s = -1"), "grace_s: must be between 0 and 3600 s"),
+    (lambda t: t.replace("stale_s = 10", "stale_s = 10\ngrace_s = 7200"), "grace_s: must be between 0 and 3600 s"),
+    (lambda t: t.replace("stale_s = 10", "stale_s = 10\ngrace_s = 'soon'"), "grace_s: Input should be a valid number"),
 ])
 def test_validation_names_what_is_wrong(edit, expected):
     with pytest.raises(ConfigError) as error:
@@ -102,3 +105,8 @@ def test_phase_transitions_obey_the_completion_rules():
     assert "mental" in blocking_reason(sequence[3], Progress(missing_answers=("mental",)))
     with pytest.raises(ValueError, match="complete"):
         next_phase(sequence, 4, Progress())
+
+
+def test_the_grace_period_defaults_to_the_server_and_can_be_set():
+    assert load_config(demo_text()).grace_s is None
+    assert load_config(demo_text().replace("stale_s = 10", "stale_s = 10\ngrace_s = 45")).grace_s == 45

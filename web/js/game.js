@@ -17,7 +17,8 @@ export function drawSnapshot(canvas, grid, snapshot, mySeat, seatKinds, maxW = 7
 /**
  * @param {{canvas: HTMLCanvasElement, status?: Element, step?: Element, score?: Element, notice?: Element, who?: Element}} view
  * @param {string} token seat token
- * @param {{onOver?: (msg: object) => void, teammateName?: (seat: number) => string}} hooks
+ * @param {{onOver?: (msg: object) => void, onPaused?: (msg: object) => void, onResumed?: () => void,
+ *   teammateName?: (seat: number) => string}} hooks
  */
 export function startGame(view, token, hooks = {}) {
   let welcome = null;
@@ -50,10 +51,11 @@ export function startGame(view, token, hooks = {}) {
       setText(view.status, `Game over: score ${msg.score}, ${msg.deliveries} soups delivered`);
       hooks.onOver?.(msg);
     },
-    paused: (msg) => { setText(view.status, `Paused: ${msg.reason}`); },
-    resumed: () => { setText(view.status, "Resumed"); },
+    paused: (msg) => { setText(view.status, `Paused: ${msg.reason}`); hooks.onPaused?.(msg); },
+    // the server sends the open step again after a resume: an action refused while paused is sent again
+    resumed: () => { sentFor = -1; setText(view.status, "Resumed"); hooks.onResumed?.(); },
     superseded: () => { setText(view.status, "This game continues in another tab."); },
-    error: (msg) => { console.warn(msg.code, msg.message); },
+    error: (msg) => { if (msg.code === "paused") sentFor = -1; else console.warn(msg.code, msg.message); },
   });
   const onKey = (event) => {
     const action = actionForKey(event.key);

@@ -11,6 +11,7 @@ const withdrawButton = document.getElementById("withdraw");
 let code = params.get("code");
 let game = null; // the running game view, closed when the phase changes
 let poll = null;
+let status = null; // the participant's status as last shown: the heartbeat reloads the page's view when it changes
 
 function el(tag, attrs = {}, ...children) {
   const node = document.createElement(tag);
@@ -57,6 +58,7 @@ function paragraphs(text) { return text.split(/\n\s*\n/).map((p) => el("p", { te
 function render(view) {
   where.textContent = `Overcooked study · ${phaseTitle(view.phase)} · step ${view.phase.index + 1} of ${view.phase.total}`;
   withdrawButton.hidden = view.status !== "active";
+  status = view.status;
   if (view.status !== "active" || view.phase.kind === "complete") return completion(view);
   ({ consent, demographics: questions, final: questions, instructions, practice, waiting, game: block,
     questionnaire }[view.phase.kind])(view);
@@ -106,14 +108,33 @@ function instructions(view) {
     el("button", { type: "button", text: "Continue to practice", onclick: () => next(view) }));
 }
 
+/** What a paused game means for this participant, from the pause reason and the teammates' status. */
+function pauseText(view, reason) {
+  if ((view.teammates || []).some((t) => t.status !== "active")) {
+    return "Your teammate has left the study. The game is paused while the experimenter decides how to go on: " +
+      "a computer partner may take over their chef, or your session ends and you get a completion code. Please keep this tab open.";
+  }
+  if (reason.includes("experimenter")) return "The experimenter has paused the game. Please wait; it will go on from here.";
+  return "Your teammate's connection was lost. The game waits for them to come back (or for the experimenter). Please keep this tab open.";
+}
+
 function gameArea(view, onOver) {
+  const pause = el("p", { class: "notice", role: "status", hidden: true });
+  const hooks = { onOver,
+    onPaused: async (msg) => {
+      let now = view;
+      try { now = await api(""); } catch { /* keep the last view */ }
+      if (now.status !== "active") { render(now); return; }
+      pause.textContent = pauseText(now, msg.reason); pause.hidden = false;
+    },
+    onResumed: () => { pause.hidden = true; } };
   const parts = { status: el("strong", { "aria-live": "polite", text: "Connecting…" }), step: el("span", { text: "Step –" }),
     score: el("span", { text: "Score 0" }), notice: el("p", { class: "notice", role: "alert", hidden: true, text: "Disconnected — reconnecting…" }),
     who: el("p", {}), canvas: el("canvas", { id: "kitchen", width: 640, height: 400, "aria-label": "The kitchen" }) };
   const area = el("section", { "aria-label": "game" }, parts.who,
-    el("p", { class: "bar" }, parts.step, " · ", parts.score, " · ", parts.status), parts.notice, parts.canvas,
+    el("p", { class: "bar" }, parts.step, " · ", parts.score, " · ", parts.status), parts.notice, pause, parts.canvas,
     el("p", { class: "help", text: "Move: arrow keys (or WASD) · Interact: Space · Stay: X. The game moves on once every chef has chosen." }));
-  return { area, start: () => { game = startGame(parts, view.game.token, { onOver }); } };
+  return { area, start: () => { game = startGame(parts, view.game.token, hooks); } };
 }
 
 function practice(view) {
@@ -133,9 +154,9 @@ function practice(view) {
 }
 
 function waiting(view) {
-  const status = (view.teammates || []).map((t) => `${t.is_online ? "online" : "offline"}`);
+  const online = (view.teammates || []).map((t) => `${t.is_online ? "online" : "offline"}`);
   if (view.waiting.is_matched) {
-    screen("Waiting room", el("p", { text: `A teammate has joined (${status.join(", ") || "online"}). You can start.` }),
+    screen("Waiting room", el("p", { text: `A teammate has joined (${online.join(", ") || "online"}). You can start.` }),
       el("button", { type: "button", text: "Start the first game", onclick: () => next(view) }));
     return;
   }
@@ -148,8 +169,11 @@ function waiting(view) {
 function block(view) {
   const title = `${view.game.partner} · kitchen ${view.phase.game + 1} of ${view.phase.n_games}`;
   const go = el("button", { type: "button", text: "Continue", onclick: () => next(view) });
-  const team = (view.teammates || []).map((t) => `human teammate: ${t.is_online ? "online" : "offline"}`).join(" · ");
-  const intro = el("p", { text: `You play with ${view.game.partner}${team ? ` and your human teammate (${team})` : ""}.` });
+  const mates = view.teammates || [];
+  const team = mates.filter((t) => t.status === "active").map((t) => `human teammate: ${t.is_online ? "online" : "offline"}`).join(" · ");
+  const gone = mates.some((t) => t.status !== "active" && t.status !== "complete");
+  const intro = el("p", { text: `You play with ${view.game.partner}${team ? ` and your human teammate (${team})` : ""}` +
+    (gone ? ". Your human teammate has left; their chef is played by a computer or waits for the experimenter." : ".") });
   if (view.game.is_finished) { screen(title, intro, el("p", { text: `This game is over (score ${view.game.score}).` }), go); return; }
   const { area, start } = gameArea(view, () => { go.hidden = false; go.focus(); });
   go.hidden = true;
@@ -218,5 +242,12 @@ async function enroll() {
   load();
 }
 
-setInterval(() => { if (code) fetch(`/api/study/p/${encodeURIComponent(code)}/heartbeat`, { method: "POST" }).catch(() => {}); }, 5000);
+async function heartbeat() {
+  if (!code) return;
+  try {
+    const reply = await (await fetch(`/api/study/p/${encodeURIComponent(code)}/heartbeat`, { method: "POST" })).json();
+    if (status === "active" && reply.status && reply.status !== "active") load(); // e.g. the experimenter ended the team
+  } catch { /* offline for a moment: the next beat tries again */ }
+}
+setInterval(heartbeat, 5000);
 if (code) load(); else if (params.get("run")) enroll(); else codeForm();

@@ -1,0 +1,135 @@
+"""Dropout and the experimenter's controls on live study games: bot participants over real sockets.
+
+A 2h1a team: the experimenter pauses a running game (it does not advance) and resumes it; then one participant
+drops, the study config's grace period pauses the game, the experimenter gives the seat to an agent and the
+other participant plays the study to its end. A second team: one participant withdraws mid-game, the game pauses
+at once with a clear reason, the experimenter ends the team and the other participant gets the partial code.
+"""
+
+import asyncio
+import signal
+import time
+
+import httpx
+import pytest
+
+from tests.server.live import LiveServer
+from tests.study.bot import Bot
+from tests.study.test_bot_study import small_config, tables
+
+GRACE_S = 0.6
+"""The study config's grace period; the server's IBTS_GRACE_S is a minute, so a pause within seconds is the config's."""
+
+
+@pytest.fixture
+def server(tmp_path):
+    config = small_config(tmp_path, **{"stale_s = 10": f"stale_s = 10\ngrace_s = {GRACE_S}"})
+    live = LiveServer(tmp_path / "db.sqlite3", env={"IBTS_STUDY_CONFIG": str(config), "IBTS_GRACE_S": "60"}).start()
+    yield live
+    live.kill(signal.SIGTERM)
+
+
+async def admin(server, method, path, **kwargs):
+    async with httpx.AsyncClient(base_url=server.url, timeout=10,
+                                 headers={"Authorization": "Bearer live-secret"}) as client:
+        response = await client.request(method, path, **kwargs)
+        assert response.status_code == 200, response.text
+        return response.json()
+
+
+async def team_game(server, run_id, until, timeout_s=60.0):
+    """Poll the monitor until the (only) running team game satisfies `until`; return its line."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        monitor = await admin(server, "GET", f"/api/admin/runs/{run_id}/monitor")
+        for team in monitor["teams"]:
+            if team["game"] and team["game"]["t"] is not None and until(team["game"]):
+                return team["id"], team["game"]
+        await asyncio.sleep(0.05)
+    raise AssertionError("the team game never got there")
+
+
+def test_pause_resume_then_replace_a_dropped_seat_and_play_to_the_end(server):
+    run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]
+    codes = server.api("POST", f"/api/admin/runs/{run_id}/codes", json={"condition": "2h1a", "n": 2}).json()["codes"]
+    stays = Bot(server.url, codes[0], seed=1, pace_s=0.15)
+    drops = Bot(server.url, codes[1], seed=2, pace_s=0.15, drop_after=4)
+
+    async def scenario():
+        walks = [asyncio.create_task(bot.run(timeout_s=120)) for bot in (stays, drops)]
+        _, game = await team_game(server, run_id, lambda g: g["t"] >= 2)
+        game_id = game["game_id"]
+        await admin(server, "POST", f"/api/admin/games/{game_id}/pause")
+        held = await admin(server, "GET", f"/api/admin/games/{game_id}/live")
+        await asyncio.sleep(1.0)
+        still = await admin(server, "GET", f"/api/admin/games/{game_id}/live")
+        assert still["paused"] and still["t"] == held["t"], "a paused game does not advance"
+        await admin(server, "POST", f"/api/admin/games/{game_id}/resume")
+        # the dropped seat's grace period (the config's) runs out and the game pauses, waiting for that seat
+        _, game = await team_game(server, run_id, lambda g: g["paused"] and not g["connected"] == [0, 1], 30)
+        dropped_seat = next(s for s, kind in enumerate(game["seat_kinds"]) if kind == "human"
+                            and s not in game["connected"])
+        t_paused = game["t"]
+        await asyncio.sleep(0.5)
+        assert (await admin(server, "GET", f"/api/admin/games/{game_id}/live"))["t"] == t_paused
+        replaced = await admin(server, "POST", f"/api/admin/games/{game_id}/replace", json={"seat": dropped_seat})
+        assert replaced == {"seat": dropped_seat, "agent": "greedy"}
+        return game_id, dropped_seat, await asyncio.gather(*walks)
+
+    game_id, seat, (final, _) = asyncio.run(scenario())
+    assert final["status"] == "complete" and final["completion"]["code"] == "DEMO-DONE"
+    assert [m["type"] for m in stays.messages_seen][:2] == ["paused", "resumed"]
+    assert "the experimenter paused" in stays.messages_seen[0]["reason"]
+
+    data = tables(server, run_id)
+    people = {p["code"]: p for p in data["participant"]}
+    assert people[codes[1]]["status"] == "dropped" and people[codes[0]]["status"] == "complete"
+    events = [(e["kind"], e["seat"], e["detail"]) for e in data["game_event"] if e["game_id"] == str(game_id)]
+    kinds = [k for k, _, _ in events]
+    assert kinds.count("paused") == 2 and "replaced" in kinds
+    assert ("replaced", str(seat), "experimenter: seat taken by agent greedy") in events
+    assert any(k == "paused" and d.startswith(f"grace period of {GRACE_S}") for k, _, d in events)
+    actions = [a["action"] for a in data["admin_action"]]
+    assert {"pause_game", "resume_game", "replace_seat"} <= set(actions)
+    seats = {(s["game_id"], s["seat"]): s for s in data["seat"]}
+    assert seats[(str(game_id), str(seat))]["kind"] == "agent" and seats[(str(game_id), str(seat))]["agent_spec"] == \
+        "greedy"
+    steps = sorted((int(s["t"]), s["sources"]) for s in data["step"] if s["game_id"] == str(game_id))
+    assert [t for t, _ in steps] == list(range(len(steps))) and len(steps) == 6  # no step lost or repeated
+    assert '"agent"' in steps[-1][1].split(",")[seat] and '"human"' in steps[0][1].split(",")[seat]
+    # the team's later games were created with the agent in the dropped seat, and played to the end
+    later = [a for a in data["assignment"] if a["block"] != "" and a["game_id"] != str(game_id)]
+    assert len(later) == 8
+    for a in later:
+        assert seats[(a["game_id"], str(seat))]["kind"] == "agent"
+        assert next(g for g in data["game"] if g["id"] == a["game_id"])["status"] == "finished"
+    team = data["team"][0]
+    assert team["status"] == "complete" and f'"{seat}": "greedy"' in team["replaced_seats"]
+
+
+def test_a_withdrawal_pauses_the_game_at_once_and_ending_the_team_gives_the_partial_code(server):
+    run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]
+    codes = server.api("POST", f"/api/admin/runs/{run_id}/codes", json={"condition": "2h1a", "n": 2}).json()["codes"]
+    stays = Bot(server.url, codes[0], seed=1, pace_s=0.05)
+    leaves = Bot(server.url, codes[1], seed=2, pace_s=0.05, withdraw_after=2)
+
+    async def scenario():
+        walks = [asyncio.create_task(bot.run(timeout_s=120)) for bot in (stays, leaves)]
+        team_id, game = await team_game(server, run_id, lambda g: g["paused"], 30)
+        assert len(game["connected"]) == 1
+        await asyncio.sleep(0.5)
+        assert not walks[0].done(), "the remaining participant waits on the paused game"
+        await admin(server, "POST", f"/api/admin/teams/{team_id}/end", json={"reason": "teammate withdrew"})
+        return await asyncio.gather(*walks)
+
+    final, gone = asyncio.run(scenario())
+    assert gone["status"] == "withdrawn" and gone["completion"]["code"] is None
+    assert final["status"] == "partial" and final["completion"]["code"] == "DEMO-PARTIAL"
+    assert stays.messages_seen[0] == {"type": "paused", "reason": "your teammate left the study",
+                                      "waiting_for": stays.messages_seen[0]["waiting_for"]}
+    data = tables(server, run_id)
+    assert data["team"][0]["status"] == "dropped"
+    game = next(g for g in data["game"] if g["status"] != "finished")
+    assert game["status"] == "ended"
+    assert any(e["kind"] == "paused" and e["detail"] == "the participant left the study" for e in data["game_event"])
+    assert "end_team" in [a["action"] for a in data["admin_action"]]
