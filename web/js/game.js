@@ -15,7 +15,8 @@ export function drawSnapshot(canvas, grid, snapshot, mySeat, seatKinds, maxW = 7
 }
 
 /**
- * @param {{canvas: HTMLCanvasElement, status?: Element, step?: Element, score?: Element, notice?: Element, who?: Element}} view
+ * @param {{canvas: HTMLCanvasElement, status?: Element, step?: Element, score?: Element, notice?: Element, who?: Element,
+ *   maxW?: number, maxH?: number}} view the page's elements; maxW and maxH bound the kitchen's size [px]
  * @param {string} token seat token
  * @param {{onOver?: (msg: object) => void, onPaused?: (msg: object) => void, onResumed?: () => void,
  *   teammateName?: (seat: number) => string}} hooks
@@ -28,7 +29,7 @@ export function startGame(view, token, hooks = {}) {
 
   function draw() {
     if (!welcome || !current) return;
-    drawSnapshot(view.canvas, welcome.layout.grid, current.snapshot, welcome.seat, welcome.seat_kinds);
+    drawSnapshot(view.canvas, welcome.layout.grid, current.snapshot, welcome.seat, welcome.seat_kinds, view.maxW, view.maxH);
     setText(view.score, `Score ${current.score}`);
     setText(view.step, `Step ${current.t} / ${welcome.horizon}`);
     const others = current.waiting_for.filter((seat) => seat !== welcome.seat);
@@ -48,6 +49,7 @@ export function startGame(view, token, hooks = {}) {
     ack: () => {},
     pong: () => {},
     game_over: (msg) => {
+      if (welcome) setText(view.step, `Step ${welcome.horizon} / ${welcome.horizon}`);
       setText(view.status, `Game over: score ${msg.score}, ${msg.deliveries} soups delivered`);
       hooks.onOver?.(msg);
     },

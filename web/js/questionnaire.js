@@ -33,3 +33,31 @@ export function phaseTitle(phase) {
   return { consent: "Consent", demographics: "About you", instructions: "How to play", practice: "Practice",
     waiting: "Waiting room", final: "Last questions", complete: "Thank you" }[phase.kind] ?? phase.kind;
 }
+
+/** The middle of a slider's scale, on a step (NASA-TLX: 50). */
+export function sliderMiddle({ min, max, step }) {
+  return min + Math.round((max - min) / 2 / step) * step;
+}
+
+/**
+ * What a key press does to a slider item, or null when the key is not the slider's.
+ *
+ * An untouched slider shows no value. Its first arrow key (or Enter / Space) answers the middle of the scale without
+ * moving, so the middle is as easy to give as any other answer; Home and End answer the ends. After that, arrows move
+ * by one step and Page Up / Page Down by two, within the scale, as a native range input does.
+ * @param {string} key KeyboardEvent.key
+ * @param {number} value the slider's current value
+ * @param {boolean} isAnswered whether the participant has answered this item
+ * @param {{min: number, max: number, step: number}} scale
+ * @returns {{value: number} | null}
+ */
+export function sliderKey(key, value, isAnswered, scale) {
+  const { min, max, step } = scale;
+  const moves = { ArrowRight: step, ArrowUp: step, ArrowLeft: -step, ArrowDown: -step, PageUp: 2 * step, PageDown: -2 * step };
+  if (key === "Home") return { value: min };
+  if (key === "End") return { value: max };
+  if (key === "Enter" || key === " ") return { value: isAnswered ? value : sliderMiddle(scale) };
+  if (!(key in moves)) return null;
+  if (!isAnswered) return { value: sliderMiddle(scale) };
+  return { value: Math.min(max, Math.max(min, value + moves[key])) };
+}

@@ -22,7 +22,7 @@ export function frame(layout, snapshot, mySeat, seatKinds, size = 64) {
     ops.push({ op: "rect", x: x * size, y: y * size, w: size, h: size, fill: PALETTE[kind], stroke: "#8a7b64" });
     const label = { serving: "serve", onionPile: "onions", dishPile: "dishes", pot: "pot" }[kind];
     const colour = kind === "pot" ? "#ffffff" : PALETTE.text;
-    if (label) ops.push({ op: "text", x: x * size + size / 2, y: y * size + size * 0.82, text: label, size: size / 6, fill: colour });
+    if (label) ops.push({ op: "text", x: x * size + size / 2, y: y * size + size * 0.82, text: label, size: Math.max(11, size / 5), fill: colour }); // readable in small kitchens
   }));
   for (const pot of snapshot.pots) {
     const [x, y] = pot.pos;
@@ -41,7 +41,7 @@ export function frame(layout, snapshot, mySeat, seatKinds, size = 64) {
     ops.push({ op: "circle", x: cx, y: cy, r: size * 0.34, fill: PALETTE.seats[seat % 4], stroke: seat === mySeat ? "#000000" : null, lineWidth: seat === mySeat ? 4 : 1 });
     ops.push({ op: "line", x1: cx, y1: cy, x2: cx + dx * size * 0.45, y2: cy + dy * size * 0.45, stroke: "#000000", lineWidth: 3 });
     const label = seat === mySeat ? "you" : (seatKinds[seat] === "agent" ? "AI" : `P${seat + 1}`);
-    ops.push({ op: "text", x: cx, y: cy - size * 0.42, text: label, size: size / 5 });
+    ops.push({ op: "text", x: cx, y: cy - size * 0.42, text: label, size: Math.max(11, size / 4.5) });
     if (player.held) ops.push(item(player.held.name, player.pos, size, 0.5));
   });
   return ops;

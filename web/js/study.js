@@ -1,7 +1,7 @@
 // The participant page: renders the current phase the server describes (GET /api/study/p/<code>) and sends
 // answers and "next" back. The protocol lives on the server; this page only draws it. No globals.
 import { startGame } from "./game.js";
-import { itemControls, missingItems, phaseTitle } from "./questionnaire.js";
+import { itemControls, missingItems, phaseTitle, sliderKey, sliderMiddle } from "./questionnaire.js";
 
 const params = new URLSearchParams(location.search);
 const app = document.getElementById("app");
@@ -130,7 +130,8 @@ function gameArea(view, onOver) {
     onResumed: () => { pause.hidden = true; } };
   const parts = { status: el("strong", { "aria-live": "polite", text: "Connecting…" }), step: el("span", { text: "Step –" }),
     score: el("span", { text: "Score 0" }), notice: el("p", { class: "notice", role: "alert", hidden: true, text: "Disconnected — reconnecting…" }),
-    who: el("p", {}), canvas: el("canvas", { id: "kitchen", width: 640, height: 400, "aria-label": "The kitchen" }) };
+    who: el("p", {}), canvas: el("canvas", { id: "kitchen", width: 640, height: 400, "aria-label": "The kitchen" }),
+    maxW: 720, maxH: 350 }; // the kitchen, the help line and the buttons fit on a 1280x720 screen
   const area = el("section", { "aria-label": "game" }, parts.who,
     el("p", { class: "bar" }, parts.step, " · ", parts.score, " · ", parts.status), parts.notice, pause, parts.canvas,
     el("p", { class: "help", text: "Move: arrow keys (or WASD) · Interact: Space · Stay: X. The game moves on once every chef has chosen." }));
@@ -181,6 +182,37 @@ function block(view) {
   start();
 }
 
+/**
+ * A 0-100 slider that shows no value until the participant answers: the thumb is hidden and it reads "not answered";
+ * a click (also at the middle), a drag or a key answers (see `sliderKey`).
+ */
+function sliderItem(view, item, saved) {
+  let answered = saved !== undefined;
+  const out = el("output", { id: `out-${item.id}`, text: answered ? `Your answer: ${saved}` : "Not answered yet" });
+  const input = el("input", { type: "range", id: `range-${item.id}`, min: item.min, max: item.max, step: item.step,
+    value: saved ?? sliderMiddle(item), class: answered ? null : "unanswered", "aria-label": item.text,
+    "aria-describedby": `out-${item.id}`, "aria-valuetext": answered ? String(saved) : "not answered" });
+  const answer = (value) => {
+    input.value = String(value);
+    if (answered && view.answers[item.id] === value) return;
+    answered = true;
+    input.classList.remove("unanswered");
+    input.setAttribute("aria-valuetext", String(value));
+    out.textContent = `Your answer: ${value}`;
+    box.classList.remove("unanswered");
+    save(view, item.id, value);
+  };
+  input.addEventListener("keydown", (e) => {
+    const move = sliderKey(e.key, Number(input.value), answered, item);
+    if (move) { e.preventDefault(); answer(move.value); }
+  });
+  input.addEventListener("change", () => answer(Number(input.value)));
+  input.addEventListener("pointerup", () => answer(Number(input.value))); // a click where the value already is
+  const box = el("fieldset", { class: answered ? "slider" : "slider unanswered" }, el("legend", { text: item.text }),
+    el("div", { class: "range" }, el("span", { text: item.left }), input, el("span", { text: item.right })), out);
+  return box;
+}
+
 function questionnaire(view) {
   const q = view.questionnaire;
   const items = itemControls(q).map((item) => {
@@ -190,12 +222,7 @@ function questionnaire(view) {
         ...item.options.map((o) => el("label", {}, el("input", { type: "radio", name: item.id, value: o.value, checked: saved === o.value,
           onchange: () => save(view, item.id, o.value) }), ` ${o.label}`)));
     }
-    const out = el("output", { text: saved === undefined ? "not answered" : "answered" });
-    const input = el("input", { type: "range", min: item.min, max: item.max, step: item.step, value: saved ?? 50,
-      "aria-label": item.text, "aria-valuetext": saved === undefined ? "not answered" : String(saved),
-      onchange: (e) => { const v = Number(e.target.value); e.target.setAttribute("aria-valuetext", String(v)); out.textContent = "answered"; save(view, item.id, v); } });
-    return el("fieldset", { class: "slider" }, el("legend", { text: item.text }),
-      el("div", { class: "range" }, el("span", { text: item.left }), input, el("span", { text: item.right })), out);
+    return sliderItem(view, item, saved);
   });
   screen(q.title, el("p", { text: q.instructions }), ...items,
     el("button", { type: "button", text: "Continue", onclick: () => {

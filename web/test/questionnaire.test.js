@@ -17,3 +17,21 @@ test("required answers are found missing and titles never name methods", () => {
   assert.equal(phaseTitle({ kind: "game", block: 1, game: 0, n_blocks: 3, n_games: 3 }), "Partner 2 of 3 · kitchen 1 of 3");
   assert.equal(phaseTitle({ kind: "waiting" }), "Waiting room");
 });
+
+test("an untouched slider answers its middle on the first key, then moves by steps within the scale", async () => {
+  const { sliderKey, sliderMiddle } = await import("../js/questionnaire.js");
+  const tlx = { min: 0, max: 100, step: 5 };
+  assert.equal(sliderMiddle(tlx), 50);
+  assert.equal(sliderMiddle({ min: 1, max: 6, step: 1 }), 4);
+  assert.deepEqual(sliderKey("ArrowRight", 50, false, tlx), { value: 50 });
+  assert.deepEqual(sliderKey("ArrowLeft", 50, false, tlx), { value: 50 });
+  assert.deepEqual(sliderKey("Enter", 50, false, tlx), { value: 50 });
+  assert.deepEqual(sliderKey(" ", 70, true, tlx), { value: 70 });
+  assert.deepEqual(sliderKey("ArrowRight", 50, true, tlx), { value: 55 });
+  assert.deepEqual(sliderKey("PageDown", 50, true, tlx), { value: 40 });
+  assert.deepEqual(sliderKey("ArrowUp", 100, true, tlx), { value: 100 });
+  assert.deepEqual(sliderKey("ArrowDown", 0, true, tlx), { value: 0 });
+  assert.deepEqual(sliderKey("Home", 50, false, tlx), { value: 0 });
+  assert.deepEqual(sliderKey("End", 50, true, tlx), { value: 100 });
+  assert.equal(sliderKey("Tab", 50, false, tlx), null);
+});

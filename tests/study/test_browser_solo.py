@@ -1,0 +1,140 @@
+"""Browser end to end (Playwright + Debian chromium): a newcomer alone in the demo study's 1h1a condition.
+
+From the home page (open enrollment) through consent, demographics, instructions, practice, all three blocks
+(3-step games, keys pressed), every questionnaire, the personality questions and the last question, to the
+completion code; meanwhile the experimenter pauses and resumes the first block game from the admin page, and the
+NASA-TLX sliders are answered by a click at the middle and by keys. Screenshots in `artifacts/solo_*.png`.
+"""
+
+import shutil
+import signal
+
+import pytest
+
+from tests.server.live import SECRET, LiveServer
+from tests.study.test_bot_study import HORIZON, small_config, tables
+from tests.study.test_browser_study import ARTIFACTS, play
+
+SOLO_HORIZON = 3
+
+
+def shot(page, name):
+    page.screenshot(path=str(ARTIFACTS / f"solo_{name}.png"), full_page=True)
+
+
+def likert(page, option, name=None):
+    page.wait_for_selector("fieldset.likert")
+    for fieldset in page.locator("fieldset.likert").all():
+        fieldset.locator("input[type=radio]").nth(option).check()
+    if name:
+        shot(page, name)
+    page.wait_for_timeout(200)  # the answers are posted as they are given
+    page.click("text=Continue")
+
+
+def tlx(page, expect, first):
+    page.wait_for_selector("fieldset.slider")
+    sliders = page.locator("input[type=range]")
+    if first:
+        shot(page, "tlx_untouched")
+        expect(page.locator("fieldset.slider output").first).to_have_text("Not answered yet")
+        assert sliders.first.get_attribute("aria-valuetext") == "not answered"
+        sliders.nth(0).click()  # the middle of the track: 50, answered without moving away and back
+        expect(page.locator("fieldset.slider output").nth(0)).to_have_text("Your answer: 50")
+        sliders.nth(1).focus()
+        page.keyboard.press("ArrowRight")  # the first key answers the middle ...
+        expect(page.locator("fieldset.slider output").nth(1)).to_have_text("Your answer: 50")
+        page.keyboard.press("ArrowRight")  # ... the next one moves
+        expect(page.locator("fieldset.slider output").nth(1)).to_have_text("Your answer: 55")
+        assert sliders.nth(1).get_attribute("aria-valuetext") == "55"
+    for i in range(2 if first else 0, sliders.count()):
+        sliders.nth(i).fill("35")
+    if first:
+        shot(page, "tlx_answered")
+    page.wait_for_timeout(300)
+    page.click("text=Continue")
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
+def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
+    from playwright.sync_api import expect, sync_playwright
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    config = small_config(tmp_path, **{f"horizon = {HORIZON}\npractice_horizon = 3":
+                                       f"horizon = {SOLO_HORIZON}\npractice_horizon = 2"})
+    server = LiveServer(tmp_path / "db.sqlite3", env={"IBTS_STUDY_CONFIG": str(config)}).start()
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=shutil.which("chromium"), headless=True, args=[
+                "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                "--disable-sync", "--no-first-run"])
+            page = browser.new_context(viewport={"width": 1280, "height": 720}).new_page()
+            page.goto(server.url)
+            shot(page, "home")
+            page.click("#study-links a:has-text('1h1a')")
+            page.wait_for_selector("#agree")
+            assert "code=" in page.url
+            shot(page, "consent")
+            page.check("#agree")
+            page.click("text=Continue")
+            page.fill("#q-age", "30")
+            page.locator("#q-age").dispatch_event("change")
+            page.select_option("#q-gender", "Prefer not to say")
+            shot(page, "demographics")
+            page.wait_for_timeout(200)
+            page.click("text=Continue")
+            page.wait_for_selector("text=Continue to practice")
+            shot(page, "instructions")
+            page.click("text=Continue to practice")
+            page.click("text=Start a practice game")
+            play([page], 2)
+            shot(page, "practice_over")
+            page.click("text=I'm ready: start the study")
+
+            admin = browser.new_context(viewport={"width": 1280, "height": 720}).new_page()
+            admin.goto(f"{server.url}/admin")
+            admin.fill("#secret", SECRET)
+            admin.click("text=Log in")
+            for block in range(3):
+                for game in range(3):
+                    page.wait_for_function(f"document.body.innerText.includes('kitchen {game + 1} of 3')")
+                    if block == 0 and game == 0:
+                        page.wait_for_function("document.body.innerText.includes('Your move')")
+                        shot(page, "block_game")
+                        admin.locator("#teams button:has-text('Pause')").click()
+                        expect(page.locator("p[role=status]")).to_contain_text("The experimenter has paused the game")
+                        expect(admin.locator("#teams")).to_contain_text("PAUSED")
+                        shot(page, "paused")
+                        shot(admin, "admin_paused")
+                        page.keyboard.press("x")  # refused while paused; sent again after the resume
+                        admin.locator("#teams button:has-text('Resume')").click()
+                        expect(page.locator("p[role=status]")).to_be_hidden()
+                        expect(admin.locator("#teams")).not_to_contain_text("PAUSED")
+                    play([page], SOLO_HORIZON)
+                    page.click("text=Continue")
+                likert(page, 3, "team_effectiveness" if block == 0 else None)
+                tlx(page, expect, first=block == 0)
+            page.wait_for_selector("text=Questions about you")
+            likert(page, 2, "mini_ipip")
+            page.wait_for_selector("#q-strategy")
+            shot(page, "final_question")
+            page.fill("#q-strategy", "I carried onions.")
+            page.locator("#q-strategy").dispatch_event("change")
+            page.wait_for_timeout(200)
+            page.click("text=Continue")
+            expect(page.locator("#completion-code")).to_have_text("DEMO-DONE")
+            shot(page, "complete")
+            browser.close()
+
+        run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]
+        data = tables(server, run_id)
+        person = data["participant"][0]
+        assert person["status"] == "complete" and person["condition"] == "1h1a"
+        tlx_answers = [r for r in data["questionnaire_response"] if r["instrument_id"] == "nasa_tlx"]
+        assert len(tlx_answers) == 18 and [r["raw"] for r in tlx_answers[:2]] == ["50", "55"]
+        assert {r["instrument_id"] for r in data["questionnaire_response"]} == {
+            "demographics", "team_effectiveness", "nasa_tlx", "mini_ipip", "final"}
+        assert sum(g["status"] == "finished" for g in data["game"]) == 10
+        assert {a["action"] for a in data["admin_action"]} >= {"pause_game", "resume_game"}
+    finally:
+        server.kill(signal.SIGTERM)
