@@ -145,7 +145,8 @@ def fit(dataset: Dataset, shape: PredictorShape, config: PredictorConfig) -> tup
             loss.backward()
             optimizer.step()
         epochs = epoch + 1
-        val_loss, _, _ = evaluate(model, dataset, parts["val"])
+        val_loss, val_accuracy, _ = evaluate(model, dataset, parts["val"])
+        sys.stderr.write(f"predictor epoch {epochs}: val loss {val_loss:.4f}, val accuracy {val_accuracy:.3f}\n")
         if val_loss < best - 1e-4:
             best, waited = val_loss, 0
             best_state = {key: value.clone() for key, value in model.state_dict().items()}
