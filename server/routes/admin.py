@@ -122,7 +122,7 @@ async def make_codes(run_id: int, body: NewCodes, request: Request, flow: Flow) 
 
 @router.get("/admin/runs/{run_id}/sheet", dependencies=[Admin], include_in_schema=False)
 def sheet(run_id: int, request: Request, flow: Flow) -> HTMLResponse:
-    """A printable sheet: one card per participant who has not started yet, with the link and a QR code."""
+    """A printable sheet (A4 or Letter): a card per participant who has not started, with the QR code and the link."""
     import segno
 
     base = str(request.base_url).rstrip("/")
@@ -133,16 +133,25 @@ def sheet(run_id: int, request: Request, flow: Flow) -> HTMLResponse:
         cards = []
         for p in people:
             link = f"{base}/study?code={p.code}"
-            qr = segno.make(link, error="m").svg_inline(scale=3, title=f"QR code for participant {p.code}")
-            cards.append(f'<div class="card">{qr}<p><strong>{html.escape(p.code)}</strong> '
-                         f'({html.escape(p.condition)}{", pilot" if p.is_pilot else ""})</p>'
+            qr = segno.make(link, error="m").svg_inline(scale=4, title=f"QR code of the link for participant {p.code}")
+            cards.append(f'<div class="card">{qr}<p class="code">{html.escape(p.code)}</p>'
+                         f'<p>{html.escape(p.condition)}{" · pilot" if p.is_pilot else ""}</p>'
                          f'<p class="link">{html.escape(link)}</p></div>')
         title = html.escape(f"{run.name} {run.config_version}: participant links")
     return HTMLResponse(f"""<!doctype html><html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<style>body{{font-family:system-ui,sans-serif}} .card{{display:inline-block;width:30%;margin:1%;padding:.5rem;
-border:1px dashed #999;vertical-align:top;break-inside:avoid}} .link{{font-size:.8rem;word-break:break-all}}</style>
-</head><body><h1>{title}</h1><p>Cards for {len(cards)} participants who have not started.</p>
-{''.join(cards)}</body></html>""")
+<style>
+body {{ font-family: system-ui, sans-serif; margin: 1rem; color: #000; }}
+.cards {{ display: grid; grid-template-columns: repeat(3, 1fr); gap: .4rem; }}
+.card {{ border: 1px dashed #777; padding: .5rem; text-align: center; break-inside: avoid; page-break-inside: avoid; }}
+.card p {{ margin: .2rem 0; }}
+.code {{ font: 700 1.2rem ui-monospace, monospace; letter-spacing: .08em; }}
+.link {{ font: .75rem ui-monospace, monospace; overflow-wrap: anywhere; }}
+@page {{ margin: 12mm; }}
+@media print {{ .no-print {{ display: none; }} body {{ margin: 0; }} }}
+</style></head><body><h1>{title}</h1>
+<p class="no-print">Cards for {len(cards)} participants who have not started. Cut along the dashed lines.
+<button type="button" onclick="window.print()">Print</button></p>
+<div class="cards">{''.join(cards)}</div></body></html>""")
 
 
 @router.get("/api/admin/runs/{run_id}/monitor", dependencies=[Admin])

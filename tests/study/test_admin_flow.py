@@ -1,6 +1,7 @@
 """Study flow and admin controls through FastAPI's TestClient: errors name the problem, nothing stored is lost."""
 
 import io
+import re
 import zipfile
 
 import pytest
@@ -134,3 +135,37 @@ def test_open_enrollment_gives_fresh_codes(client):
                                                                                "external_id": "PANEL-1"}).json()
     view = client.get(f"/api/study/p/{made['code']}").json()
     assert view["condition"] == "1h1a" and view["phase"]["kind"] == "consent"
+
+
+def qr_cells(svg_path: str) -> set[tuple[int, int]]:
+    """The dark modules (column, row) drawn by a segno SVG path ("M4 4.5h7m3 0h1m-29 1h1 ..."), quiet zone included."""
+    x = y = 0.0
+    cells = set()
+    for command, a, b in re.findall(r"([Mmh])(-?[\d.]+)(?: (-?[\d.]+))?", svg_path):
+        if command == "M":
+            x, y = float(a), float(b)
+        elif command == "m":
+            x, y = x + float(a), y + float(b)
+        else:
+            cells |= {(int(x) + i, int(y)) for i in range(int(a))}
+            x += float(a)
+    return cells
+
+
+def test_the_printable_sheet_draws_each_participants_own_link(client):
+    import segno
+
+    run = run_id(client)
+    codes = client.post(f"/api/admin/runs/{run}/codes", json={"condition": "2h1a", "n": 4}, headers=AUTH).json()["codes"]
+    page = client.get(f"/admin/runs/{run}/sheet", headers=AUTH).text
+    assert "@media print" in page and "break-inside: avoid" in page
+    cards = re.findall(r'<div class="card">(.*?)</div>', page)
+    assert len(cards) == 4
+    for card, code in zip(cards, codes, strict=True):
+        link = re.search(r'<p class="link">(.*?)</p>', card).group(1)
+        assert link == f"http://testserver/study?code={code}" and f'<p class="code">{code}</p>' in card
+        drawn = qr_cells(re.search(r' d="([^"]+)"', card).group(1))
+        matrix = segno.make(link, error="m").matrix
+        expected = {(c + 4, r + 4) for r, row in enumerate(matrix) for c, dark in enumerate(row) if dark}
+        assert drawn == expected, f"the QR code of {code} does not encode {link}"
+    assert client.get(f"/admin/runs/{run}/sheet").status_code == 401

@@ -2,7 +2,7 @@
 
 From the home page (open enrollment) through consent, demographics, instructions, practice, all three blocks
 (3-step games, keys pressed), every questionnaire, the personality questions and the last question, to the
-completion code; meanwhile the experimenter pauses and resumes the first block game from the admin page, and the
+completion code, then the printable links sheet; meanwhile the experimenter pauses and resumes the first block game from the admin page, and the
 NASA-TLX sliders are answered by a click at the middle and by keys. Screenshots in `artifacts/solo_*.png`.
 """
 
@@ -16,6 +16,9 @@ from tests.study.test_bot_study import HORIZON, small_config, tables
 from tests.study.test_browser_study import ARTIFACTS, play
 
 SOLO_HORIZON = 3
+HIDE = ("() => { Object.defineProperty(document, 'hidden', {value: %s, configurable: true}); "
+        "document.dispatchEvent(new Event('visibilitychange')); }")
+"""Make the page believe its tab is hidden (or visible again)."""
 
 
 def shot(page, name):
@@ -107,10 +110,28 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
                         shot(page, "paused")
                         shot(admin, "admin_paused")
                         page.keyboard.press("x")  # refused while paused; sent again after the resume
+                        live = []
+                        admin.on("request", lambda r: live.append(r.url) if r.url.endswith("/live") else None)
+                        admin.locator("#teams button:has-text('Watch')").click()
+                        admin.wait_for_timeout(700)
+                        assert len(live) >= 2, "the spectator polls a running game"
+                        admin.evaluate(HIDE % "true")
+                        admin.wait_for_timeout(400)
+                        seen = len(live)
+                        admin.wait_for_timeout(900)
+                        assert len(live) == seen, "a hidden tab does not poll"
+                        admin.evaluate(HIDE % "false")
+                        admin.wait_for_timeout(700)
+                        assert len(live) > seen, "polling resumes when the tab is visible again"
                         admin.locator("#teams button:has-text('Resume')").click()
                         expect(page.locator("p[role=status]")).to_be_hidden()
                         expect(admin.locator("#teams")).not_to_contain_text("PAUSED")
                     play([page], SOLO_HORIZON)
+                    if block == 0 and game == 0:
+                        expect(admin.locator("#watch-info")).to_contain_text("finished")
+                        seen = len(live)
+                        admin.wait_for_timeout(900)
+                        assert len(live) == seen, "the spectator stops polling a finished game"
                     page.click("text=Continue")
                 likert(page, 3, "team_effectiveness" if block == 0 else None)
                 tlx(page, expect, first=block == 0)
@@ -124,6 +145,13 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
             page.click("text=Continue")
             expect(page.locator("#completion-code")).to_have_text("DEMO-DONE")
             shot(page, "complete")
+            run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]
+            server.api("POST", f"/api/admin/runs/{run_id}/codes", json={"condition": "2h1a", "n": 4})
+            admin.goto(f"{server.url}/admin/runs/{run_id}/sheet")
+            admin.emulate_media(media="print")
+            expect(admin.locator(".card")).to_have_count(4)
+            expect(admin.locator("button:has-text('Print')")).to_be_hidden()
+            shot(admin, "links_sheet_print")
             browser.close()
 
         run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]

@@ -49,7 +49,7 @@ async function start() {
   const pick = () => { $("config-text").value = configs.find((c) => c.name === $("config-pick").value)?.toml ?? ""; };
   $("config-pick").onchange = pick; pick();
   await loadRuns();
-  setInterval(refresh, 2000);
+  setInterval(() => { if (!document.hidden) refresh(); }, 2000);
 }
 
 async function loadRuns(select) {
@@ -143,11 +143,17 @@ function watch(gameId) {
       drawSnapshot($("watch"), live.layout.grid, live.snapshot, -1, live.seat_kinds, 480, 320);
       $("watch-info").textContent = `Game ${gameId} · ${live.layout.name} · step ${live.t} / ${live.horizon} · score ${live.score}` +
         (live.waiting_for.length ? ` · waiting for seat ${live.waiting_for.join(", ")}` : "") + (live.paused ? " · paused" : "") + ` · ${live.status}`;
-      if (live.status === "running") state.watchTimer = setTimeout(tick, 300);
-    } catch (error) { showError(error.message); }
+      // poll while the game runs and the tab is visible; `visibilitychange` picks a hidden tab's watch up again
+      if (live.status === "running" && !document.hidden) state.watchTimer = setTimeout(tick, 300);
+      else state.watchTimer = null;
+    } catch (error) { showError(error.message); state.watchTimer = null; }
   };
   tick();
 }
+
+document.addEventListener("visibilitychange", () => {
+  if (!document.hidden && state.watch !== null && state.watchTimer === null) watch(state.watch);
+});
 
 function showFrame(i) {
   const r = state.replay;
