@@ -156,7 +156,8 @@ def test_the_printable_sheet_draws_each_participants_own_link(client):
     import segno
 
     run = run_id(client)
-    codes = client.post(f"/api/admin/runs/{run}/codes", json={"condition": "2h1a", "n": 4}, headers=AUTH).json()["codes"]
+    made = client.post(f"/api/admin/runs/{run}/codes", json={"condition": "2h1a", "n": 4}, headers=AUTH)
+    codes = made.json()["codes"]
     page = client.get(f"/admin/runs/{run}/sheet", headers=AUTH).text
     assert "@media print" in page and "break-inside: avoid" in page
     cards = re.findall(r'<div class="card">(.*?)</div>', page)

@@ -2,7 +2,8 @@
 
 From the home page (open enrollment) through consent, demographics, instructions, practice, all three blocks
 (3-step games, keys pressed), every questionnaire, the personality questions and the last question, to the
-completion code, then the printable links sheet; meanwhile the experimenter pauses and resumes the first block game from the admin page, and the
+completion code, then the printable links sheet; meanwhile the experimenter pauses and resumes the first block
+game from the admin page (and watches it: the spectator stops polling a hidden tab and a finished game), and the
 NASA-TLX sliders are answered by a click at the middle and by keys. Screenshots in `artifacts/solo_*.png`.
 """
 
@@ -98,6 +99,7 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
             admin.goto(f"{server.url}/admin")
             admin.fill("#secret", SECRET)
             admin.click("text=Log in")
+            live: list[str] = []  # the spectator's requests
             for block in range(3):
                 for game in range(3):
                     page.wait_for_function(f"document.body.innerText.includes('kitchen {game + 1} of 3')")
@@ -110,7 +112,6 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
                         shot(page, "paused")
                         shot(admin, "admin_paused")
                         page.keyboard.press("x")  # refused while paused; sent again after the resume
-                        live = []
                         admin.on("request", lambda r: live.append(r.url) if r.url.endswith("/live") else None)
                         admin.locator("#teams button:has-text('Watch')").click()
                         admin.wait_for_timeout(700)
