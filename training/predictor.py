@@ -5,8 +5,11 @@
 Dataset: `episodes` self-play episodes of every pool team; every step t gives the window h_t of the
 last 20 completed steps (`agents.predictor.windows`), labelled with the team. Split 0.8/0.1/0.1 by
 episode. Cross-entropy, batch 256, AdamW lr 1e-3, weight decay 1e-4, early stopping on the validation
-loss (patience 25, at most 500 epochs). Also stores the quality scores S(m): each team's mean
-self-play score over the same rollouts, min-max normalised to [0, 1]. Writes `predictor.safetensors`,
+loss (patience 25, at most 500 epochs). An epoch visits every `stride`-th (4th) training window of
+each episode, with an offset rotating from epoch to epoch: consecutive windows overlap in 19 of 20
+steps, and a full pass over 80k nearly duplicate windows took ~50 s on a loaded core, so early
+stopping alone waited 20 minutes. Also stores the quality scores S(m): each team's mean self-play
+score over the same rollouts, min-max normalised to [0, 1]. Writes `predictor.safetensors`,
 `predictor.json` (shape, S, accuracies) and `confusion.png`.
 """
 
@@ -45,18 +48,22 @@ class PredictorConfig:
     max_epochs: int = 500
     patience: int = 25
     """Epochs without a better validation loss before stopping."""
+    stride: int = 4
+    """An epoch visits every stride-th training window of each episode, the offset rotating from epoch to
+    epoch (consecutive windows share 19 of their 20 steps); 1 visits all of them every epoch."""
     seed: int = 0
     threads: int = 2
 
 
 @dataclass
 class Dataset:
-    """Windows of every step of every episode: (N, window, A, 5), validity (N, window), team (N,), episode (N,)."""
+    """Windows of every step of every episode: (N, window, A, 5), validity (N, window), team, episode, step (N,)."""
 
     features: np.ndarray
     valid: np.ndarray
     team: np.ndarray
     episode: np.ndarray
+    step: np.ndarray
 
 
 def team_rollouts(actors: StackedMLP, layout_name: str, teams: int, episodes: int,
@@ -90,6 +97,7 @@ def make_dataset(features: np.ndarray) -> Dataset:
         valid=np.concatenate([v for _, v in parts]),
         team=np.repeat(np.arange(k), e * t_len),
         episode=np.repeat(np.arange(k * e), t_len),
+        step=np.tile(np.arange(t_len), k * e),
     )
 
 
@@ -138,7 +146,8 @@ def fit(dataset: Dataset, shape: PredictorShape, config: PredictorConfig) -> tup
     waited, epochs = 0, 0
     for epoch in range(config.max_epochs):
         model.train()
-        for x, valid, y in _batches(dataset, rng.permutation(parts["train"]), config.batch):
+        visit = parts["train"][(dataset.step[parts["train"]] + epoch) % config.stride == 0]
+        for x, valid, y in _batches(dataset, rng.permutation(visit), config.batch):
             _, logits = model(x, valid)
             loss = torch.nn.functional.cross_entropy(logits, y)
             optimizer.zero_grad()
