@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test lint pytest bench bench-training bench-server check-traces zoo-2p zoo-3p clean
+.PHONY: serve test lint pytest bench bench-training bench-server check-traces zoo-2p zoo-3p ibts-2p ibts-3p clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -48,6 +48,15 @@ zoo-2p: $(STAMP)
 zoo-3p: $(STAMP)
 	for layout in forced_coordination_3 asymmetric_advantages_3 pipeline_3; do \
 		nice $(PY) -m training.zoo --layout $$layout || exit 1; done
+
+# IBTS bundles (pool -> predictor -> seat teachers -> student; resumable, see docs/ibts.md).
+ibts-2p: $(STAMP)
+	for layout in forced_coordination pipeline asymmetric_advantages; do \
+		nice $(PY) -m training.ibts --layout $$layout || exit 1; done
+
+ibts-3p: $(STAMP)
+	for layout in pipeline_3 forced_coordination_3 asymmetric_advantages_3; do \
+		nice $(PY) -m training.ibts --layout $$layout || exit 1; done
 
 check-traces: $(STAMP)
 	$(PY) -m overcooked check-trace tests/data/engine-traces/*.jsonl.gz
