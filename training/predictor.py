@@ -8,9 +8,12 @@ episode. Cross-entropy, batch 256, AdamW lr 1e-3, weight decay 1e-4, early stopp
 loss (patience 25, at most 500 epochs). An epoch visits every `stride`-th (4th) training window of
 each episode, with an offset rotating from epoch to epoch: consecutive windows overlap in 19 of 20
 steps, and a full pass over 80k nearly duplicate windows took ~50 s on a loaded core, so early
-stopping alone waited 20 minutes. Also stores the quality scores S(m): each team's mean self-play
-score over the same rollouts, min-max normalised to [0, 1]. Writes `predictor.safetensors`,
-`predictor.json` (shape, S, accuracies) and `confusion.png`.
+stopping alone waited 20 minutes. A validation loss counts as better only when it is 0.5% below the
+best so far: at 99% accuracy the loss kept creeping down by 0.0001 per epoch.
+
+Also stores the quality scores S(m): each team's mean self-play score over the same rollouts, min-max
+normalised to [0, 1]. Writes `predictor.safetensors`, `predictor.json` (shape, S, accuracies) and
+`confusion.png`.
 """
 
 from __future__ import annotations
@@ -48,6 +51,8 @@ class PredictorConfig:
     max_epochs: int = 500
     patience: int = 25
     """Epochs without a better validation loss before stopping."""
+    min_improvement: float = 0.005
+    """A validation loss counts as better when it is this fraction below the best so far (0.5%)."""
     stride: int = 4
     """An epoch visits every stride-th training window of each episode, the offset rotating from epoch to
     epoch (consecutive windows share 19 of their 20 steps); 1 visits all of them every epoch."""
@@ -156,7 +161,7 @@ def fit(dataset: Dataset, shape: PredictorShape, config: PredictorConfig) -> tup
         epochs = epoch + 1
         val_loss, val_accuracy, _ = evaluate(model, dataset, parts["val"])
         sys.stderr.write(f"predictor epoch {epochs}: val loss {val_loss:.4f}, val accuracy {val_accuracy:.3f}\n")
-        if val_loss < best - 1e-4:
+        if val_loss < best * (1 - config.min_improvement):
             best, waited = val_loss, 0
             best_state = {key: value.clone() for key, value in model.state_dict().items()}
         else:
