@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -391,6 +392,7 @@ class GammaPartners:
 
 def main(config: GammaConfig) -> int:
     torch.set_num_threads(config.threads)
+    began = time.perf_counter()
     run = Path(config.pool_run)
     if not (run / "checkpoint.pt").is_file():
         raise FileNotFoundError(f"{run}: no checkpoint.pt; train the MEP pool first (training.mappo --mep-lambda)")
@@ -404,7 +406,8 @@ def main(config: GammaConfig) -> int:
                      z_dim=config.z_dim, hidden=config.hidden)
     encoder, decoder, report = fit(data, shape, config)
     meta = {"layout": layout.name, "pool_run": str(run), "teams": teams, "shape": shape.to_dict(),
-            "team_scores": scores.mean(axis=1).tolist(), "config": asdict(config), "report": report}
+            "team_scores": scores.mean(axis=1).tolist(), "config": asdict(config), "report": report,
+            "wall_time_s": time.perf_counter() - began}
     save_vae(Path(config.out), encoder, decoder, meta)
     print(json.dumps({k: v for k, v in report.items() if k != "history"}))  # noqa: T201 (the script's result)
     return 0
