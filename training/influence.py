@@ -70,12 +70,26 @@ class InfluenceModel:
         return omega, q
 
     @torch.no_grad()
-    def reward(self, glob: torch.Tensor, actions: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        """r_inf (K, A, N): mean over j ≠ i of max(q_{i→j} - ω_j, 0), zero where the label window is invalid."""
+    def reward(self, glob: torch.Tensor, actions: torch.Tensor, valid: torch.Tensor,
+               policy: torch.Tensor | None = None) -> torch.Tensor:
+        """r_inf (K, A, N): mean over j ≠ i of max(q_{i→j} - baseline, 0), zero where the label window is invalid.
+
+        The baseline is ω_j(1 | õ) (the paper), or with `policy` (K, A, N, 6), i's action distributions,
+        the marginal sum_a π^i(a | o^i) q_{i→j}(1 | õ, a) of q itself: then q - baseline has mean zero
+        under i's policy, and the two classifiers' separate estimation errors no longer count as influence.
+        """
         omega, q = self.probabilities(glob, actions)
+        if policy is not None:
+            k, n = glob.shape[:2]
+            marginal = torch.zeros_like(q)
+            actor = torch.tensor([i for i, _ in self.pairs])
+            for a in range(N_ACTIONS):
+                _, q_a = self.probabilities(glob, torch.full((k, self.n_agents, n), a, dtype=torch.long))
+                marginal += policy[:, actor, :, a] * q_a
         out = torch.zeros_like(omega)
         for p, (i, j) in enumerate(self.pairs):
-            out[:, i] += torch.clamp(q[:, p] - omega[:, j], min=0.0)
+            baseline = marginal[:, p] if policy is not None else omega[:, j]
+            out[:, i] += torch.clamp(q[:, p] - baseline, min=0.0)
         return out / max(self.n_agents - 1, 1) * valid.unsqueeze(1)
 
     def fit(self, glob: torch.Tensor, actions: torch.Tensor, labels: torch.Tensor, valid: torch.Tensor,

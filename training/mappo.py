@@ -58,6 +58,8 @@ class MappoConfig(PPOSettings):
     """Updates between weight snapshots kept for FCP (initial and final are always kept)."""
     influence_lambda: float = 0.0
     """IBTS influence-shaping weight λ_inf (paper: 5.0); 0 disables the influence predictors."""
+    influence_baseline: str = "classifier"
+    """What q_{i→j} is compared with: classifier (ω_j, the paper) or marginal (sum_a π^i(a|o) q_{i→j}(a))."""
     influence_k: int = 4
     """Look-ahead K of the collaborative event label [steps]."""
 
@@ -281,7 +283,7 @@ def update(config: PPOSettings, pop: Population, rollout: Rollout, entropy_coef:
 
 
 def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rollout, n_agents: int,
-                    generator: torch.Generator) -> dict[str, float]:
+                    generator: torch.Generator, pop: Population) -> dict[str, float]:
     """Add λ_inf r_inf to the rollout's per-agent rewards, then train ω and q on it (IBTS stage 1)."""
     t, m, b = rollout.rewards.shape
     k = config.teams
@@ -289,7 +291,14 @@ def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rol
     actions = rollout.actions.reshape(t, k, n_agents, b).permute(1, 2, 0, 3).reshape(k, n_agents, t * b)
     assert rollout.effective is not None and rollout.ends is not None
     labels, valid = labels_for(rollout.effective, rollout.ends, k, config.influence_k)
-    r_inf = influence.reward(glob, actions, valid)  # (K, A, T*B)
+    policy = None
+    if config.influence_baseline == "marginal":
+        with torch.no_grad():
+            obs = rollout.obs.transpose(0, 1).reshape(m, t * b, -1)
+            policy = torch.softmax(pop.actors(obs), -1).reshape(k, n_agents, t * b, N_ACTIONS)
+    elif config.influence_baseline != "classifier":
+        raise ValueError(f"--influence-baseline {config.influence_baseline!r}: use classifier or marginal")
+    r_inf = influence.reward(glob, actions, valid, policy)  # (K, A, T*B)
     rollout.rewards += config.influence_lambda * r_inf.reshape(k, n_agents, t, b).permute(2, 0, 1, 3).reshape(t, m, b)
     logs = influence.fit(glob, actions, labels, valid, generator)
     mask = valid.unsqueeze(1).float()
@@ -394,7 +403,7 @@ def train(config: MappoConfig) -> Result:
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
         rollout = collect(config, env, pop, generator, episodes, timing)
         mid = time.perf_counter()
-        shaping = apply_influence(config, influence, rollout, layout.n_agents, generator) if influence else {}
+        shaping = apply_influence(config, influence, rollout, layout.n_agents, generator, pop) if influence else {}
         stats = {**update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams), **shaping}
         elapsed = time.perf_counter() - began
         counters["update"] += 1

@@ -3,6 +3,7 @@ import dataclasses
 import numpy as np
 import torch
 
+from agents.networks import StackedMLP
 from training.influence import InfluenceConfig, InfluenceModel, labels_for
 from training.mappo import PRESETS, train
 
@@ -66,3 +67,39 @@ def test_smoke_pool_training_with_influence_logs_its_terms(tmp_path):
     rows = train(config).metrics
     assert {"influence_bce", "influence_reward", "event_rate"} <= set(rows[-1])
     assert all(np.isfinite(r["influence_bce"]) and r["influence_reward"] >= 0 for r in rows)
+
+
+def test_marginal_baseline_counts_only_what_the_action_changes():
+    model = InfluenceModel(teams=1, n_agents=2, global_size=4, config=InfluenceConfig(hidden=8))
+    constant(model.omega, 0.0)  # ω = 0.5, miscalibrated against q
+    constant(model.q, 2.0)  # q ≈ 0.88 whatever i does: no influence at all
+    glob = torch.randn(1, 6, 4)
+    actions = torch.randint(0, 6, (1, 2, 6))
+    valid = torch.ones(1, 6, dtype=torch.bool)
+    policy = torch.softmax(torch.randn(1, 2, 6, 6), -1)
+    assert (model.reward(glob, actions, valid) > 0.3).all()  # the classifier baseline calls the gap influence
+    torch.testing.assert_close(model.reward(glob, actions, valid, policy), torch.zeros(1, 2, 6))
+    model.q = StackedMLP(2, [4 + 6, 1])  # now only i's INTERACT (action 5) raises j's event: q = 0.88, else 0.5
+    with torch.no_grad():
+        model.q.weights[0].zero_()
+        model.q.biases[0].zero_()
+        model.q.weights[0][:, 4 + 5, 0] = 2.0
+    q_yes = torch.sigmoid(torch.tensor(2.0))
+    actions[:] = 5
+    reward = model.reward(glob, actions, valid, policy)
+    marginal = policy[0, 0, :, 5] * q_yes + (1 - policy[0, 0, :, 5]) * 0.5
+    torch.testing.assert_close(reward[0, 0], q_yes - marginal, atol=1e-5, rtol=1e-5)
+
+
+def test_pool_trains_with_the_marginal_baseline(tmp_path):
+    config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), teams=2, total_env_steps=400,
+                                 influence_lambda=5.0, influence_baseline="marginal")
+    rows = train(config).metrics
+    assert all(row["influence_reward"] >= 0 for row in rows)
+    bad = dataclasses.replace(config, influence_baseline="guess", run_dir=str(tmp_path / "bad"))
+    try:
+        train(bad)
+    except ValueError as error:
+        assert "classifier or marginal" in str(error)
+    else:
+        raise AssertionError("an unknown baseline must be refused")
