@@ -46,6 +46,8 @@ class IbtsConfig:
     teacher_env_steps: int = 0
     """Budget per seat teacher [env-steps]; 0: the preset's (study 3M, paper 50M)."""
     influence_lambda: float = 5.0
+    influence_baseline: Literal["classifier", "marginal"] = "classifier"
+    """What q_{i->j} is compared with in r_inf (training.mappo --influence-baseline; docs/ibts.md)."""
     mep_lambda: float = 0.01
     seed: int = 200
     threads: int = 1
@@ -74,7 +76,8 @@ def build(config: IbtsConfig) -> Path | None:
     if not (pool / "done.json").exists():
         mappo.train(dataclasses.replace(preset, layout=layout.name, teams=5 if not smoke else 3,
                                         total_env_steps=pool_steps, mep_lambda=config.mep_lambda,
-                                        influence_lambda=config.influence_lambda, seed=config.seed,
+                                        influence_lambda=config.influence_lambda,
+                                        influence_baseline=config.influence_baseline, seed=config.seed,
                                         threads=config.threads, progress=False, run_dir=str(pool)))
     if config.stage == "pool":
         return None
