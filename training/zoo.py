@@ -5,7 +5,7 @@ Steps, each skipped when its run already finished (so an interrupted build resum
 2. MEP population, 5 teams with the population-entropy bonus (`runs/mep_pool/<layout>`);
 3. FCP and MEP best responses (`runs/fcp/<layout>`, `runs/mep/<layout>`);
 4. GAMMA: the partner VAE on the MEP pool (`runs/gamma_vae/<layout>`) and a best response to its decoded
-   partners (`runs/gamma/<layout>`, same budget and slots as MEP's);
+   partners, half of the slots MEP pool teams (`runs/gamma/<layout>`, same budget and slots as MEP's);
 5. export to `agents/zoo/<layout>/{sp, sp-heldout-3, sp-heldout-4, fcp, mep, gamma}` with evaluation and cards.
 `training/study_jobs.sh` runs the same commands two at a time with one thread each.
 """
@@ -33,6 +33,8 @@ class ZooConfig:
     episodes: int = 5
     """Evaluation episodes per partner and seat in each card."""
     zoo: str = "agents/zoo"
+    gamma_pool_mix: float = 0.5
+    """Fraction of the GAMMA best response's slots that play MEP pool teams (0.5 beat 0 on FC, PL, AA)."""
 
 
 def build(config: ZooConfig) -> list[Path]:
@@ -57,6 +59,7 @@ def build(config: ZooConfig) -> list[Path]:
     if not (runs["gamma"] / "done.json").exists():
         best_response.train(best_response.BestResponseConfig(
             pool_run=str(runs["mep_pool"]), method="gamma", gamma_vae=str(runs["gamma_vae"]), pool_teams=5,
+            gamma_pool_mix=config.gamma_pool_mix,
             total_env_steps=config.env_steps, threads=config.threads, progress=False, run_dir=str(runs["gamma"])))
     command = f"python -m training.zoo --layout {layout} --env-steps {config.env_steps}"
     out = Path(config.zoo) / layout
