@@ -58,7 +58,7 @@ ibts-2p: $(STAMP)
 
 ibts-3p: $(STAMP)
 	for layout in pipeline_3 forced_coordination_3 asymmetric_advantages_3; do \
-		nice $(PY) -m training.ibts --layout $$layout || exit 1; done
+		nice $(PY) -m training.ibts --layout $$layout --influence-baseline marginal || exit 1; done
 
 check-traces: $(STAMP)
 	$(PY) -m overcooked check-trace tests/data/engine-traces/*.jsonl.gz
