@@ -22,22 +22,27 @@ HIDE = ("() => { Object.defineProperty(document, 'hidden', {value: %s, configura
 """Make the page believe its tab is hidden (or visible again)."""
 
 
+def is_live(request):
+    """Whether a request is the spectator's poll of the watched game."""
+    return request.url.endswith("/live")
+
+
 def shot(page, name):
     page.screenshot(path=str(ARTIFACTS / f"solo_{name}.png"), full_page=True)
 
 
-def likert(page, option, name=None):
-    page.wait_for_selector("fieldset.likert")
+def likert(page, expect, title, option, name=None):
+    """Answer every item of the Likert questionnaire titled `title` with `option`, then continue."""
+    expect(page.locator("h1")).to_have_text(title)
     for fieldset in page.locator("fieldset.likert").all():
         fieldset.locator("input[type=radio]").nth(option).check()
     if name:
         shot(page, name)
-    page.wait_for_timeout(200)  # the answers are posted as they are given
-    page.click("text=Continue")
+    page.click("text=Continue")  # the page waits for the answers still on their way
 
 
 def tlx(page, expect, first):
-    page.wait_for_selector("fieldset.slider")
+    expect(page.locator("h1")).to_have_text("Workload (NASA-TLX)")
     sliders = page.locator("input[type=range]")
     if first:
         shot(page, "tlx_untouched")
@@ -55,7 +60,6 @@ def tlx(page, expect, first):
         sliders.nth(i).fill("35")
     if first:
         shot(page, "tlx_answered")
-    page.wait_for_timeout(300)
     page.click("text=Continue")
 
 
@@ -81,13 +85,13 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
             shot(page, "consent")
             page.check("#agree")
             page.click("text=Continue")
+            expect(page.locator("h1")).to_have_text("About you")
             page.fill("#q-age", "30")
             page.locator("#q-age").dispatch_event("change")
             page.select_option("#q-gender", "Prefer not to say")
             shot(page, "demographics")
-            page.wait_for_timeout(200)
             page.click("text=Continue")
-            page.wait_for_selector("text=Continue to practice")
+            expect(page.locator("h1")).to_have_text("How to play")
             shot(page, "instructions")
             page.click("text=Continue to practice")
             page.click("text=Start a practice game")
@@ -112,18 +116,18 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
                         shot(page, "paused")
                         shot(admin, "admin_paused")
                         page.keyboard.press("x")  # refused while paused; sent again after the resume
-                        admin.on("request", lambda r: live.append(r.url) if r.url.endswith("/live") else None)
-                        admin.locator("#teams button:has-text('Watch')").click()
-                        admin.wait_for_timeout(700)
-                        assert len(live) >= 2, "the spectator polls a running game"
+                        admin.on("request", lambda r: live.append(r.url) if is_live(r) else None)
+                        with admin.expect_request(is_live):
+                            admin.locator("#teams button:has-text('Watch')").click()
+                        with admin.expect_request(is_live):
+                            pass  # the spectator polls a running game: a second request follows the first
                         admin.evaluate(HIDE % "true")
-                        admin.wait_for_timeout(400)
+                        admin.wait_for_timeout(400)  # a poll already scheduled (300 ms) may still go out
                         seen = len(live)
                         admin.wait_for_timeout(900)
                         assert len(live) == seen, "a hidden tab does not poll"
-                        admin.evaluate(HIDE % "false")
-                        admin.wait_for_timeout(700)
-                        assert len(live) > seen, "polling resumes when the tab is visible again"
+                        with admin.expect_request(is_live):  # polling resumes when the tab is visible again
+                            admin.evaluate(HIDE % "false")
                         admin.locator("#teams button:has-text('Resume')").click()
                         expect(page.locator("p[role=status]")).to_be_hidden()
                         expect(admin.locator("#teams")).not_to_contain_text("PAUSED")
@@ -134,15 +138,14 @@ def test_a_newcomer_clicks_through_the_whole_demo_study_alone(tmp_path):
                         admin.wait_for_timeout(900)
                         assert len(live) == seen, "the spectator stops polling a finished game"
                     page.click("text=Continue")
-                likert(page, 3, "team_effectiveness" if block == 0 else None)
+                likert(page, expect, "Your AI partner", 3, "team_effectiveness" if block == 0 else None)
                 tlx(page, expect, first=block == 0)
-            page.wait_for_selector("text=Questions about you")
-            likert(page, 2, "mini_ipip")
-            page.wait_for_selector("#q-strategy")
+            expect(page.locator("#where")).to_contain_text("Questions about you")
+            likert(page, expect, "About you", 2, "mini_ipip")
+            expect(page.locator("h1")).to_have_text("Last questions")
             shot(page, "final_question")
             page.fill("#q-strategy", "I carried onions.")
             page.locator("#q-strategy").dispatch_event("change")
-            page.wait_for_timeout(200)
             page.click("text=Continue")
             expect(page.locator("#completion-code")).to_have_text("DEMO-DONE")
             shot(page, "complete")

@@ -65,8 +65,8 @@ def test_a_2h1a_team_through_one_block_in_the_browser(tmp_path):
                 page.fill("#q-age", "30")
                 page.locator("#q-age").dispatch_event("change")
                 page.select_option("#q-gender", "Prefer not to say")
-                page.wait_for_timeout(200)
-                page.click("text=Continue")
+                page.click("text=Continue")  # the page waits for the answers still on their way
+                expect(page.locator("h1")).to_have_text("How to play")
                 page.click("text=Continue to practice")
                 page.click("text=Start a practice game")
                 play([page], 3)
@@ -94,24 +94,21 @@ def test_a_2h1a_team_through_one_block_in_the_browser(tmp_path):
                     page.click("text=Continue")
 
             for page in pages:
-                for _ in range(2):  # team effectiveness about the AI partner, then about the human teammate
-                    page.wait_for_selector("fieldset.likert")
+                # team effectiveness about the AI partner, then about the human teammate
+                for title in ("Your AI partner", "Your human teammate"):
+                    expect(page.locator("h1")).to_have_text(title)
                     for fieldset in page.locator("fieldset.likert").all():
                         fieldset.locator("input[type=radio]").nth(3).check()
-                    page.wait_for_timeout(300)
                     page.click("text=Continue")
-                    page.wait_for_timeout(300)
-                page.wait_for_selector("fieldset.slider")
+                expect(page.locator("h1")).to_have_text("Workload (NASA-TLX)")
                 if page is pages[0]:
                     page.screenshot(path=str(ARTIFACTS / "study_nasa_tlx.png"), full_page=True)
                 for slider in page.locator("input[type=range]").all():
                     slider.fill("35")
-                page.wait_for_timeout(300)
                 page.click("text=Continue")
-                page.wait_for_selector("text=Partner B")
+                expect(page.locator("h1")).to_contain_text("Partner B")
             pages[0].screenshot(path=str(ARTIFACTS / "study_block_two.png"))
-            admin.wait_for_timeout(2500)  # one monitor refresh
-            expect(admin.locator("#participants")).to_contain_text("game:2:1")
+            expect(admin.locator("#participants")).to_contain_text("game:2:1")  # at the next refresh (every 2 s)
             browser.close()
 
         run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]

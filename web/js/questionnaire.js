@@ -26,6 +26,24 @@ export function missingItems(ids, answers) {
   return ids.filter((id) => answers[id] === undefined || answers[id] === null || answers[id] === "");
 }
 
+/**
+ * Answers on their way to the server: the answers to one item go out one at a time, in the order given (so the last
+ * one given is the one stored), different items in parallel; `idle()` lets "Continue" wait for every answer already
+ * given before checking that each item is answered.
+ * @returns {{push: (id: string, task: () => Promise<unknown>) => Promise<unknown>, idle: () => Promise<void>}}
+ */
+export function answerQueue() {
+  const last = new Map(); // item id -> its last task, settled either way
+  return {
+    push(id, task) {
+      const run = (last.get(id) ?? Promise.resolve()).then(task);
+      last.set(id, run.then(() => {}, () => {}));
+      return run;
+    },
+    idle: async () => { await Promise.all(last.values()); },
+  };
+}
+
 /** A short title of where the participant is, without method names. */
 export function phaseTitle(phase) {
   if (phase.kind === "game") return `Partner ${phase.block + 1} of ${phase.n_blocks} · kitchen ${phase.game + 1} of ${phase.n_games}`;

@@ -1,7 +1,7 @@
 // The participant page: renders the current phase the server describes (GET /api/study/p/<code>) and sends
 // answers and "next" back. The protocol lives on the server; this page only draws it. No globals.
 import { startGame } from "./game.js";
-import { itemControls, missingItems, phaseTitle, sliderKey, sliderMiddle } from "./questionnaire.js";
+import { answerQueue, itemControls, missingItems, phaseTitle, sliderKey, sliderMiddle } from "./questionnaire.js";
 
 const params = new URLSearchParams(location.search);
 const app = document.getElementById("app");
@@ -72,29 +72,34 @@ function consent(view) {
     el("button", { type: "button", text: "Continue", onclick: () => box.checked ? next(view, { consent_version: view.consent.version }) : showError("Please tick the box to agree, or withdraw.") }));
 }
 
-async function save(view, id, value) {
-  try { showError(""); await api("/answer", { phase_index: view.phase.index, item_id: id, value }); view.answers[id] = value; }
-  catch (error) { showError(error.message); }
+/** Store one answer, after the answers to the same item given before it (see `answerQueue`). */
+function save(view, saves, id, value) {
+  return saves.push(id, async () => {
+    try { showError(""); await api("/answer", { phase_index: view.phase.index, item_id: id, value }); view.answers[id] = value; }
+    catch (error) { showError(error.message); }
+  });
 }
 
 function questions(view) {
+  const saves = answerQueue();
   const fields = view.questions.map((q) => {
     const id = `q-${q.id}`;
     const saved = view.answers[q.id];
     let input;
     if (q.kind === "choice") {
-      input = el("select", { id, required: q.is_required, onchange: (e) => save(view, q.id, e.target.value) },
+      input = el("select", { id, required: q.is_required, onchange: (e) => save(view, saves, q.id, e.target.value) },
         el("option", { value: "", text: "Choose…" }), ...q.options.map((o) => el("option", { value: o, text: o, selected: saved === o })));
     } else if (q.kind === "number") {
       input = el("input", { id, type: "number", min: q.minimum, max: q.maximum, value: saved ?? "", required: q.is_required,
-        onchange: (e) => e.target.value !== "" && save(view, q.id, Number(e.target.value)) });
+        onchange: (e) => e.target.value !== "" && save(view, saves, q.id, Number(e.target.value)) });
     } else {
-      input = el("textarea", { id, rows: 3, required: q.is_required, onchange: (e) => save(view, q.id, e.target.value) });
+      input = el("textarea", { id, rows: 3, required: q.is_required, onchange: (e) => save(view, saves, q.id, e.target.value) });
       input.value = saved ?? "";
     }
     return el("p", {}, el("label", { for: id, text: q.label }), el("br"), input);
   });
-  screen(phaseTitle(view.phase), ...fields, el("button", { type: "button", text: "Continue", onclick: () => {
+  screen(phaseTitle(view.phase), ...fields, el("button", { type: "button", text: "Continue", onclick: async () => {
+    await saves.idle(); // an answer given just before the click counts
     const missing = missingItems(view.questions.filter((q) => q.is_required).map((q) => q.id), view.answers);
     if (missing.length) showError(`Please answer: ${view.questions.filter((q) => missing.includes(q.id)).map((q) => q.label).join("; ")}`);
     else next(view);
@@ -186,7 +191,7 @@ function block(view) {
  * A 0-100 slider that shows no value until the participant answers: the thumb is hidden and it reads "not answered";
  * a click (also at the middle), a drag or a key answers (see `sliderKey`).
  */
-function sliderItem(view, item, saved) {
+function sliderItem(view, saves, item, saved) {
   let answered = saved !== undefined;
   const out = el("output", { id: `out-${item.id}`, text: answered ? `Your answer: ${saved}` : "Not answered yet" });
   const input = el("input", { type: "range", id: `range-${item.id}`, min: item.min, max: item.max, step: item.step,
@@ -200,7 +205,7 @@ function sliderItem(view, item, saved) {
     input.setAttribute("aria-valuetext", String(value));
     out.textContent = `Your answer: ${value}`;
     box.classList.remove("unanswered");
-    save(view, item.id, value);
+    save(view, saves, item.id, value);
   };
   input.addEventListener("keydown", (e) => {
     const move = sliderKey(e.key, Number(input.value), answered, item);
@@ -215,17 +220,19 @@ function sliderItem(view, item, saved) {
 
 function questionnaire(view) {
   const q = view.questionnaire;
+  const saves = answerQueue();
   const items = itemControls(q).map((item) => {
     const saved = view.answers[item.id];
     if (item.kind === "radio") {
       return el("fieldset", { class: "likert" }, el("legend", { text: item.text }),
         ...item.options.map((o) => el("label", {}, el("input", { type: "radio", name: item.id, value: o.value, checked: saved === o.value,
-          onchange: () => save(view, item.id, o.value) }), ` ${o.label}`)));
+          onchange: () => save(view, saves, item.id, o.value) }), ` ${o.label}`)));
     }
-    return sliderItem(view, item, saved);
+    return sliderItem(view, saves, item, saved);
   });
   screen(q.title, el("p", { text: q.instructions }), ...items,
-    el("button", { type: "button", text: "Continue", onclick: () => {
+    el("button", { type: "button", text: "Continue", onclick: async () => {
+      await saves.idle(); // an answer given just before the click counts
       const missing = missingItems(q.items.map((i) => i.id), view.answers);
       if (missing.length) showError(`Please answer every question (${missing.length} left).`); else next(view);
     } }),

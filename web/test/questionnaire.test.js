@@ -35,3 +35,17 @@ test("an untouched slider answers its middle on the first key, then moves by ste
   assert.deepEqual(sliderKey("End", 50, true, tlx), { value: 100 });
   assert.equal(sliderKey("Tab", 50, false, tlx), null);
 });
+
+test("answers to one item go out in the order given, other items do not wait, and idle waits for all", async () => {
+  const { answerQueue } = await import("../js/questionnaire.js");
+  const queue = answerQueue();
+  const order = [];
+  const answer = (id, value, ms) => queue.push(id, () => new Promise((resolve) => setTimeout(() => { order.push(`${id}=${value}`); resolve(); }, ms)));
+  answer("physical", 50, 40);
+  answer("physical", 55, 0); // given later but answered faster: still stored last
+  answer("mental", 35, 10); // another item: does not wait for "physical"
+  queue.push("effort", () => Promise.reject(new Error("refused"))).catch(() => {});
+  answer("effort", 40, 0); // a refused answer does not stop the next one
+  await queue.idle();
+  assert.deepEqual(order, ["effort=40", "mental=35", "physical=50", "physical=55"]);
+});
