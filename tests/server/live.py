@@ -7,6 +7,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -34,16 +35,20 @@ class LiveServer:
         url = self.database if isinstance(self.database, str) else f"sqlite:///{self.database}"
         env = {**os.environ, "IBTS_DATABASE_URL": url, "IBTS_ADMIN_SECRET": SECRET,
                "IBTS_GRACE_S": "0.5", **self.env}
+        self.log = tempfile.TemporaryFile()  # the server's output, shown when it fails to start
         self.process = subprocess.Popen([sys.executable, "-m", "server", "--port", str(self.port)], env=env,
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
+                                        stdout=self.log, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 90  # a loaded 2-core CI machine can take half a minute to import torch
+        while time.monotonic() < deadline and self.process.poll() is None:
             try:
                 if httpx.get(f"{self.url}/healthz", timeout=1).status_code == 200:
                     return self
             except httpx.HTTPError:
                 time.sleep(0.1)
-        raise RuntimeError("the server did not start")
+        self.log.seek(0)
+        tail = self.log.read().decode(errors="replace")[-3000:]
+        state = "exited" if self.process.poll() is not None else "did not answer /healthz in 90 s"
+        raise RuntimeError(f"the server {state}; its output:\n{tail}")
 
     def kill(self, sig: int = signal.SIGKILL) -> None:
         assert self.process is not None
