@@ -44,7 +44,7 @@ def test_paper_config_follows_the_protocol():
      "conditions.1h1a.practice_layouts: unknown layout 'kitchen_9'"),
     (lambda t: t.replace('IBTS = "greedy"', 'IBTS = "agents/zoo/{layout}/nothing"'),
      "conditions.2h1a.partners.IBTS on forced_coordination_3: unknown agent spec"),
-    (lambda t: t.replace('GAMMA = "agents/zoo/{layout}/fcp"', 'GAMMA = "agents/zoo/pipeline/mep"'),
+    (lambda t: t.replace('GAMMA = "agents/zoo/{layout}/gamma"', 'GAMMA = "agents/zoo/pipeline/mep"', 1),
      "conditions.1h1a.partners.GAMMA on forced_coordination: agents/zoo/pipeline/mep: trained for 'pipeline'"),
     (lambda t: t.replace('IBTS = "greedy"', 'TOM = "greedy"'), "conditions.2h1a.partners: labels"),
     (lambda t: t.replace('"nasa_tlx"]\n\n[conditions.1h1a.partners]',
