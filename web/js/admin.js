@@ -1,20 +1,10 @@
 // The experimenter page: login (session cookie), runs, links, live monitor with controls, spectator, replay,
 // summary and export. Everything goes through /api/admin/*; the server audits every action. No globals.
+import { el } from "./dom.js";
 import { drawSnapshot } from "./game.js";
 
 const $ = (id) => document.getElementById(id);
 const state = { run: null, runs: [], watch: null, watchTimer: null, replay: null, replayTimer: null };
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [key, value] of Object.entries(attrs)) {
-    if (key === "text") node.textContent = value;
-    else if (key.startsWith("on")) node.addEventListener(key.slice(2), value);
-    else if (value !== false && value !== null && value !== undefined) node.setAttribute(key, value === true ? "" : value);
-  }
-  node.append(...children);
-  return node;
-}
 
 function showError(message) { $("error").hidden = !message; $("error").textContent = message || ""; }
 

@@ -1,5 +1,6 @@
 // The participant page: renders the current phase the server describes (GET /api/study/p/<code>) and sends
 // answers and "next" back. The protocol lives on the server; this page only draws it. No globals.
+import { el } from "./dom.js";
 import { startGame } from "./game.js";
 import { answerQueue, itemControls, missingItems, phaseTitle, sliderKey, sliderMiddle } from "./questionnaire.js";
 
@@ -12,17 +13,6 @@ let code = params.get("code");
 let game = null; // the running game view, closed when the phase changes
 let poll = null;
 let status = null; // the participant's status as last shown: the heartbeat reloads the page's view when it changes
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [key, value] of Object.entries(attrs)) {
-    if (key === "text") node.textContent = value;
-    else if (key.startsWith("on")) node.addEventListener(key.slice(2), value);
-    else if (value !== false && value !== null && value !== undefined) node.setAttribute(key, value === true ? "" : value);
-  }
-  node.append(...children);
-  return node;
-}
 
 function showError(message) { errorBox.hidden = !message; errorBox.textContent = message || ""; }
 
