@@ -56,10 +56,15 @@ class InfluenceModel:
         """Glob (K, N, G), actions (K, A, N) -> ω inputs (K*A, N, G) and q inputs (K*P, N, G+6)."""
         k, n, g = glob.shape
         omega_in = glob.unsqueeze(1).expand(k, self.n_agents, n, g).reshape(k * self.n_agents, n, g)
+        return omega_in, self._q_inputs(glob, actions)
+
+    def _q_inputs(self, glob: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Glob (K, N, G), actions (K, A, N) -> q inputs (K*P, N, G+6): the state and the acting seat's one-hot."""
+        k, n, g = glob.shape
         actor = torch.tensor([i for i, _ in self.pairs])
         onehot = torch.nn.functional.one_hot(actions[:, actor], N_ACTIONS).float()  # (K, P, N, 6)
         q_in = torch.cat([glob.unsqueeze(1).expand(k, len(self.pairs), n, g), onehot], dim=-1)
-        return omega_in, q_in.reshape(k * len(self.pairs), n, g + N_ACTIONS)
+        return q_in.reshape(k * len(self.pairs), n, g + N_ACTIONS)
 
     def probabilities(self, glob: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(ω (K, A, N), q (K, P, N)) event probabilities."""
@@ -68,6 +73,11 @@ class InfluenceModel:
         omega = torch.sigmoid(self.omega(omega_in)).reshape(k, self.n_agents, n)
         q = torch.sigmoid(self.q(q_in)).reshape(k, len(self.pairs), n)
         return omega, q
+
+    def q_probabilities(self, glob: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """The q part (K, P, N) of `probabilities` alone."""
+        k, n = glob.shape[:2]
+        return torch.sigmoid(self.q(self._q_inputs(glob, actions))).reshape(k, len(self.pairs), n)
 
     @torch.no_grad()
     def reward(self, glob: torch.Tensor, actions: torch.Tensor, valid: torch.Tensor,
@@ -78,18 +88,20 @@ class InfluenceModel:
         the marginal sum_a π^i(a | o^i) q_{i→j}(1 | õ, a) of q itself: then q - baseline has mean zero
         under i's policy, and the two classifiers' separate estimation errors no longer count as influence.
         """
-        omega, q = self.probabilities(glob, actions)
-        if policy is not None:
-            k, n = glob.shape[:2]
-            marginal = torch.zeros_like(q)
+        k, n = glob.shape[:2]
+        if policy is None:
+            omega, q = self.probabilities(glob, actions)
+            baseline = omega[:, [j for _, j in self.pairs]]
+        else:  # q of every action of i (one pass each); ω is not needed
+            every = [self.q_probabilities(glob, torch.full((k, self.n_agents, n), a, dtype=torch.long))
+                     for a in range(N_ACTIONS)]
+            q_all = torch.stack(every, dim=-1)  # (K, P, N, 6)
             actor = torch.tensor([i for i, _ in self.pairs])
-            for a in range(N_ACTIONS):
-                _, q_a = self.probabilities(glob, torch.full((k, self.n_agents, n), a, dtype=torch.long))
-                marginal += policy[:, actor, :, a] * q_a
-        out = torch.zeros_like(omega)
-        for p, (i, j) in enumerate(self.pairs):
-            baseline = marginal[:, p] if policy is not None else omega[:, j]
-            out[:, i] += torch.clamp(q[:, p] - baseline, min=0.0)
+            q = q_all.gather(-1, actions[:, actor].unsqueeze(-1)).squeeze(-1)
+            baseline = (policy[:, actor] * q_all).sum(-1)
+        out = torch.zeros(k, self.n_agents, n)
+        for p, (i, _) in enumerate(self.pairs):
+            out[:, i] += torch.clamp(q[:, p] - baseline[:, p], min=0.0)
         return out / max(self.n_agents - 1, 1) * valid.unsqueeze(1)
 
     def fit(self, glob: torch.Tensor, actions: torch.Tensor, labels: torch.Tensor, valid: torch.Tensor,
