@@ -60,8 +60,10 @@ class Steering:
         self.model, self.layout, self.delta = model.requires_grad_(False), layout, delta
         self.quality = torch.tensor(quality, dtype=torch.float32)
         self.online = OnlinePredictor(model, games)
-        self.context, probs = self.online.current()
+        self.context, probs = self.online.current()  # every window empty
         self.q = probs @ self.quality
+        self.empty_context, self.empty_q = self.context[:1].clone(), self.q[:1].clone()
+        """c and Q of an empty window (a frozen predictor: the same at every episode start)."""
         self.seconds = 0.0
         """Wall time spent in the predictor (for the benchmark's share)."""
         self.last_mean = 0.0
@@ -88,9 +90,8 @@ class Steering:
         self.q_after.append(q)
         if ended.any():
             self.online.reset(np.flatnonzero(ended))
-            c_empty, p_empty = self.online.current()
-            c = torch.where(torch.from_numpy(ended)[:, None], c_empty, c)
-            q = torch.where(torch.from_numpy(ended), p_empty @ self.quality, q)
+            c = torch.where(torch.from_numpy(ended)[:, None], self.empty_context, c)
+            q = torch.where(torch.from_numpy(ended), self.empty_q, q)
         self.seconds += time.perf_counter() - began
         self.context, self.q = c, q
 
