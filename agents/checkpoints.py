@@ -108,10 +108,10 @@ def _cached_actors(directory: str, fingerprint: str) -> tuple[dict[str, Any], di
     return load_actors(Path(directory))
 
 
-def _fingerprint(directory: Path) -> str:
-    weights = directory / WEIGHTS_FILE
-    stat = weights.stat() if weights.exists() else None
-    return json.dumps([(directory / "meta.json").read_text(), stat and (stat.st_size, stat.st_mtime_ns)])
+def fingerprint(directory: Path) -> str:
+    """meta.json and the size and modification time of every weight file: what the load caches key on."""
+    stats = [(p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(directory.glob("*.safetensors"))]
+    return json.dumps([(directory / "meta.json").read_text(), stats])
 
 
 class MLPPolicyAgent:
@@ -120,7 +120,7 @@ class MLPPolicyAgent:
     def __init__(self, directory: Path, deterministic: bool = False) -> None:
         self.directory = directory
         read_meta(directory)  # a clear error for a missing or broken meta.json
-        self.meta, self.actors = _cached_actors(str(directory.resolve()), _fingerprint(directory))
+        self.meta, self.actors = _cached_actors(str(directory.resolve()), fingerprint(directory))
         self.deterministic = deterministic
         self.rules = RulesConfig()
 

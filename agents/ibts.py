@@ -24,7 +24,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file
 
-from agents.checkpoints import MLPPolicyAgent, PolicyError, load_actors, read_meta
+from agents.checkpoints import MLPPolicyAgent, PolicyError, fingerprint, load_actors, read_meta
 from agents.networks import StackedMLP
 from agents.policy import History
 from agents.predictor import PREDICTOR_FILE, OnlinePredictor, PredictorShape, TrajectoryPredictor
@@ -67,18 +67,13 @@ def _cached_bundle(directory: str, fingerprint: str) -> tuple[dict[str, Any], St
     return load_bundle(Path(directory))
 
 
-def _fingerprint(directory: Path) -> str:
-    stats = [(p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(directory.glob("*.safetensors"))]
-    return repr([(directory / "meta.json").read_text(), stats])
-
-
 class IBTSAgent(MLPPolicyAgent):
     """The IBTS student playing one seat; the predictor's window is rebuilt incrementally from the history."""
 
     def __init__(self, directory: Path, deterministic: bool = False) -> None:
         self.directory = directory
         read_meta(directory)
-        self.meta, student, self.predictor = _cached_bundle(str(directory.resolve()), _fingerprint(directory))
+        self.meta, student, self.predictor = _cached_bundle(str(directory.resolve()), fingerprint(directory))
         self.actors = {"any": student}
         self.deterministic = deterministic
         self.rules = RulesConfig()
