@@ -1,6 +1,7 @@
 """All of IBTS for one layout, end to end: `python -m training.ibts --layout pipeline`.
 
-Steps, each skipped when its output already exists (so an interrupted build resumes where it stopped):
+Steps, each skipped when its output already exists (so an interrupted build resumes where it stopped;
+the bundle is rebuilt only when a teacher finished after it):
 1. the team pool: 5 teams, influence shaping (lambda_inf 5) and the diversity term (lambda_div 0.01)
    (`runs/ibts_pool/<layout>`, `training.mappo`);
 2. the trajectory predictor and quality scores S(m) (`runs/predictor/<layout>`, `training.predictor`);
@@ -66,6 +67,11 @@ def _budgets(config: IbtsConfig, n_agents: int) -> tuple[int, int]:
     return config.pool_env_steps or pool, config.teacher_env_steps or teacher
 
 
+def _newer_than(output: Path, inputs: list[Path]) -> bool:
+    """Whether `output` exists and was written after every one of `inputs`."""
+    return output.exists() and all(output.stat().st_mtime_ns > path.stat().st_mtime_ns for path in inputs)
+
+
 def build(config: IbtsConfig) -> Path | None:
     layout = get_layout(config.layout)
     runs = Path(config.runs)
@@ -100,9 +106,12 @@ def build(config: IbtsConfig) -> Path | None:
                 "progress": False, "run_dir": str(run)}))
     if config.stage == "teachers":
         return None
+    bundle = Path(config.zoo) / layout.name / "ibts"
+    if _newer_than(bundle / "meta.json", [run / "done.json" for run in teachers]):
+        return bundle  # distilled from these very teachers already
     command = "python -m training.ibts " + shlex.join(sys.argv[1:])
     return distill.distill(distill.DistillConfig(
-        teacher=[str(t) for t in teachers], out=str(Path(config.zoo) / layout.name / "ibts"), threads=config.threads,
+        teacher=[str(t) for t in teachers], out=str(bundle), threads=config.threads,
         eval_episodes=config.episodes, command=command,
         **({"episodes": 1, "epochs": 3, "hidden": 16} if smoke else {})))
 

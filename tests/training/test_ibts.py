@@ -155,3 +155,9 @@ def test_the_ibts_pipeline_builds_a_bundle_and_resumes(tmp_path):
     assert meta["method"] == "ibts" and meta["teachers"][1].endswith("seat1")
     assert meta["env_steps"] == 2 * 600  # two teachers, two updates of 3 slots x 2 games x 50 steps each
     assert isinstance(load_agent(str(bundle)), IBTSAgent)
+    written = (bundle / "meta.json").stat().st_mtime_ns
+    assert build(dataclasses.replace(config, stage="all")) == bundle  # all done: nothing is redone
+    assert (bundle / "meta.json").stat().st_mtime_ns == written
+    (tmp_path / "runs" / "teacher" / "cramped_room" / "seat0" / "done.json").touch()  # a retrained teacher
+    build(dataclasses.replace(config, stage="all"))
+    assert (bundle / "meta.json").stat().st_mtime_ns > written
