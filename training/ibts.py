@@ -49,6 +49,8 @@ class IbtsConfig:
     influence_lambda: float = 5.0
     influence_baseline: Literal["classifier", "marginal"] = "classifier"
     """What q_{i->j} is compared with in r_inf (training.mappo --influence-baseline; docs/ibts.md)."""
+    reward_sharing: Literal["agent", "team"] = "agent"
+    """Who earns an agent's intrinsic pool rewards (training.mappo --reward-sharing; docs/ibts.md)."""
     mep_lambda: float = 0.01
     seed: int = 200
     threads: int = 1
@@ -83,7 +85,8 @@ def build(config: IbtsConfig) -> Path | None:
         mappo.train(dataclasses.replace(preset, layout=layout.name, teams=5 if not smoke else 3,
                                         total_env_steps=pool_steps, mep_lambda=config.mep_lambda,
                                         influence_lambda=config.influence_lambda,
-                                        influence_baseline=config.influence_baseline, seed=config.seed,
+                                        influence_baseline=config.influence_baseline,
+                                        reward_sharing=config.reward_sharing, seed=config.seed,
                                         threads=config.threads, progress=False, run_dir=str(pool)))
     if config.stage == "pool":
         return None

@@ -62,6 +62,9 @@ class MappoConfig(PPOSettings):
     """What q_{i→j} is compared with: classifier (ω_j, the paper) or marginal (sum_a π^i(a|o) q_{i→j}(a))."""
     influence_k: int = 4
     """Look-ahead K of the collaborative event label [steps]."""
+    reward_sharing: str = "agent"
+    """Who earns an agent's intrinsic rewards (influence, diversity): agent (itself; every shipped pool)
+    or team (every agent trains on its team's mean reward, `paper-ibts.md`'s reading). r_env is shared either way."""
 
     @property
     def samples_per_update(self) -> int:
@@ -306,6 +309,13 @@ def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rol
             "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents)}
 
 
+def share_team_reward(rollout: Rollout, teams: int, n_agents: int) -> None:
+    """Replace every agent's reward by its team's mean at that step (members are team-major)."""
+    t, m, b = rollout.rewards.shape
+    mean = rollout.rewards.reshape(t, teams, n_agents, b).mean(dim=2, keepdim=True)
+    rollout.rewards = mean.expand(t, teams, n_agents, b).reshape(t, m, b).clone()
+
+
 @dataclass
 class Result:
     """What `train` returns."""
@@ -372,6 +382,8 @@ def save_snapshot(run_dir: Path, pop: Population, update_index: int, score: floa
 def train(config: MappoConfig) -> Result:
     """Train (or resume, when `run_dir` holds a checkpoint) and return the population."""
     torch.set_num_threads(config.threads)
+    if config.reward_sharing not in ("agent", "team"):
+        raise ValueError(f"--reward-sharing {config.reward_sharing!r}: use agent or team")
     if config.device.startswith("cuda") and not torch.cuda.is_available():
         raise ValueError(f"--device {config.device}: CUDA is not available on this machine")
     layout = get_layout(config.layout)
@@ -404,6 +416,8 @@ def train(config: MappoConfig) -> Result:
         rollout = collect(config, env, pop, generator, episodes, timing)
         mid = time.perf_counter()
         shaping = apply_influence(config, influence, rollout, layout.n_agents, generator, pop) if influence else {}
+        if config.reward_sharing == "team":
+            share_team_reward(rollout, config.teams, layout.n_agents)
         stats = {**update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams), **shaping}
         elapsed = time.perf_counter() - began
         counters["update"] += 1

@@ -1,6 +1,7 @@
 import dataclasses
 
 import numpy as np
+import pytest
 import torch
 
 from agents.networks import StackedMLP
@@ -103,3 +104,28 @@ def test_pool_trains_with_the_marginal_baseline(tmp_path):
         assert "classifier or marginal" in str(error)
     else:
         raise AssertionError("an unknown baseline must be refused")
+
+
+def test_team_reward_sharing_gives_every_agent_its_team_mean(tmp_path, monkeypatch):
+    import training.mappo as mappo
+    from training.mappo import Rollout, share_team_reward
+
+    rewards = torch.arange(2 * 6 * 3, dtype=torch.float32).reshape(2, 6, 3)  # T 2, 3 teams x 2 agents, B 3
+    rollout = Rollout(*[None] * 5, rewards=rewards.clone(), dones=None, next_values=None, scores=[], deliveries=[])
+    share_team_reward(rollout, teams=3, n_agents=2)
+    for team in range(3):
+        mean = (rewards[:, 2 * team] + rewards[:, 2 * team + 1]) / 2
+        for agent in (2 * team, 2 * team + 1):
+            torch.testing.assert_close(rollout.rewards[:, agent], mean)
+    config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), teams=2, total_env_steps=400,
+                                 influence_lambda=5.0, reward_sharing="team")
+    seen, update = [], mappo.update
+    monkeypatch.setattr(mappo, "update", lambda config, pop, rollout, *rest: (
+        seen.append(rollout.rewards.clone()), update(config, pop, rollout, *rest))[1])
+    train(config)
+    for rewards in seen:  # the PPO update sees one reward per team, though influence is paid per agent
+        by_team = rewards.reshape(rewards.shape[0], 2, 2, -1)
+        torch.testing.assert_close(by_team[:, :, 0], by_team[:, :, 1])
+    assert len(seen) == 2
+    with pytest.raises(ValueError, match="agent or team"):
+        train(dataclasses.replace(config, reward_sharing="seat", run_dir=str(tmp_path / "bad")))
