@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# IBTS for every layout and the PL-3 influence-shaping ablation (both baselines), in two 1-thread lanes. Resumable:
+# IBTS for every layout and the PL-3 influence-shaping ablation (three readings), in two 1-thread lanes. Resumable:
 # finished steps are skipped (done.json / predictor.json), interrupted ones continue from their checkpoints.
 # FC's pool used the paper's classifier baseline; the others use the marginal one (docs/ibts.md).
 cd "$(dirname "$0")/.."
@@ -17,6 +17,9 @@ lane2() {
   [ -f runs/ablation_is/pipeline_3_marginal/done.json ] || nice -n 10 .venv/bin/python -m training.mappo study \
     --layout pipeline_3 --teams 5 --total-env-steps 3000000 --threads 1 --no-progress --influence-lambda 5 \
     --influence-baseline marginal --run-dir runs/ablation_is/pipeline_3_marginal > runs/log_ablation_is_pl3_marginal.txt 2>&1
+  [ -f runs/ablation_is/pipeline_3_team/done.json ] || nice -n 10 .venv/bin/python -m training.mappo study \
+    --layout pipeline_3 --teams 5 --total-env-steps 3000000 --threads 1 --no-progress --influence-lambda 5 \
+    --reward-sharing team --run-dir runs/ablation_is/pipeline_3_team > runs/log_ablation_is_pl3_team.txt 2>&1
   for L in pipeline_3 forced_coordination_3 asymmetric_advantages_3; do
     $I --layout $L --influence-baseline marginal > runs/log_ibts_$L.txt 2>&1
   done
