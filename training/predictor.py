@@ -203,8 +203,9 @@ def draw_confusion(confusion: np.ndarray, out: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(4 + 0.4 * len(confusion), 3.5 + 0.4 * len(confusion)))
     ax.imshow(confusion, cmap="Blues")
+    dark = confusion.max() / 2
     for (i, j), value in np.ndenumerate(confusion):
-        ax.text(j, i, str(value), ha="center", va="center", fontsize=8)
+        ax.text(j, i, str(value), ha="center", va="center", fontsize=8, color="white" if value > dark else "black")
     ax.set(xlabel="predicted team", ylabel="true team", title="trajectory predictor (test split)")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
