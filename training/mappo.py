@@ -62,6 +62,10 @@ class MappoConfig(PPOSettings):
     """What q_{i→j} is compared with: classifier (ω_j, the paper) or marginal (sum_a π^i(a|o) q_{i→j}(a))."""
     influence_k: int = 4
     """Look-ahead K of the collaborative event label [steps]."""
+    influence_after_score: float = 0.0
+    """Hold each team's λ_inf at 0 until a rollout's finished episodes of that team average this score
+    (20 = one soup an episode), then keep it on; ω and q train from the start either way. 0: always on,
+    the paper (docs/ibts.md, PL-3)."""
     reward_sharing: str = "agent"
     """Who earns an agent's intrinsic rewards (influence, diversity): agent (itself; every shipped pool)
     or team (every agent trains on its team's mean reward, `paper-ibts.md`'s reading). r_env is shared either way."""
@@ -286,8 +290,12 @@ def update(config: PPOSettings, pop: Population, rollout: Rollout, entropy_coef:
 
 
 def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rollout, n_agents: int,
-                    generator: torch.Generator, pop: Population) -> dict[str, float]:
-    """Add λ_inf r_inf to the rollout's per-agent rewards, then train ω and q on it (IBTS stage 1)."""
+                    generator: torch.Generator, pop: Population, shaped: torch.Tensor | None = None,
+                    ) -> dict[str, float]:
+    """Add λ_inf r_inf to the rollout's per-agent rewards, then train ω and q on it (IBTS stage 1).
+
+    `shaped` (K,) bool: the teams whose rewards get r_inf (default all); ω and q train on every team.
+    """
     t, m, b = rollout.rewards.shape
     k = config.teams
     glob = rollout.global_obs.transpose(0, 1).reshape(k, t * b, -1)
@@ -302,11 +310,21 @@ def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rol
     elif config.influence_baseline != "classifier":
         raise ValueError(f"--influence-baseline {config.influence_baseline!r}: use classifier or marginal")
     r_inf = influence.reward(glob, actions, valid, policy)  # (K, A, T*B)
+    if shaped is not None:
+        r_inf = r_inf * shaped.to(r_inf.dtype)[:, None, None]
     rollout.rewards += config.influence_lambda * r_inf.reshape(k, n_agents, t, b).permute(2, 0, 1, 3).reshape(t, m, b)
     logs = influence.fit(glob, actions, labels, valid, generator)
     mask = valid.unsqueeze(1).float()
     return {**logs, "influence_reward": float((r_inf * mask).sum() / mask.sum().clamp(min=1) / n_agents),
-            "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents)}
+            "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents),
+            "influence_teams": float(k if shaped is None else shaped.sum())}
+
+
+def open_influence_gate(gate: torch.Tensor, team_scores: list[list[float]] | None, threshold: float) -> torch.Tensor:
+    """`gate` (K,) or-ed with the teams whose finished episodes in this rollout average at least `threshold`."""
+    reached = torch.tensor([bool(scores) and float(np.mean(scores)) >= threshold for scores in team_scores or []],
+                           dtype=torch.bool)
+    return gate | reached if len(reached) == len(gate) else gate
 
 
 def share_team_reward(rollout: Rollout, teams: int, n_agents: int) -> None:
@@ -404,6 +422,7 @@ def train(config: MappoConfig) -> Result:
         write_config(run_dir, config, seed=config.seed, layout_agents=layout.n_agents,
                      obs_encoder="vector", obs_size=vector_size(layout))
         save_snapshot(run_dir, pop, 0, float("nan"))
+    gate = torch.tensor([bool(counters.get(f"influence_on_{k}", 0)) for k in range(config.teams)])
     log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if resuming else None)
     metrics: list[dict[str, float]] = []
     bar = tqdm(total=config.updates, initial=int(counters["update"]), disable=not config.progress,
@@ -415,7 +434,13 @@ def train(config: MappoConfig) -> Result:
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
         rollout = collect(config, env, pop, generator, episodes, timing)
         mid = time.perf_counter()
-        shaping = apply_influence(config, influence, rollout, layout.n_agents, generator, pop) if influence else {}
+        shaping: dict[str, float] = {}
+        if influence is not None:
+            if config.influence_after_score:
+                gate = open_influence_gate(gate, rollout.team_scores, config.influence_after_score)
+                counters.update({f"influence_on_{k}": float(on) for k, on in enumerate(gate.tolist())})
+            shaping = apply_influence(config, influence, rollout, layout.n_agents, generator, pop,
+                                      gate if config.influence_after_score else None)
         if config.reward_sharing == "team":
             share_team_reward(rollout, config.teams, layout.n_agents)
         stats = {**update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams), **shaping}
