@@ -51,9 +51,9 @@ class IbtsConfig:
     """What q_{i->j} is compared with in r_inf (training.mappo --influence-baseline; docs/ibts.md)."""
     reward_sharing: Literal["agent", "team"] = "agent"
     """Who earns an agent's intrinsic pool rewards (training.mappo --reward-sharing; docs/ibts.md)."""
-    influence_after_score: float = 0.0
-    """A pool team's influence reward starts once its episodes average this score (training.mappo; 0: from the
-    start, the paper; docs/ibts.md, PL-3)."""
+    shaping_after_score: float = 0.0
+    """A pool team's influence and diversity rewards start once its episodes average this score
+    (training.mappo; 0: from the start, the paper; docs/ibts.md, PL-3)."""
     mep_lambda: float = 0.01
     seed: int = 200
     threads: int = 1
@@ -90,7 +90,7 @@ def build(config: IbtsConfig) -> Path | None:
                                         influence_lambda=config.influence_lambda,
                                         influence_baseline=config.influence_baseline,
                                         reward_sharing=config.reward_sharing,
-                                        influence_after_score=config.influence_after_score, seed=config.seed,
+                                        shaping_after_score=config.shaping_after_score, seed=config.seed,
                                         threads=config.threads, progress=False, run_dir=str(pool)))
     if config.stage == "pool":
         return None

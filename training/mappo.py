@@ -62,10 +62,10 @@ class MappoConfig(PPOSettings):
     """What q_{i→j} is compared with: classifier (ω_j, the paper) or marginal (sum_a π^i(a|o) q_{i→j}(a))."""
     influence_k: int = 4
     """Look-ahead K of the collaborative event label [steps]."""
-    influence_after_score: float = 0.0
-    """Hold each team's λ_inf at 0 until a rollout's finished episodes of that team average this score
-    (20 = one soup an episode), then keep it on; ω and q train from the start either way. 0: always on,
-    the paper (docs/ibts.md, PL-3)."""
+    shaping_after_score: float = 0.0
+    """Hold each team's intrinsic rewards (λ_inf r_inf and λ_div r_div) at 0 until a rollout's finished
+    episodes of that team average this score (20 = one soup an episode), then keep them on; ω and q train
+    from the start either way. 0: always on, the paper (docs/ibts.md, PL-3)."""
     reward_sharing: str = "agent"
     """Who earns an agent's intrinsic rewards (influence, diversity): agent (itself; every shipped pool)
     or team (every agent trains on its team's mean reward, `paper-ibts.md`'s reading). r_env is shared either way."""
@@ -171,8 +171,11 @@ def _mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams:
 
 
 def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: torch.Generator,
-            episodes: EpisodeTracker, timing: dict[str, float]) -> Rollout:
-    """Play `rollout_steps` steps of every team's games with the current actors."""
+            episodes: EpisodeTracker, timing: dict[str, float], shaped: torch.Tensor | None = None) -> Rollout:
+    """Play `rollout_steps` steps of every team's games with the current actors.
+
+    `shaped` (K,) bool: the teams that earn the MEP bonus (default all).
+    """
     layout, rules, k = env.layout, env.rules, config.teams
     a = layout.n_agents
     obs_l, glob_l, act_l, logp_l, val_l, rew_l, done_l = [], [], [], [], [], [], []
@@ -210,6 +213,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
             running_deliveries[out.truncated] = 0
         reward = torch.from_numpy(team.reshape(k, 1, -1)).to(config.device).expand(k, a, -1).reshape(k * a, -1)
         if bonus is not None:
+            if shaped is not None:
+                bonus = bonus * shaped.to(bonus.dtype).repeat_interleave(a)[:, None]
             reward = reward + config.mep_lambda * bonus
         done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).to(config.device).expand(k, a, -1)
         effective_l.append(out.events.effective_interact)
@@ -316,11 +321,10 @@ def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rol
     logs = influence.fit(glob, actions, labels, valid, generator)
     mask = valid.unsqueeze(1).float()
     return {**logs, "influence_reward": float((r_inf * mask).sum() / mask.sum().clamp(min=1) / n_agents),
-            "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents),
-            "influence_teams": float(k if shaped is None else shaped.sum())}
+            "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents)}
 
 
-def open_influence_gate(gate: torch.Tensor, team_scores: list[list[float]] | None, threshold: float) -> torch.Tensor:
+def open_shaping_gate(gate: torch.Tensor, team_scores: list[list[float]] | None, threshold: float) -> torch.Tensor:
     """`gate` (K,) or-ed with the teams whose finished episodes in this rollout average at least `threshold`."""
     reached = torch.tensor([bool(scores) and float(np.mean(scores)) >= threshold for scores in team_scores or []],
                            dtype=torch.bool)
@@ -422,7 +426,7 @@ def train(config: MappoConfig) -> Result:
         write_config(run_dir, config, seed=config.seed, layout_agents=layout.n_agents,
                      obs_encoder="vector", obs_size=vector_size(layout))
         save_snapshot(run_dir, pop, 0, float("nan"))
-    gate = torch.tensor([bool(counters.get(f"influence_on_{k}", 0)) for k in range(config.teams)])
+    gate = torch.tensor([bool(counters.get(f"shaping_on_{k}", 0)) for k in range(config.teams)])
     log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if resuming else None)
     metrics: list[dict[str, float]] = []
     bar = tqdm(total=config.updates, initial=int(counters["update"]), disable=not config.progress,
@@ -432,15 +436,16 @@ def train(config: MappoConfig) -> Result:
         timing = {"env": 0.0, "inference": 0.0}
         progress = counters["update"] / max(config.updates - 1, 1)
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
-        rollout = collect(config, env, pop, generator, episodes, timing)
+        gated = bool(config.shaping_after_score)
+        rollout = collect(config, env, pop, generator, episodes, timing, gate if gated else None)
+        if gated:
+            gate = open_shaping_gate(gate, rollout.team_scores, config.shaping_after_score)
+            counters.update({f"shaping_on_{k}": float(on) for k, on in enumerate(gate.tolist())})
         mid = time.perf_counter()
         shaping: dict[str, float] = {}
         if influence is not None:
-            if config.influence_after_score:
-                gate = open_influence_gate(gate, rollout.team_scores, config.influence_after_score)
-                counters.update({f"influence_on_{k}": float(on) for k, on in enumerate(gate.tolist())})
             shaping = apply_influence(config, influence, rollout, layout.n_agents, generator, pop,
-                                      gate if config.influence_after_score else None)
+                                      gate if gated else None)
         if config.reward_sharing == "team":
             share_team_reward(rollout, config.teams, layout.n_agents)
         stats = {**update(config, pop, rollout, entropy, generator, layout.n_agents, config.teams), **shaping}
@@ -453,7 +458,8 @@ def train(config: MappoConfig) -> Result:
             "update": int(counters["update"]), "env_steps": int(counters["env_steps"]),
             "score": float(np.mean(rollout.scores)) if rollout.scores else float("nan"),
             "deliveries": float(np.mean(rollout.deliveries)) if rollout.deliveries else float("nan"),
-            "entropy_coef": entropy, **stats, "env_steps_per_s": steps / elapsed,
+            "entropy_coef": entropy, **stats,
+            "shaped_teams": float(gate.sum()) if gated else float(config.teams), "env_steps_per_s": steps / elapsed,
             "share_env": timing["env"] / elapsed, "share_inference": timing["inference"] / elapsed,
             "share_update": (time.perf_counter() - mid) / elapsed, "wall_time": counters["wall_time"],
         }

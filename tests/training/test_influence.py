@@ -132,33 +132,34 @@ def test_team_reward_sharing_gives_every_agent_its_team_mean(tmp_path, monkeypat
 
 
 def test_influence_gate_opens_per_team_once_its_episodes_average_the_threshold():
-    from training.mappo import open_influence_gate
+    from training.mappo import open_shaping_gate
 
     gate = torch.tensor([False, False, False, True])
-    gate = open_influence_gate(gate, [[0.0, 20.0], [20.0, 20.0], [], []], threshold=20.0)
+    gate = open_shaping_gate(gate, [[0.0, 20.0], [20.0, 20.0], [], []], threshold=20.0)
     assert gate.tolist() == [False, True, False, True]  # a lucky soup in one episode of two is not enough
-    assert open_influence_gate(gate, [[0.0], [0.0], [], []], 20.0).tolist() == gate.tolist()  # never closes
+    assert open_shaping_gate(gate, [[0.0], [0.0], [], []], 20.0).tolist() == gate.tolist()  # never closes
 
 
-def test_gated_influence_pays_only_open_teams_and_survives_a_resume(tmp_path, monkeypatch):
+def test_gated_shaping_pays_only_open_teams_and_survives_a_resume(tmp_path, monkeypatch):
     import training.mappo as mappo
 
     config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), teams=2, total_env_steps=400,
-                                 influence_lambda=5.0, influence_after_score=20.0)
+                                 influence_lambda=5.0, mep_lambda=0.01,
+                                 shaping_after_score=20.0)
     seen, update = [], mappo.update
     monkeypatch.setattr(mappo, "update", lambda config, pop, rollout, *rest: (
         seen.append(rollout.rewards.clone()), update(config, pop, rollout, *rest))[1])
-    monkeypatch.setattr(mappo, "open_influence_gate", lambda gate, scores, threshold: gate | torch.tensor([False, True]))
+    monkeypatch.setattr(mappo, "open_shaping_gate", lambda gate, scores, threshold: gate | torch.tensor([False, True]))
     rows = train(config).metrics
-    assert [row["influence_teams"] for row in rows] == [1.0, 1.0]
+    assert [row["shaped_teams"] for row in rows] == [1.0, 1.0]
     for rewards in seen:
         by_team = rewards.reshape(rewards.shape[0], 2, 2, -1)
         torch.testing.assert_close(by_team[:, 0, 0], by_team[:, 0, 1])  # closed: the shared r_env alone
     assert any(not torch.equal(r.reshape(r.shape[0], 2, 2, -1)[:, 1, 0], r.reshape(r.shape[0], 2, 2, -1)[:, 1, 1])
                for r in seen)  # open: each agent's own influence on top
     counters = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=False)["counters"]
-    assert (counters["influence_on_0"], counters["influence_on_1"]) == (0.0, 1.0)
-    monkeypatch.setattr(mappo, "open_influence_gate", lambda gate, scores, threshold: gate)  # nobody delivers from now on
+    assert (counters["shaping_on_0"], counters["shaping_on_1"]) == (0.0, 1.0)
+    monkeypatch.setattr(mappo, "open_shaping_gate", lambda gate, scores, threshold: gate)  # nobody delivers from now on
     (tmp_path / "run" / "done.json").unlink()
     rows = train(dataclasses.replace(config, total_env_steps=600)).metrics
-    assert [row["influence_teams"] for row in rows] == [1.0]  # the resumed run remembers team 1 is open
+    assert [row["shaped_teams"] for row in rows] == [1.0]  # the resumed run remembers team 1 is open
