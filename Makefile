@@ -50,14 +50,16 @@ zoo-3p: $(STAMP)
 		nice $(PY) -m training.zoo --layout $$layout || exit 1; done
 
 # IBTS bundles (pool -> predictor -> seat teachers -> student; resumable, see docs/ibts.md).
-# FC's pool was trained with the paper's classifier baseline, PL's and AA's with the marginal one (docs/ibts.md).
+# FC's pool was trained with the paper's classifier baseline, PL's and AA's with the marginal one (docs/ibts.md);
+# PL-3's pool earns its intrinsic rewards only once it cooks (--shaping-after-score, docs/ibts.md).
 ibts-2p: $(STAMP)
 	nice $(PY) -m training.ibts --layout forced_coordination
 	for layout in pipeline asymmetric_advantages; do \
 		nice $(PY) -m training.ibts --layout $$layout --influence-baseline marginal || exit 1; done
 
 ibts-3p: $(STAMP)
-	for layout in pipeline_3 forced_coordination_3 asymmetric_advantages_3; do \
+	nice $(PY) -m training.ibts --layout pipeline_3 --influence-baseline marginal --shaping-after-score 20
+	for layout in forced_coordination_3 asymmetric_advantages_3; do \
 		nice $(PY) -m training.ibts --layout $$layout --influence-baseline marginal || exit 1; done
 
 check-traces: $(STAMP)
