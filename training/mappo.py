@@ -64,8 +64,8 @@ class MappoConfig(PPOSettings):
     """Look-ahead K of the collaborative event label [steps]."""
     shaping_after_score: float = 0.0
     """Hold each team's intrinsic rewards (λ_inf r_inf and λ_div r_div) at 0 until a rollout's finished
-    episodes of that team average this score (20 = one soup an episode), then keep them on; ω and q train
-    from the start either way. 0: always on, the paper (docs/ibts.md, PL-3)."""
+    episodes of that team average this score (sparse + shaped: one soup, onions to delivery, is 37), then keep
+    them on; ω and q train from the start either way. 0: always on, the paper (docs/ibts.md, PL-3)."""
     reward_sharing: str = "agent"
     """Who earns an agent's intrinsic rewards (influence, diversity): agent (itself; every shipped pool)
     or team (every agent trains on its team's mean reward, `paper-ibts.md`'s reading). r_env is shared either way."""
