@@ -20,6 +20,13 @@ def demo_text():
     return DEMO_CONFIG.read_text()
 
 
+def _in_2h1a(text, old, new):
+    """Replace `old` in the 2h1a condition's part of a config only."""
+    head, mark, tail = text.partition("[conditions.2h1a]")
+    assert old in tail
+    return head + mark + tail.replace(old, new, 1)
+
+
 @pytest.mark.parametrize("path", [DEMO_CONFIG, PAPER_CONFIG])
 def test_shipped_configs_validate_with_every_agent_loading(path):
     config = load_config(path, agent_check=agent_problem)
@@ -42,11 +49,11 @@ def test_paper_config_follows_the_protocol():
     (lambda t: t.replace('"pipeline", "asymmetric_advantages"]\ntarget',
                          '"kitchen_9", "asymmetric_advantages"]\ntarget'),
      "conditions.1h1a.practice_layouts: unknown layout 'kitchen_9'"),
-    (lambda t: t.replace('IBTS = "greedy"', 'IBTS = "agents/zoo/{layout}/nothing"'),
+    (lambda t: _in_2h1a(t, 'IBTS = "agents/zoo/{layout}/ibts"', 'IBTS = "agents/zoo/{layout}/nothing"'),
      "conditions.2h1a.partners.IBTS on forced_coordination_3: unknown agent spec"),
     (lambda t: t.replace('GAMMA = "agents/zoo/{layout}/gamma"', 'GAMMA = "agents/zoo/pipeline/mep"', 1),
      "conditions.1h1a.partners.GAMMA on forced_coordination: agents/zoo/pipeline/mep: trained for 'pipeline'"),
-    (lambda t: t.replace('IBTS = "greedy"', 'TOM = "greedy"'), "conditions.2h1a.partners: labels"),
+    (lambda t: _in_2h1a(t, 'IBTS = "agents/zoo/{layout}/ibts"', 'TOM = "greedy"'), "conditions.2h1a.partners: labels"),
     (lambda t: t.replace('"nasa_tlx"]\n\n[conditions.1h1a.partners]',
                          '"nasa_tlx", "big_six"]\n\n[conditions.1h1a.partners]'),
      "conditions.1h1a.after_block: unknown instrument 'big_six'"),
