@@ -55,6 +55,9 @@ class IbtsConfig:
     """A pool team's influence and diversity rewards start once its episodes average this score
     (training.mappo; 0: from the start, the paper; docs/ibts.md, PL-3)."""
     mep_lambda: float = 0.01
+    mep_start: int = -1
+    """Env-steps per pool team before the diversity term starts; -1: the preset's (paper 5M, after its
+    first round-robin cycle; otherwise 0)."""
     seed: int = 200
     threads: int = 1
     stage: Literal["pool", "predictor", "teachers", "all"] = "all"
@@ -87,6 +90,8 @@ def build(config: IbtsConfig) -> Path | None:
     if not (pool / "done.json").exists():
         mappo.train(dataclasses.replace(preset, layout=layout.name, teams=5 if not smoke else 3,
                                         total_env_steps=pool_steps, mep_lambda=config.mep_lambda,
+                                        mep_start=config.mep_start if config.mep_start >= 0 else
+                                        {"paper": 5_000_000}.get(config.preset, 0),
                                         influence_lambda=config.influence_lambda,
                                         influence_baseline=config.influence_baseline,
                                         reward_sharing=config.reward_sharing,

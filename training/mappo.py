@@ -52,6 +52,9 @@ class MappoConfig(PPOSettings):
     mep_lambda: float = 0.0
     """Population-entropy bonus weight (MEP); 0 trains plain self-play."""
     mep_eps: float = 1e-8
+    mep_start: int = 0
+    """Env-steps per team before the diversity bonus starts (the paper switches it on after its first
+    round-robin cycle of 5M env-steps per team; 0: from the first update)."""
     run_dir: str = "runs/mappo"
     """Checkpoints, config.json and metrics.csv go here."""
     snapshot_every: int = 10
@@ -171,10 +174,11 @@ def _mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams:
 
 
 def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: torch.Generator,
-            episodes: EpisodeTracker, timing: dict[str, float], shaped: torch.Tensor | None = None) -> Rollout:
+            episodes: EpisodeTracker, timing: dict[str, float], shaped: torch.Tensor | None = None,
+            diversity: bool = True) -> Rollout:
     """Play `rollout_steps` steps of every team's games with the current actors.
 
-    `shaped` (K,) bool: the teams that earn the MEP bonus (default all).
+    `shaped` (K,) bool: the teams that earn the MEP bonus (default all); `diversity` False: nobody does.
     """
     layout, rules, k = env.layout, env.rules, config.teams
     a = layout.n_agents
@@ -196,7 +200,7 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
             actions = actions.reshape(logits.shape[:2])
             logp = torch.log_softmax(logits, -1).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
             values = pop.value_norm.denormalize(_critic_values(pop, glob, a))
-            bonus = _mep_bonus(pop, obs, actions, k, a, config.mep_eps) if config.mep_lambda else None
+            bonus = _mep_bonus(pop, obs, actions, k, a, config.mep_eps) if config.mep_lambda and diversity else None
         joint = actions.reshape(k, a, -1).transpose(1, 2).reshape(-1, a).cpu().numpy()
         after = time.perf_counter()
         out = env.step(joint)
@@ -406,6 +410,9 @@ def train(config: MappoConfig) -> Result:
     torch.set_num_threads(config.threads)
     if config.reward_sharing not in ("agent", "team"):
         raise ValueError(f"--reward-sharing {config.reward_sharing!r}: use agent or team")
+    if config.shaping_after_score < 0 or config.mep_start < 0:
+        raise ValueError(f"--shaping-after-score {config.shaping_after_score} / --mep-start {config.mep_start}: "
+                         "must be >= 0")
     if config.device.startswith("cuda") and not torch.cuda.is_available():
         raise ValueError(f"--device {config.device}: CUDA is not available on this machine")
     layout = get_layout(config.layout)
@@ -437,7 +444,8 @@ def train(config: MappoConfig) -> Result:
         progress = counters["update"] / max(config.updates - 1, 1)
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
         gated = bool(config.shaping_after_score)
-        rollout = collect(config, env, pop, generator, episodes, timing, gate if gated else None)
+        rollout = collect(config, env, pop, generator, episodes, timing, gate if gated else None,
+                          diversity=counters["env_steps"] >= config.mep_start)
         if gated:
             gate = open_shaping_gate(gate, rollout.team_scores, config.shaping_after_score)
             counters.update({f"shaping_on_{k}": float(on) for k, on in enumerate(gate.tolist())})

@@ -161,3 +161,15 @@ def test_the_ibts_pipeline_builds_a_bundle_and_resumes(tmp_path):
     (tmp_path / "runs" / "teacher" / "cramped_room" / "seat0" / "done.json").touch()  # a retrained teacher
     build(dataclasses.replace(config, stage="all"))
     assert (bundle / "meta.json").stat().st_mtime_ns > written
+
+
+@pytest.mark.parametrize("preset, given, expected", [("paper", -1, 5_000_000), ("study", -1, 0), ("paper", 0, 0),
+                                                     ("study", 1000, 1000)])
+def test_pool_diversity_start_follows_the_preset_unless_given(tmp_path, monkeypatch, preset, given, expected):
+    from training import ibts
+
+    seen = []
+    monkeypatch.setattr(ibts.mappo, "train", lambda config: seen.append(config))
+    ibts.build(ibts.IbtsConfig(layout="cramped_room", preset=preset, mep_start=given, stage="pool",
+                               runs=str(tmp_path)))
+    assert [config.mep_start for config in seen] == [expected]

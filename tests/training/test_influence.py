@@ -163,3 +163,21 @@ def test_gated_shaping_pays_only_open_teams_and_survives_a_resume(tmp_path, monk
     (tmp_path / "run" / "done.json").unlink()
     rows = train(dataclasses.replace(config, total_env_steps=600)).metrics
     assert [row["shaped_teams"] for row in rows] == [1.0]  # the resumed run remembers team 1 is open
+
+
+def test_diversity_bonus_starts_after_mep_start_env_steps(tmp_path, monkeypatch):
+    import training.mappo as mappo
+
+    config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), teams=2, mep_lambda=0.5,
+                                 mep_start=400)  # 200 env-steps per team and update: updates 3 and 4 get it
+    seen, update = [], mappo.update
+    monkeypatch.setattr(mappo, "update", lambda config, pop, rollout, *rest: (
+        seen.append(rollout.rewards.clone()), update(config, pop, rollout, *rest))[1])
+    train(config)
+    assert len(seen) == 4
+    for index, rewards in enumerate(seen):
+        by_team = rewards.reshape(rewards.shape[0], 2, 2, -1)
+        same = torch.equal(by_team[:, :, 0], by_team[:, :, 1])  # r_env alone is the same for both agents
+        assert same == (index < 2), index
+    with pytest.raises(ValueError, match="must be >= 0"):
+        train(dataclasses.replace(config, mep_start=-1, run_dir=str(tmp_path / "bad")))
