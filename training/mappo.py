@@ -189,6 +189,7 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
     team_scores: list[list[float]] = [[] for _ in range(k)]
     team_of_game = np.arange(env.num_games) // (env.num_games // k)
     running, running_deliveries = episodes.score, episodes.deliveries
+    member_weight = None if shaped is None else shaped.to(torch.float32).repeat_interleave(a)[:, None].to(config.device)
     for _ in range(config.rollout_steps):
         began = time.perf_counter()
         obs = _to_members(encode_vector(layout, env.state, rules), k).to(config.device)
@@ -217,8 +218,8 @@ def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: tor
             running_deliveries[out.truncated] = 0
         reward = torch.from_numpy(team.reshape(k, 1, -1)).to(config.device).expand(k, a, -1).reshape(k * a, -1)
         if bonus is not None:
-            if shaped is not None:
-                bonus = bonus * shaped.to(bonus.dtype).repeat_interleave(a)[:, None]
+            if member_weight is not None:
+                bonus = bonus * member_weight
             reward = reward + config.mep_lambda * bonus
         done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).to(config.device).expand(k, a, -1)
         effective_l.append(out.events.effective_interact)
@@ -328,11 +329,10 @@ def apply_influence(config: MappoConfig, influence: InfluenceModel, rollout: Rol
             "event_rate": float((labels * mask).sum() / mask.sum().clamp(min=1) / n_agents)}
 
 
-def open_shaping_gate(gate: torch.Tensor, team_scores: list[list[float]] | None, threshold: float) -> torch.Tensor:
+def open_shaping_gate(gate: torch.Tensor, team_scores: list[list[float]], threshold: float) -> torch.Tensor:
     """`gate` (K,) or-ed with the teams whose finished episodes in this rollout average at least `threshold`."""
-    reached = torch.tensor([bool(scores) and float(np.mean(scores)) >= threshold for scores in team_scores or []],
-                           dtype=torch.bool)
-    return gate | reached if len(reached) == len(gate) else gate
+    reached = [bool(scores) and float(np.mean(scores)) >= threshold for scores in team_scores]
+    return gate | torch.tensor(reached, dtype=torch.bool)
 
 
 def share_team_reward(rollout: Rollout, teams: int, n_agents: int) -> None:
@@ -433,6 +433,7 @@ def train(config: MappoConfig) -> Result:
         write_config(run_dir, config, seed=config.seed, layout_agents=layout.n_agents,
                      obs_encoder="vector", obs_size=vector_size(layout))
         save_snapshot(run_dir, pop, 0, float("nan"))
+    gated = bool(config.shaping_after_score)
     gate = torch.tensor([bool(counters.get(f"shaping_on_{k}", 0)) for k in range(config.teams)])
     log = MetricsLog(run_dir / "metrics.csv", keep_updates=int(counters["update"]) if resuming else None)
     metrics: list[dict[str, float]] = []
@@ -443,10 +444,10 @@ def train(config: MappoConfig) -> Result:
         timing = {"env": 0.0, "inference": 0.0}
         progress = counters["update"] / max(config.updates - 1, 1)
         entropy = config.entropy_start + (config.entropy_end - config.entropy_start) * progress
-        gated = bool(config.shaping_after_score)
-        rollout = collect(config, env, pop, generator, episodes, timing, gate if gated else None,
-                          diversity=counters["env_steps"] >= config.mep_start)
+        diversity = counters["env_steps"] >= config.mep_start and (not gated or bool(gate.any()))
+        rollout = collect(config, env, pop, generator, episodes, timing, gate if gated else None, diversity)
         if gated:
+            assert rollout.team_scores is not None
             gate = open_shaping_gate(gate, rollout.team_scores, config.shaping_after_score)
             counters.update({f"shaping_on_{k}": float(on) for k, on in enumerate(gate.tolist())})
         mid = time.perf_counter()
