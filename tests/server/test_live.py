@@ -186,7 +186,9 @@ def test_two_browsers_play_a_three_seat_game_by_key_presses(tmp_path):
             keys = ["ArrowUp", "ArrowRight", "ArrowLeft", "ArrowDown", "Space", "x", "ArrowUp", "Space"]
             for t, key in enumerate(keys[:horizon]):
                 for page in pages:
-                    page.wait_for_function(f"document.getElementById('step').textContent.startsWith('Step {t} ')")
+                    # "Your move" too: a key pressed while the game waits (paused) for the other page is refused
+                    page.wait_for_function(f"document.getElementById('step').textContent.startsWith('Step {t} ') && "
+                                           "document.getElementById('status').textContent === 'Your move'")
                     page.keyboard.press(key)
             for page in pages:
                 page.wait_for_function("document.getElementById('status').textContent.startsWith('Game over')")
