@@ -14,6 +14,7 @@ its partner does not do what a person would.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -55,8 +56,9 @@ class BCAgent(MLPPolicyAgent):
     def horizon_note(self, rules: RulesConfig) -> str | None:
         return None  # the time features are masked: any horizon plays like the human game
 
-    def observe(self, history: History) -> torch.Tensor:
-        return torch.from_numpy(mask_time(super().observe(history).numpy()))
+    @classmethod
+    def observe_batch(cls, agents: Sequence[MLPPolicyAgent], histories: Sequence[History]) -> torch.Tensor:
+        return torch.from_numpy(mask_time(super().observe_batch(agents, histories).numpy()))
 
     def stuck_actions(self) -> set[int]:
         """The actions not to repeat now: those of the last `STUCK_STEPS` steps, if the agent did not move or turn."""

@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import json
 import warnings
+from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,7 @@ from overcooked.layouts import Layout
 from overcooked.observe import VECTOR_ENCODER_VERSION, encode_vector, vector_size
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
+from overcooked.state import State, stack
 
 FORMAT_VERSION = 1
 WEIGHTS_FILE = "actor.safetensors"
@@ -201,8 +203,14 @@ class MLPPolicyAgent:
 
     def observe(self, history: History) -> torch.Tensor:
         """The actor's input (F,) for the history's current state."""
-        state = from_snapshot(self.layout, history.snapshots[-1], self.rules)
-        return torch.from_numpy(np.ascontiguousarray(encode_vector(self.layout, state, self.rules)[0, self.seat]))
+        return type(self).observe_batch([self], [history])[0]
+
+    @classmethod
+    def observe_batch(cls, agents: Sequence[MLPPolicyAgent], histories: Sequence[History]) -> torch.Tensor:
+        """The inputs (N, F) of agents of this class, each in its own game's current state."""
+        states = [from_snapshot(agent.layout, history.snapshots[-1], agent.rules)
+                  for agent, history in zip(agents, histories, strict=True)]
+        return torch.from_numpy(encode_seats(agents, states))
 
     def choose(self, logits: torch.Tensor) -> int:
         """An action from this agent's logits (6,): the argmax, or a draw from its own generator."""
@@ -213,7 +221,7 @@ class MLPPolicyAgent:
     @staticmethod
     def act_batch(agents: list[MLPPolicyAgent], histories: list[History]) -> list[int]:
         """Actions of agents with one `batch_key`, each in its own game: one forward pass for all."""
-        obs = torch.stack([agent.observe(history) for agent, history in zip(agents, histories, strict=True)])
+        obs = type(agents[0]).observe_batch(agents, histories)
         with torch.no_grad():
             logits = agents[0].actor(obs[None])[0]  # (1, N, F) -> (N, 6)
         return [agent.decide(row, history) for agent, row, history in zip(agents, logits, histories, strict=True)]
@@ -221,6 +229,19 @@ class MLPPolicyAgent:
     def decide(self, logits: torch.Tensor, history: History) -> int:
         """This agent's action from its logits (6,) in its game; a subclass may bend the choice (`agents.bc`)."""
         return self.choose(logits)
+
+
+def encode_seats(agents: Sequence[MLPPolicyAgent], states: Sequence[State]) -> np.ndarray:
+    """(N, F) float32 vector features of each agent's seat in its one-game state.
+
+    Games that share a layout and rules (the usual case: one policy in many games) are encoded in one
+    `encode_vector` call; the rows equal encoding each game alone.
+    """
+    first = agents[0]
+    if all(a.layout is first.layout and a.rules == first.rules for a in agents):
+        features = encode_vector(first.layout, stack(list(states)), first.rules)
+        return np.ascontiguousarray(features[np.arange(len(agents)), [a.seat for a in agents]])
+    return np.stack([encode_vector(a.layout, s, a.rules)[0, a.seat] for a, s in zip(agents, states, strict=True)])
 
 
 def load_policy(directory: Path) -> MLPPolicyAgent:

@@ -24,13 +24,12 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file
 
-from agents.checkpoints import MLPPolicyAgent, PolicyError, fingerprint, load_actors, read_meta
+from agents.checkpoints import MLPPolicyAgent, PolicyError, encode_seats, fingerprint, load_actors, read_meta
 from agents.networks import StackedMLP
 from agents.policy import History
 from agents.predictor import PREDICTOR_FILE, OnlinePredictor, PredictorShape, TrajectoryPredictor
 from overcooked.features import predictor_features
 from overcooked.layouts import Layout
-from overcooked.observe import encode_vector
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
 from overcooked.state import State
@@ -139,9 +138,7 @@ class IBTSAgent(MLPPolicyAgent):
         valid = torch.cat([agent.online.valid for agent in agents])  # (N, window)
         with torch.no_grad():
             c, _ = first.predictor.encode(tokens, valid)  # (N, d_model)
-            obs = torch.stack([torch.from_numpy(np.ascontiguousarray(
-                encode_vector(agent.layout, state, agent.rules)[0, agent.seat])) for agent, state in
-                zip(agents, states, strict=True)])
+            obs = torch.from_numpy(encode_seats(agents, states))
             logits = first.actor(torch.cat([obs, c], dim=1)[None])[0]  # (1, N, F + d_model) -> (N, 6)
         return [agent.choose(row) for agent, row in zip(agents, logits, strict=True)]
 

@@ -4,7 +4,8 @@ r"""Evaluate agents, one per seat, over N episodes with fixed seeds: `python -m 
         --seat agents/zoo/forced_coordination/sp --episodes 10
 
 SPEC is the agent-spec grammar of `agents.specs` (greedy, random, a policy directory, module:Class).
-Episode e uses seed `seed + e` for every seat, so runs are repeatable.
+Episode e uses seed `seed + e` for every seat, so runs are repeatable. The episodes are played together as
+one batch (`agents.match.play_games`), each with its own agents, and equal the games played one by one.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import tyro
 
-from agents.match import play_game
+from agents.match import play_games
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import get_layout
 
@@ -56,8 +57,8 @@ def evaluate(layout_name: str, seats: list[str], episodes: int, seed: int = 0) -
     layout = get_layout(layout_name)
     if len(seats) != layout.n_agents:
         raise ValueError(f"layout {layout_name!r} has {layout.n_agents} seats, got {len(seats)} --seat specs")
-    agents = [load_agent(spec) for spec in seats]
-    results = [play_game(layout, agents, seed=seed + e) for e in range(episodes)]
+    lineups = [[load_agent(spec) for spec in seats] for _ in range(episodes)]
+    results = play_games(layout, lineups, seeds=[seed + e for e in range(episodes)])
     scores = [r.score for r in results]
     return Evaluation(layout_name, list(seats), episodes, float(np.mean(scores)), float(np.std(scores)),
                       float(np.mean([r.deliveries for r in results])), scores)

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 import torch
 
+from agents.match import play_game, play_games
 from agents.policy import History, act_many, batch_key
 from agents.specs import load_agent
 from overcooked.dynamics import step
 from overcooked.layouts import LAYOUTS
+from overcooked.observe import encode_vector
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import to_snapshot
 from overcooked.state import reset
@@ -77,3 +79,42 @@ def test_a_batched_forward_pass_matches_the_single_one_numerically():
     valid = torch.cat([a.online.valid for a in agents])
     together, _ = agents[0].predictor.encode(tokens, valid)
     torch.testing.assert_close(together, torch.cat(singles), rtol=1e-5, atol=1e-6)
+
+
+def test_games_played_together_are_the_games_played_alone():
+    """play_games steps all games as one engine batch; each game equals play_game with the same agents and seed."""
+    layout = LAYOUTS["forced_coordination_3"]
+    specs = [str(ZOO / "forced_coordination_3/ibts"), "persona:agreeable", str(ZOO / "forced_coordination_3/mep")]
+    rules = RulesConfig(horizon=80)
+    seeds = [4, 5, 6]
+    together = play_games(layout, [[load_agent(s) for s in specs] for _ in seeds], rules=rules, seeds=seeds)
+    alone = [play_game(layout, [load_agent(s) for s in specs], rules=rules, seed=seed) for seed in seeds]
+    assert [r.history.actions for r in together] == [r.history.actions for r in alone]
+    assert [(r.score, r.deliveries, r.sparse_by_seat, r.shaped_by_seat) for r in together] == \
+        [(r.score, r.deliveries, r.sparse_by_seat, r.shaped_by_seat) for r in alone]
+    assert len({tuple(map(tuple, r.history.actions)) for r in together}) == 3  # the seeds make different games
+
+
+def test_play_games_refuses_an_agent_at_two_seats_and_unequal_seeds():
+    layout = LAYOUTS["forced_coordination"]
+    shared = load_agent("greedy")
+    with pytest.raises(ValueError, match="two seats"):
+        play_games(layout, [[shared, load_agent("greedy")], [load_agent("greedy"), shared]], seeds=[0, 1])
+    with pytest.raises(ValueError, match="2 lineups but 1 seeds"):
+        play_games(layout, [[load_agent("greedy"), load_agent("greedy")] for _ in range(2)], seeds=[0])
+    with pytest.raises(ValueError, match="has 2 seats"):
+        play_games(layout, [[load_agent("greedy")]], seeds=[0])
+
+
+def test_seats_of_games_with_different_rules_are_encoded_each_under_its_own():
+    layout = LAYOUTS["forced_coordination"]
+    agents = [load_agent(str(ZOO / "forced_coordination/mep")) for _ in range(3)]
+    for i, (agent, horizon) in enumerate(zip(agents, (400, 400, 60), strict=True)):
+        agent.reset(layout=layout, seat=i % 2, n_agents=2, seed=i, rules=RulesConfig(horizon=horizon))
+    state = reset(layout, 1)
+    state.t[:] = 30
+    history = History(snapshots=[to_snapshot(layout, state, RulesConfig())])
+    batch = type(agents[0]).observe_batch(agents, [history] * 3)
+    for agent, row in zip(agents, batch, strict=True):
+        assert torch.equal(row, torch.from_numpy(encode_vector(layout, state, agent.rules)[0, agent.seat]))
+    assert float(batch[2, -2]) == pytest.approx(30 / 60) and float(batch[0, -2]) == pytest.approx(30 / 400)

@@ -17,7 +17,7 @@ from agents.policy import History
 from agents.specs import AgentSpecError, load_agent
 from overcooked.enums import Action
 from overcooked.layouts import get_layout
-from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
+from overcooked.observe import VECTOR_ENCODER_VERSION, encode_vector, vector_size
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import to_snapshot
 from overcooked.state import reset
@@ -73,7 +73,7 @@ def test_time_features_are_masked_and_no_horizon_is_out_of_range(tmp_path):
     state = reset(FC, 1)
     state.t[:] = 50  # 10 steps left: the urgency flag is on in the raw features
     obs = agent.observe(History(snapshots=[to_snapshot(FC, state, rules)]))
-    raw = super(BCAgent, agent).observe(History(snapshots=[to_snapshot(FC, state, rules)]))
+    raw = torch.from_numpy(encode_vector(FC, state, rules)[0, 1])  # the unmasked features of seat 1
     assert raw[-2:].tolist() == pytest.approx([50 / 60, 1.0])
     assert obs[-2:].tolist() == [0.0, 0.0] and torch.equal(obs[:-2], raw[:-2])
 
