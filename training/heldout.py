@@ -6,7 +6,8 @@ where the layout has one, the human proxy `hproxy` (behaviour cloned from overco
 trials, `training.bc`) - at every seat. Prints a markdown table (mean ± std over partners' seats and
 episodes) and writes `agents/zoo/heldout.json`, merged per layout, method and partner, so evaluating one
 method or one partner (`--partners hproxy`) keeps the others. The "held-out mean" pools the agent partners
-(SP teams, greedy, random) as before; the human proxy has its own column.
+(SP teams, greedy, random) as before; the human proxy has its own column. `--render` prints the tables
+from heldout.json without playing; the README's held-out tables are exactly that output (a test checks it).
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ class HeldoutConfig:
     partners: tuple[str, ...] = ()
     """Evaluate only these partners (e.g. hproxy); default every partner of the layout."""
     zoo: str = "agents/zoo"
+    render: bool = False
+    """Play nothing: print the tables of `--layout` (default every layout) from heldout.json, as in the README."""
 
 
 HUMAN_PROXY = "hproxy"
@@ -101,7 +104,7 @@ def table(results: dict[str, dict[str, dict[str, list[float]]]]) -> str:
             values = scores.get(partner)
             return f"{np.mean(values):.0f} ± {np.std(values):.0f}" if values else "–"
 
-        for method, scores in methods.items():
+        for method, scores in sorted(methods.items(), key=lambda item: _order(item[0])):
             means = [np.mean(scores[p]) for p in partners if p in scores]
             pooled = f"{np.mean(means):.0f}" if means else "–"
             self_play = f"{np.mean(scores['self-play']):.0f}" if "self-play" in scores else "–"
@@ -110,9 +113,22 @@ def table(results: dict[str, dict[str, dict[str, list[float]]]]) -> str:
     return "\n".join(lines)
 
 
+def _order(method: str) -> int:
+    order = HeldoutConfig.methods
+    return order.index(method) if method in order else len(order)
+
+
 def main(config: HeldoutConfig) -> int:
-    results = heldout(config)
     out = Path(config.zoo) / "heldout.json"
+    if config.render:
+        stored = json.loads(out.read_text())
+        unknown = [name for name in config.layout if name not in stored]
+        if unknown:
+            print(f"error: no held-out results for {', '.join(unknown)} in {out}", file=sys.stderr)
+            return 2
+        print(table({name: stored[name] for name in (config.layout or stored)}))
+        return 0
+    results = heldout(config)
     merged = merge(json.loads(out.read_text()) if out.exists() else {}, results)
     out.write_text(json.dumps(merged, indent=1) + "\n")
     print(table({name: merged[name] for name in results}))
