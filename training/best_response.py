@@ -38,6 +38,7 @@ from agents.networks import StackedMLP
 from overcooked.env import Transition, VectorEnv
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
+from overcooked.rewards import Rewards
 from overcooked.rules import RulesConfig
 from training.gamma import GammaPartners, load_decoder
 from training.loop import Iteration, LoopPlan, train_loop
@@ -49,6 +50,8 @@ from training.tracking import write_config
 
 Method = Literal["fcp", "mep", "gamma", "bc"]
 """Where a best response's partners come from (`--method`)."""
+Reward = Literal["team", "own-shaping"]
+"""What the learner is trained on (`--reward`)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -82,6 +85,10 @@ class BestResponseConfig(PPOSettings):
     """A GAMMA VAE directory (training.gamma) whose decoder plays the partners of --method gamma."""
     gamma_pool_mix: float = 0.0
     """gamma: fraction of slots that play a team of the MEP pool pool_run instead, drawn per episode."""
+    reward: Reward = "team"
+    """team: r_env, every agent's sparse + shaped reward (our reading of the paper); own-shaping: the team's
+    sparse reward plus only the learner's own shaped reward (Carroll et al.'s convention, a named extra
+    variant: a partner's potting no longer pays a learner that stands aside). Scores are team totals either way."""
 
 
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
@@ -181,6 +188,18 @@ def learner_inputs(obs: torch.Tensor, seat: torch.Tensor, steering: Steering | N
     return torch.cat([own, steering.context], dim=1) if steering else own
 
 
+def learner_reward(rewards: Rewards, seat: np.ndarray) -> np.ndarray:
+    """(B,) float32: each game's sparse reward (every agent's) plus the shaped reward of the learner's seat only.
+
+    Examples:
+        >>> r = Rewards(sparse=np.array([[0, 20], [0, 0]]), shaped=np.array([[3, 5], [0, 3]]))
+        >>> learner_reward(r, np.array([0, 0])).tolist()
+        [23.0, 0.0]
+    """
+    games = np.arange(rewards.sparse.shape[0])
+    return (rewards.sparse.sum(axis=1) + rewards.shaped[games, seat]).astype(np.float32)
+
+
 def step_games(env: VectorEnv, joint: torch.Tensor, steering: Steering | None) -> Transition:
     """Play the joint actions (B, A) of every game; a teacher's predictor sees the step too."""
     before = env.state
@@ -215,11 +234,12 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
         out = step_games(env, joint, steering)
         team = out.rewards.team_total.astype(np.float32)
         scores, deliveries = episodes.step(team, out.events.soup_delivered.sum(axis=1), out.truncated)
+        reward = team if config.reward == "team" else learner_reward(out.rewards, partners.seat.numpy())
         rollout.scores.extend(scores.tolist())
         rollout.deliveries.extend(deliveries.tolist())
         done = torch.from_numpy(out.truncated.astype(np.float32))[None]
         rollout.store(t, obs=learner_obs, global_obs=glob, actions=action, logp=logp, values=value,
-                      rewards=torch.from_numpy(team)[None], dones=done)
+                      rewards=torch.from_numpy(reward)[None], dones=done)
         if out.truncated.all():
             partners.record(scores)
             partners.draw()  # a new episode: new partners and seats

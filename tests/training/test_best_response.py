@@ -98,3 +98,27 @@ def test_forward_members_equals_stacked_forward():
         xs[k] = x[j]
         torch.testing.assert_close(out[j], net(xs)[k])
     assert full.shape == (4, 6, 2)
+
+
+def test_own_shaping_trains_on_learner_reward_and_logs_team_scores(sp_run, tmp_path, monkeypatch):
+    """--reward own-shaping trains on `learner_reward` (its arithmetic: the doctest) every step; team: never."""
+    import numpy as np
+
+    from training import best_response
+
+    seen = []
+
+    def marked(rewards, seat):
+        seen.append(seat.copy())
+        return np.full(rewards.sparse.shape[0], 7.0, dtype=np.float32)
+
+    monkeypatch.setattr(best_response, "learner_reward", marked)
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=300, hidden=16, minibatch=100, epochs=1,
+                                run_dir=str(tmp_path / "own"), progress=False, reward="own-shaping")
+    train(config)
+    assert len(seen) == 50 and all(len(s) == 6 for s in seen)  # every step of the rollout, every game's seat
+    assert json.loads((tmp_path / "own" / "config.json").read_text())["config"]["reward"] == "own-shaping"
+    seen.clear()
+    train(dataclasses.replace(config, reward="team", run_dir=str(tmp_path / "team")))
+    assert not seen  # the default trains on r_env
