@@ -1,0 +1,565 @@
+"""Experiments as data: a TOML file of settings and methods becomes a graph of runnable nodes.
+
+The file (docs/experiments.md; `experiments/study.toml` is the shipped zoo's) names, per setting (a layout
+and its team size), the methods to train and the flags of each of their stages; this module turns it into
+`Node`s, each one `python -m training.<module> ...` command with its run directory, its dependencies, the
+file that says it finished and the cores it needs. `training.sweep` runs the graph on Ray.
+
+Each method is a fixed chain of stages (the wiring is code, the numbers are data):
+* `sp`: the self-play pool `sp/<s>` (`training.mappo`); its teams export as `sp`, `sp-heldout-3`, ...;
+* `fcp`: a best response `fcp/<s>` to the SP pool's first teams (needs `sp`);
+* `mep`: the MEP pool `mep_pool/<s>`, then its best response `mep/<s>`;
+* `gamma`: the VAE `gamma_vae/<s>` on the MEP pool, then the best response `gamma/<s>` (needs `mep`);
+* `ibts`: the pool `ibts_pool/<s>`, the predictor `predictor/<s>`, one teacher `teacher/<s>/seat<i>` per
+  seat, the student bundle `distill/<s>`;
+* `ppo_bc`: a best response `ppo_bc/<s>` to the behaviour-cloned human model in the zoo.
+Every policy then gets `export/<s>/<name>` (into the zoo) and `heldout/<s>/<name>` (`training.heldout`).
+Extra pools (`pool/<s>/<name>`) and a population comparison (`ablation/<s>`) serve ablations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fnmatch
+import functools
+import graphlib
+import os
+import re
+import tomllib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from overcooked.layouts import get_layout
+from training.ablation import AblationConfig
+from training.best_response import BestResponseConfig
+from training.distill import DistillConfig
+from training.export import ExportConfig
+from training.gamma import GammaConfig
+from training.heldout import HeldoutConfig
+from training.mappo import PRESETS as MAPPO_PRESETS
+from training.mappo import MappoConfig
+from training.predictor import PredictorConfig
+
+REPO = Path(__file__).resolve().parents[1]
+RESULT_FILE = "result.json"
+HELDOUT_PARTNER = "sp-heldout-"
+"""Exported policies whose name starts so are the held-out partners of `training.heldout`, not evaluated."""
+
+
+class ExperimentError(ValueError):
+    """The experiments file is wrong; the message names the file, the place and the problem."""
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One kind of node: the module it runs and what its flags may name."""
+
+    module: str
+    options: type
+    """The module's config dataclass: a flag in the file must be one of its scalar fields."""
+    wired: frozenset[str]
+    """Fields the graph sets (run directories, pools, seats): not flags of the file."""
+    marker: str | None
+    """A file in the run directory whose presence says the stage finished; None: only result.json does."""
+    budget: bool = False
+    """Takes the setting's `env_steps` as `total_env_steps` unless the file sets it."""
+    gpu: bool = False
+    """Can train on a GPU (`--device cuda`) when the cluster has one."""
+
+
+_POOL = frozenset({"layout", "run_dir", "progress", "device"})
+_BR = frozenset({"pool_run", "method", "run_dir", "progress", "seat", "predictor", "gamma_vae"})
+STAGES: dict[str, Stage] = {
+    "sp": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
+    "fcp": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
+    "mep_pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
+    "mep": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
+    "gamma_vae": Stage("training.gamma", GammaConfig, frozenset({"pool_run", "out"}), "vae.json"),
+    "gamma": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
+    "ibts_pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
+    "predictor": Stage("training.predictor", PredictorConfig, frozenset({"pool_run", "out"}), "predictor.json"),
+    "teacher": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
+    "distill": Stage("training.distill", DistillConfig, frozenset({"teacher", "out", "command"}), None),
+    "ppo_bc": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
+    "pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
+    "ablation": Stage("training.ablation", AblationConfig, frozenset({"run", "out"}), "ablation.json"),
+    "export": Stage("training.export", ExportConfig, frozenset({"run", "out", "method", "team", "command"}), None),
+    "heldout": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}), None),
+    "heldout_hproxy": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}),
+                            None),
+}
+METHODS: dict[str, tuple[str, ...]] = {
+    "sp": ("sp",), "fcp": ("fcp",), "mep": ("mep_pool", "mep"), "gamma": ("gamma_vae", "gamma"),
+    "ibts": ("ibts_pool", "predictor", "teacher", "distill"), "ppo_bc": ("ppo_bc",)}
+"""Each method's training stages, in order."""
+NEEDS = {"fcp": "sp", "gamma": "mep"}
+"""Methods whose stages read another method's pool."""
+SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs"}
+"""Keys of a stage table that the sweep reads itself (resources, ordering, inputs), never trainer flags."""
+SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools"}
+TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings"}
+_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
+
+
+@dataclass(frozen=True)
+class Node:
+    """One runnable step of the graph."""
+
+    id: str
+    """`<stage>/<setting>[/<name>]`, also the run directory below the experiment's runs folder."""
+    stage: str
+    setting: str
+    layout: str
+    module: str
+    argv: tuple[str, ...]
+    """Arguments after `python -m <module>`."""
+    run_dir: Path
+    marker: str | None
+    deps: tuple[str, ...] = ()
+    cpus: float = 1.0
+    gpus: float = 0.0
+    """GPUs to ask for when the cluster has any (the stage then trains with --device cuda)."""
+    budget_env_steps: int | None = None
+    """total_env_steps of a trainer: per pool team, per best response or teacher [env-steps]."""
+    flags: dict[str, Any] = field(default_factory=dict)
+    """The resolved flags from the file (what result.json records as the node's config)."""
+    zoo: Path | None = None
+    """The zoo this node writes into: refused from a dirty work tree when the zoo is inside it."""
+    zoo_target: Path | None = None
+    """What it writes there: a policy directory, or heldout.json."""
+    copy_from: Path | None = None
+    """Export by copying this directory (a distilled bundle) instead of running a module."""
+    lock: Path | None = None
+    """A file lock held while the node runs (nodes that merge into the same heldout.json take turns)."""
+
+    @property
+    def command(self) -> list[str]:
+        """The command as a person would type it (`python -m ...`), or the copy an export of a bundle does."""
+        if self.copy_from is not None:
+            return ["cp", "-r", str(self.copy_from), str(self.zoo_target)]
+        return ["python", "-m", self.module, *self.argv]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A parsed experiments file: its nodes in a topological order."""
+
+    name: str
+    file: Path
+    runs: Path
+    """This experiment's folder below the runs root: every node's run directory is `runs / node.id`."""
+    zoo: Path
+    repo: Path
+    nodes: dict[str, Node]
+
+
+def runs_root() -> Path:
+    """Where runs live: `$IBTS_RUNS_DIR`, else the user cache (`~/.cache/ibts/runs`), outside any checkout."""
+    if os.environ.get("IBTS_RUNS_DIR"):
+        return Path(os.environ["IBTS_RUNS_DIR"]).expanduser().resolve()
+    return Path(os.environ.get("XDG_CACHE_HOME") or "~/.cache").expanduser() / "ibts" / "runs"
+
+
+def to_flags(values: dict[str, Any]) -> list[str]:
+    """The tyro command-line flags of config fields.
+
+    Examples:
+        >>> to_flags({"total_env_steps": 5_000_000, "progress": False, "mep_lambda": 0.01, "teacher": ["a", "b"]})
+        ['--total-env-steps', '5000000', '--no-progress', '--mep-lambda', '0.01', '--teacher', 'a', '--teacher', 'b']
+    """
+    argv: list[str] = []
+    for key, value in values.items():
+        flag = "--" + key.replace("_", "-")
+        if isinstance(value, bool):
+            argv.append(flag if value else "--no-" + key.replace("_", "-"))
+        elif isinstance(value, list | tuple):
+            for item in value:
+                argv += [flag, str(item)]
+        else:
+            argv += [flag, str(value)]
+    return argv
+
+
+_hints = functools.cache(typing.get_type_hints)
+
+
+def _check_flag(where: str, stage: Stage, key: str, value: Any) -> None:
+    """Refuse a flag that the stage's module does not take, or a value of the wrong type."""
+    hints = _hints(stage.options)
+    fields = {f.name for f in dataclasses.fields(stage.options)}
+    if key in stage.wired:
+        raise ExperimentError(f"{where}: {key!r} is set by the graph (run directories, pools, seats), not the file")
+    if key not in fields:
+        known = ", ".join(sorted(fields - stage.wired))
+        raise ExperimentError(f"{where}: unknown flag {key!r} for {stage.module} (it takes: {known})")
+    hint = hints[key]
+    if typing.get_origin(hint) is typing.Literal:
+        if value not in typing.get_args(hint):
+            raise ExperimentError(f"{where}: {key} = {value!r}, expected one of {list(typing.get_args(hint))}")
+        return
+    ok = {bool: isinstance(value, bool), int: isinstance(value, int) and not isinstance(value, bool),
+          float: isinstance(value, int | float) and not isinstance(value, bool), str: isinstance(value, str)}
+    if hint not in ok:
+        raise ExperimentError(f"{where}: {key!r} is not a scalar flag; the graph sets it")
+    if not ok[hint]:
+        raise ExperimentError(f"{where}: {key} = {value!r} is not a {hint.__name__}")
+
+
+def _table(where: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ExperimentError(f"{where}: expected a table, got {value!r}")
+    return value
+
+
+class _Builder:
+    """Turns the file's tables into nodes, one setting at a time."""
+
+    def __init__(self, data: dict[str, Any], file: Path, runs: Path, zoo: Path, repo: Path) -> None:
+        self.file, self.runs, self.zoo, self.repo = file, runs, zoo, repo
+        self.defaults = _table("defaults", data.get("defaults", {}))
+        self.recipes = _table("stages", data.get("stages", {}))
+        for stage in self.recipes:
+            if stage not in STAGES:
+                raise ExperimentError(f"{file}: [stages.{stage}]: unknown stage (stages: {', '.join(STAGES)})")
+        shown = file.relative_to(repo) if file.is_relative_to(repo) else file
+        self.sweep_command = f"python -m training.sweep {shown}"
+        self.nodes: list[Node] = []
+        self.afters: dict[str, list[str]] = {}
+
+    def resolve(self, setting: str, stage: str, table: dict[str, Any], budget: int | None,
+                where: str) -> tuple[dict[str, Any], dict[str, Any]]:
+        """(trainer flags, sweep keys) of a stage: defaults < setting budget < [stages.X] < the setting's table."""
+        spec = STAGES[stage]
+        fields = {f.name for f in dataclasses.fields(spec.options)}
+        flags = {k: v for k, v in self.defaults.items() if k in fields}
+        if spec.budget and budget is not None:
+            flags["total_env_steps"] = budget
+        sweep: dict[str, Any] = {}
+        for source, values in ((f"[stages.{stage}]", _table(f"[stages.{stage}]", self.recipes.get(stage, {}))),
+                               (where, table)):
+            for key, value in values.items():
+                if key in SWEEP_KEYS:
+                    sweep[key] = value
+                else:
+                    _check_flag(f"{self.file}: {source}", spec, key, value)
+                    flags[key] = value
+        return flags, sweep
+
+    def add(self, setting: str, layout: str, stage: str, table: dict[str, Any], budget: int | None, *,
+            wiring: dict[str, Any], deps: list[str], suffix: str = "", where: str = "",
+            flags_extra: dict[str, Any] | None = None) -> Node:
+        """Make the node of one stage of one setting."""
+        spec = STAGES[stage]
+        node_id = f"{stage}/{setting}" + (f"/{suffix}" if suffix else "")
+        flags, sweep = self.resolve(setting, stage, table, budget, where or f"[settings.{setting}.{stage}]")
+        flags.update(flags_extra or {})
+        run_dir = self.runs / node_id
+        fields = {f.name for f in dataclasses.fields(spec.options)}
+        prefix = []
+        if spec.options is MappoConfig:
+            preset = sweep.get("preset", "study")
+            if preset not in MAPPO_PRESETS:
+                raise ExperimentError(f"{self.file}: {node_id}: preset {preset!r}, expected one of "
+                                      f"{list(MAPPO_PRESETS)}")
+            prefix = [preset]
+            wiring = {"layout": layout, **wiring}
+        if "run_dir" in fields:  # every trainer writes its run into the node's own directory, never a default
+            wiring = {**wiring, "run_dir": str(run_dir), "progress": False}
+        gpus = float(sweep.get("gpus", 0))
+        if gpus and not spec.gpu:
+            raise ExperimentError(f"{self.file}: {node_id}: gpus = {gpus}, but {spec.module} runs on the CPU only")
+        node = Node(id=node_id, stage=stage, setting=setting, layout=layout, module=spec.module,
+                    argv=tuple(prefix + to_flags(wiring) + to_flags(flags)), run_dir=run_dir, marker=spec.marker,
+                    deps=tuple(deps), cpus=float(sweep.get("cpus", flags.get("threads", 1))), gpus=gpus,
+                    budget_env_steps=flags.get("total_env_steps") if spec.budget else None, flags=flags)
+        after = sweep.get("after", [])
+        if not isinstance(after, list) or not all(isinstance(a, str) for a in after):
+            raise ExperimentError(f"{self.file}: {node_id}: after = {after!r}, expected a list of node ids")
+        self.afters[node_id] = after
+        self.nodes.append(node)
+        return node
+
+    def setting(self, name: str, table: dict[str, Any]) -> None:
+        """Add every node of one setting."""
+        where = f"{self.file}: [settings.{name}]"
+        if not _NAME.match(name):
+            raise ExperimentError(f"{where}: a setting's name may hold letters, digits and _ . + - only")
+        unknown = set(table) - SETTING_KEYS - set(STAGES)
+        if unknown:
+            raise ExperimentError(f"{where}: unknown key(s) {sorted(unknown)} (keys: {sorted(SETTING_KEYS)}, or a "
+                                  f"stage's table: {', '.join(STAGES)})")
+        layout_name = table.get("layout", name)
+        try:
+            layout = get_layout(layout_name)
+        except KeyError as error:
+            raise ExperimentError(f"{where}: unknown layout {layout_name!r} ({error.args[0]})") from None
+        budget = table.get("env_steps")
+        if budget is not None and (not isinstance(budget, int) or isinstance(budget, bool) or budget <= 0):
+            raise ExperimentError(f"{where}: env_steps = {budget!r}, expected a positive integer [env-steps]")
+        methods = table.get("methods", [])
+        if not isinstance(methods, list) or not methods:
+            raise ExperimentError(f"{where}: methods = {methods!r}, expected a list such as [\"sp\", \"fcp\"]")
+        for method in methods:
+            if method not in METHODS:
+                raise ExperimentError(f"{where}: unknown method {method!r} (methods: {', '.join(METHODS)})")
+            if method in NEEDS and NEEDS[method] not in methods:
+                raise ExperimentError(f"{where}: missing dependency: method {method!r} trains on the pool of "
+                                      f"{NEEDS[method]!r}; add {NEEDS[method]!r} to methods")
+        if not isinstance(table.get("human_proxy", False), bool):
+            raise ExperimentError(f"{where}: human_proxy = {table['human_proxy']!r}, expected true or false")
+        for stage in STAGES:
+            if stage in table and not any(stage in METHODS[m] for m in methods) and stage not in (
+                    "export", "heldout", "heldout_hproxy", "ablation"):
+                raise ExperimentError(f"{where}: [settings.{name}.{stage}] is not a stage of the setting's methods "
+                                      f"{methods}")
+        policies = self.methods(name, layout.name, layout.n_agents, methods, table, budget)
+        for pool, pool_table in _table(f"{where}.pools", table.get("pools", {})).items():
+            self.add(name, layout.name, "pool", _table(f"{where}.pools.{pool}", pool_table), budget, wiring={},
+                     deps=[], suffix=pool, where=f"[settings.{name}.pools.{pool}]")
+        if "ablation" in table:
+            self.ablation(name, layout.name, _table(f"{where}.ablation", table["ablation"]))
+        self.evaluations(name, layout.name, table, policies)
+
+    def methods(self, name: str, layout: str, n_agents: int, methods: list[str], table: dict[str, Any],
+                budget: int | None) -> dict[str, tuple[Node, str, int]]:
+        """The training nodes of a setting's methods; returns {policy name: (node, export method, team)}."""
+        def stage(stage: str, **kwargs: Any) -> Node:
+            return self.add(name, layout, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
+                            **kwargs)
+
+        run = {s: str(self.runs / f"{s}/{name}") for s in ("sp", "mep_pool", "gamma_vae", "ibts_pool", "predictor")}
+        policies: dict[str, tuple[Node, str, int]] = {}
+        if "sp" in methods:
+            sp = stage("sp", wiring={}, deps=[])
+            _, sweep = self.resolve(name, "sp", table.get("sp", {}), budget, f"[settings.{name}.sp]")
+            exports = sweep.get("exports", {"sp": 0})
+            for policy, team in _table(f"{self.file}: sp exports", exports).items():
+                if not isinstance(team, int) or not 0 <= team < int(sp.flags.get("teams", 1)):
+                    raise ExperimentError(f"{self.file}: {sp.id}: exports {policy} = {team!r}, but the pool has "
+                                          f"teams 0..{int(sp.flags.get('teams', 1)) - 1}")
+                policies[policy] = (sp, "sp", team)
+        if "fcp" in methods:
+            policies["fcp"] = (stage("fcp", wiring={"pool_run": run["sp"], "method": "fcp"}, deps=[f"sp/{name}"]),
+                               "fcp", 0)
+        if "mep" in methods:
+            stage("mep_pool", wiring={}, deps=[])
+            policies["mep"] = (stage("mep", wiring={"pool_run": run["mep_pool"], "method": "mep"},
+                                     deps=[f"mep_pool/{name}"]), "mep", 0)
+        if "gamma" in methods:
+            stage("gamma_vae", wiring={"pool_run": run["mep_pool"], "out": run["gamma_vae"]}, deps=[f"mep_pool/{name}"])
+            policies["gamma"] = (stage("gamma", wiring={"pool_run": run["mep_pool"], "method": "gamma",
+                                                        "gamma_vae": run["gamma_vae"]},
+                                       deps=[f"mep_pool/{name}", f"gamma_vae/{name}"]), "gamma", 0)
+        if "ibts" in methods:
+            policies["ibts"] = (self.ibts(name, layout, n_agents, table, budget, run), "ibts", 0)
+        if "ppo_bc" in methods:
+            _, sweep = self.resolve(name, "ppo_bc", table.get("ppo_bc", {}), budget, f"[settings.{name}.ppo_bc]")
+            partner = self.path(str(sweep.get("partner", "{zoo}/{layout}/bc")), layout)
+            policies["ppo_bc"] = (stage("ppo_bc", wiring={"pool_run": str(partner), "method": "bc"}, deps=[]),
+                                  "ppo_bc", 0)
+        return policies
+
+    def ibts(self, name: str, layout: str, n_agents: int, table: dict[str, Any], budget: int | None,
+             run: dict[str, str]) -> Node:
+        """Pool -> predictor -> one steering teacher per seat -> the distilled student bundle."""
+        def stage(stage: str, **kwargs: Any) -> Node:
+            return self.add(name, layout, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
+                            **kwargs)
+
+        stage("ibts_pool", wiring={}, deps=[])
+        stage("predictor", wiring={"pool_run": run["ibts_pool"], "out": run["predictor"]}, deps=[f"ibts_pool/{name}"])
+        teachers = []
+        for seat in range(n_agents):
+            flags, _ = self.resolve(name, "teacher", table.get("teacher", {}), budget, f"[settings.{name}.teacher]")
+            teachers.append(stage("teacher", suffix=f"seat{seat}", deps=[f"ibts_pool/{name}", f"predictor/{name}"],
+                                  wiring={"pool_run": run["ibts_pool"], "method": "mep", "seat": seat,
+                                          "predictor": run["predictor"]},
+                                  flags_extra={"seed": int(flags.get("seed", 0)) + seat}))
+        bundle = self.runs / f"distill/{name}/bundle"
+        return stage("distill", deps=[t.id for t in teachers],
+                     wiring={"teacher": [str(t.run_dir) for t in teachers], "out": str(bundle),
+                             "command": f"{self.sweep_command} --only distill/{name}"})
+
+    def ablation(self, name: str, layout: str, table: dict[str, Any]) -> None:
+        """Self-play scores of every team of some pools (`training.ablation`): `runs = {NAME = "node id"}`."""
+        runs = _table(f"{self.file}: [settings.{name}.ablation] runs", table.get("runs", {}))
+        if not runs:
+            raise ExperimentError(f"{self.file}: [settings.{name}.ablation]: runs = {{NAME = \"pool node id\"}} "
+                                  "is empty")
+        arguments = [f"{label}={self.runs / str(node_id)}" for label, node_id in runs.items()]
+        self.add(name, layout, "ablation", table, None, deps=[str(n) for n in runs.values()],
+                 wiring={"run": arguments, "out": str(self.runs / f"ablation/{name}/ablation.json")},
+                 where=f"[settings.{name}.ablation]")
+
+    def evaluations(self, name: str, layout: str, table: dict[str, Any],
+                    policies: dict[str, tuple[Node, str, int]]) -> None:
+        """Export every policy into the zoo, then evaluate it with the held-out partners."""
+        exports = {}
+        for policy, (trained, method, team) in policies.items():
+            target = self.zoo / layout / policy
+            node_table = _table(f"[settings.{name}.export]", table.get("export", {}))
+            if method == "ibts":
+                node = self.add(name, layout, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={})
+                node = dataclasses.replace(node, copy_from=trained.run_dir / "bundle", zoo=self.zoo,
+                                           zoo_target=target, argv=())
+            else:
+                node = self.add(name, layout, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={
+                    "run": str(trained.run_dir), "out": str(target), "method": method, "team": team,
+                    "command": f"{self.sweep_command} --only export/{name}/{policy}"})
+                node = dataclasses.replace(node, zoo=self.zoo, zoo_target=target)
+            self.nodes[-1] = node
+            exports[policy] = node
+        partners = [n.id for p, n in exports.items() if p.startswith(HELDOUT_PARTNER)]
+        lock = self.runs / "heldout.lock"
+        for policy, export in exports.items():
+            if policy.startswith(HELDOUT_PARTNER):
+                continue
+            wiring: dict[str, Any] = {"layout": [layout], "methods": [policy], "zoo": str(self.zoo)}
+            held = self.add(name, layout, "heldout", _table("heldout", table.get("heldout", {})), None,
+                            suffix=policy, deps=[export.id, *partners], wiring=wiring)
+            self.nodes[-1] = dataclasses.replace(held, zoo=self.zoo, zoo_target=self.zoo / "heldout.json", lock=lock)
+            if table.get("human_proxy", False):
+                proxy = self.add(name, layout, "heldout_hproxy", _table("hproxy", table.get("heldout_hproxy", {})),
+                                 None, suffix=policy, deps=[held.id], wiring={**wiring, "partners": ["hproxy"]})
+                self.nodes[-1] = dataclasses.replace(proxy, zoo=self.zoo, zoo_target=self.zoo / "heldout.json",
+                                                     lock=lock)
+
+    def path(self, text: str, layout: str) -> Path:
+        """A path of the file: `{zoo}`, `{runs}` and `{layout}` filled in, relative ones from the repository root."""
+        try:
+            path = Path(text.format(zoo=self.zoo, runs=self.runs, layout=layout)).expanduser()
+        except (KeyError, IndexError, ValueError):
+            raise ExperimentError(f"{self.file}: path {text!r}: only {{zoo}}, {{runs}} and {{layout}} are filled "
+                                  "in") from None
+        return path if path.is_absolute() else self.repo / path
+
+
+def _ordered(nodes: list[Node], afters: dict[str, list[str]], file: Path) -> dict[str, Node]:
+    """The nodes with their `after` edges added, in a topological order; a missing node or a cycle is an error."""
+    by_id: dict[str, Node] = {}
+    for node in nodes:
+        if node.id in by_id:
+            raise ExperimentError(f"{file}: two nodes are called {node.id!r}")
+        by_id[node.id] = node
+    for node_id, patterns in afters.items():
+        extra = []
+        for pattern in patterns:
+            matched = [other for other in by_id if fnmatch.fnmatchcase(other, pattern) and other != node_id]
+            if not matched:
+                raise ExperimentError(f"{file}: {node_id}: missing dependency: after = {pattern!r} names no node")
+            extra += matched
+        node = by_id[node_id]
+        by_id[node_id] = dataclasses.replace(node, deps=tuple(dict.fromkeys([*node.deps, *extra])))
+    return topological(by_id, file)
+
+
+def topological(nodes: dict[str, Node], file: Path | str = "graph") -> dict[str, Node]:
+    """`nodes` in an order where every node comes after its dependencies.
+
+    Raises:
+        ExperimentError: a dependency names no node, or the dependencies form a cycle (named in the message).
+    """
+    sorter: graphlib.TopologicalSorter[str] = graphlib.TopologicalSorter()
+    for node in nodes.values():
+        for dep in node.deps:
+            if dep not in nodes:
+                hint = next((f" (add {m!r} to the setting's methods)" for m, stages in METHODS.items()
+                             if dep.split("/")[0] in stages), "")
+                raise ExperimentError(f"{file}: missing dependency: {node.id} needs {dep}, which is not in the "
+                                      f"graph{hint}")
+        sorter.add(node.id, *node.deps)
+    try:
+        sorter.prepare()
+    except graphlib.CycleError as error:
+        cycle = " needs ".join(reversed(error.args[1]))
+        raise ExperimentError(f"{file}: the dependencies form a cycle: {cycle}") from None
+    order: dict[str, Node] = {}
+    for node_id in nodes:  # depth first in the file's order, so a setting's nodes stay together
+        stack = [(node_id, False)]
+        while stack:
+            current, expanded = stack.pop()
+            if current in order:
+                continue
+            if expanded:
+                order[current] = nodes[current]
+                continue
+            stack.append((current, True))
+            stack.extend((dep, False) for dep in reversed(nodes[current].deps) if dep not in order)
+    return order
+
+
+def parse(text: str, file: Path, runs: Path | None = None, repo: Path = REPO) -> Experiment:
+    """An experiment from the text of its TOML file; runs go below `runs` (default `runs_root()`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ExperimentError(f"{file}: not valid TOML: {error}") from None
+    unknown = set(data) - TOP_KEYS
+    if unknown:
+        raise ExperimentError(f"{file}: unknown top-level key(s) {sorted(unknown)} (keys: {sorted(TOP_KEYS)})")
+    name = data.get("name")
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ExperimentError(f"{file}: name = {name!r}: give the experiment a name (letters, digits, _ . + -); "
+                              "its runs go to <runs root>/<name>/")
+    folder = (runs or runs_root()) / name
+    zoo_text = data.get("zoo", "agents/zoo")
+    if not isinstance(zoo_text, str):
+        raise ExperimentError(f"{file}: zoo = {zoo_text!r}, expected a path")
+    try:
+        zoo = Path(zoo_text.format(runs=folder)).expanduser()
+    except (KeyError, IndexError, ValueError):
+        raise ExperimentError(f"{file}: zoo = {zoo_text!r}: only {{runs}} is filled in") from None
+    builder = _Builder(data, file, folder, zoo if zoo.is_absolute() else repo / zoo, repo)
+    settings = _table(f"{file}: [settings]", data.get("settings", {}))
+    if not settings:
+        raise ExperimentError(f"{file}: no [settings.<name>] table: nothing to run")
+    for setting, table in settings.items():
+        builder.setting(setting, _table(f"{file}: [settings.{setting}]", table))
+    targets = [n.zoo_target for n in builder.nodes if n.stage == "export"]
+    clash = {str(t) for t in targets if targets.count(t) > 1}
+    if clash:
+        raise ExperimentError(f"{file}: two settings export to the same policy directory: {sorted(clash)}")
+    return Experiment(name=name, file=file, runs=folder, zoo=builder.zoo, repo=repo,
+                      nodes=_ordered(builder.nodes, builder.afters, file))
+
+
+def load(path: str | Path, runs: Path | None = None) -> Experiment:
+    """Read and check an experiments file."""
+    file = Path(path).resolve()
+    try:
+        text = file.read_text()
+    except OSError as error:
+        raise ExperimentError(f"{path}: cannot read the experiments file ({error.strerror})") from None
+    return parse(text, file, runs)
+
+
+def select(experiment: Experiment, patterns: tuple[str, ...] | list[str]) -> list[Node]:
+    """The nodes matching any pattern (a glob on node ids, or a stage or setting name), with their dependencies.
+
+    Examples:
+        >>> graph = {"sp/x": Node("sp/x", "sp", "x", "x", "m", (), Path("r"), None),
+        ...          "fcp/x": Node("fcp/x", "fcp", "x", "x", "m", (), Path("r"), None, deps=("sp/x",))}
+        >>> experiment = Experiment("e", Path("e.toml"), Path("runs"), Path("zoo"), Path("."), graph)
+        >>> [node.id for node in select(experiment, ["fcp/*"])]
+        ['sp/x', 'fcp/x']
+    """
+    nodes = experiment.nodes
+    if not patterns:
+        return list(nodes.values())
+    chosen: set[str] = set()
+    for pattern in patterns:
+        matched = {n.id for n in nodes.values() if fnmatch.fnmatchcase(n.id, pattern)
+                   or (fnmatch.fnmatchcase(n.stage, pattern) or fnmatch.fnmatchcase(n.setting, pattern))}
+        if not matched:
+            raise ExperimentError(f"--only {pattern!r} matches no node of {experiment.file.name} "
+                                  f"(ids look like {next(iter(nodes))})")
+        chosen |= matched
+    stack = list(chosen)
+    while stack:
+        for dep in nodes[stack.pop()].deps:
+            if dep not in chosen:
+                chosen.add(dep)
+                stack.append(dep)
+    return [node for node_id, node in nodes.items() if node_id in chosen]

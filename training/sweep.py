@@ -1,0 +1,401 @@
+"""Run an experiments file as a graph of Ray tasks: `python -m training.sweep experiments/study.toml`.
+
+    python -m training.sweep experiments/study.toml --dry-run               # nodes, dependencies, commands
+    python -m training.sweep experiments/study.toml --only 'fcp/*_3'        # these nodes and what they need
+    python -m training.sweep experiments/study.toml --address auto          # on a running Ray cluster
+
+Every node of the graph (`training.experiment`) is one Ray task asking for the node's cores (and a GPU
+where the cluster has one and the stage can use it). The task runs the stage as a subprocess,
+`nice -n 10 python -m training.<module> ...`, in the node's run directory below the runs root
+(`$IBTS_RUNS_DIR/<experiment>/<node id>`, default `~/.cache/ibts/runs`), logging to `log.txt`. The
+trainer dies with its task (SIGKILL on the worker's death), and the trainers resume bit-identically from
+their checkpoints, so a killed task leaves a run that the next sweep continues. A node that finished
+writes `result.json` (its flags, the git commit, the budget, the wall time, its scores); the next sweep
+skips it. Nodes that write into the zoo run on the sweep's own machine and refuse a dirty work tree.
+
+Exit status: 0 when every selected node finished, 1 when one failed (its log named), 2 on a bad file.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import fcntl
+import json
+import logging
+import math
+import os
+import shlex
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import tyro
+from tqdm import tqdm
+
+from training.experiment import RESULT_FILE, Experiment, ExperimentError, Node, load, select
+
+TASK_FILE = "task.json"
+"""Written by a node's task when its subprocess starts: pids, host, start time (what `--dry-run` and tests read)."""
+LOG_FILE = "log.txt"
+LOCK_FILE = ".sweep.lock"
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """Run the nodes of an experiments file (TOML) as Ray tasks; finished nodes are skipped, others resume."""
+
+    file: tyro.conf.Positional[str]
+    """The experiments file, e.g. experiments/study.toml (docs/experiments.md)."""
+    only: tuple[str, ...] = ()
+    """Run only nodes matching these globs (a node id such as fcp/pipeline_3, a stage or a setting name), and
+    the nodes they depend on."""
+    address: str = ""
+    """A Ray cluster to run on (ray.init(address=...), e.g. auto); empty: a local Ray with this machine's cores."""
+    dry_run: bool = False
+    """Print the graph (nodes, dependencies, commands, status) and run nothing."""
+    cpus: int = 0
+    """Cores of the local Ray [cores]; 0: all of this machine's."""
+    retries: int = 0
+    """Times Ray reruns a node whose worker died (the rerun resumes from the run's checkpoint)."""
+    progress: bool = True
+    """Show the progress bar (nodes done / running / waiting, env-steps/s)."""
+
+
+class NodeError(RuntimeError):
+    """A node could not run or its stage failed; the message names the node and its log."""
+
+
+def read_json(path: Path) -> dict[str, Any] | None:
+    """A JSON file's object, or None when it is missing or half written."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def last_metrics(run_dir: Path) -> dict[str, float]:
+    """The last row of a run's metrics.csv (empty without one)."""
+    try:
+        lines = (run_dir / "metrics.csv").read_text().splitlines()
+    except OSError:
+        return {}
+    if len(lines) < 2:
+        return {}
+    row = dict(zip(lines[0].split(","), lines[-1].split(","), strict=False))
+    try:
+        return {key: float(value) for key, value in row.items()}
+    except ValueError:
+        return {}
+
+
+def is_current(node: Node, result: dict[str, Any]) -> bool:
+    """Whether a result.json was written for the node as the file describes it now."""
+    return result.get("command") == node.command and result.get("config") == node.flags
+
+
+def status(node: Node, finished: set[str]) -> str:
+    """A node's state in words, for `--dry-run`."""
+    result = read_json(node.run_dir / RESULT_FILE)
+    if result is not None:
+        return "done" if is_current(node, result) else "done with other flags (delete its result.json to redo it)"
+    if node.marker and (node.run_dir / node.marker).exists():
+        return "finished, result.json to write"
+    row = last_metrics(node.run_dir)
+    if row:
+        return f"resumes after update {int(row.get('update', 0))} ({int(row.get('env_steps', 0)):,} env-steps)"
+    waiting = [dep for dep in node.deps if dep not in finished]
+    return f"waiting for {', '.join(waiting)}" if waiting else "ready"
+
+
+def git_commit(repo: Path) -> str:
+    """The work tree's commit, with `-dirty` when it has changes ("unknown" outside git)."""
+    try:
+        head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("-dirty" if dirty_paths(repo) else "")
+
+
+def dirty_paths(repo: Path, exclude: Path | None = None) -> list[str]:
+    """`git status --porcelain` lines of the work tree, without the `exclude` folder (the zoo being written)."""
+    pathspec = ["--", "."] + ([f":(exclude){exclude.relative_to(repo)}"] if exclude is not None else [])
+    try:
+        out = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", *pathspec], capture_output=True,
+                             text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return []
+    return [line for line in out.splitlines() if line.strip()]
+
+
+def check_clean(node: Node, repo: Path) -> None:
+    """Refuse to write into a zoo inside the work tree while the tree has uncommitted changes (the zoo aside)."""
+    if node.zoo is None or not node.zoo.resolve().is_relative_to(repo.resolve()):
+        return
+    changes = dirty_paths(repo.resolve(), node.zoo.resolve())
+    if changes:
+        shown = "; ".join(changes[:5]) + (f"; ... {len(changes) - 5} more" if len(changes) > 5 else "")
+        raise NodeError(f"{node.id}: refusing to write into {node.zoo} from a dirty work tree; commit the changes "
+                        f"first, so that what the zoo holds names the code that made it (git status: {shown})")
+
+
+def check_resumable(node: Node) -> None:
+    """Refuse to continue a run directory whose config.json was written with other flags."""
+    info = read_json(node.run_dir / "config.json")
+    if not info or not isinstance(info.get("config"), dict):
+        return
+    recorded = info["config"]
+    differ = [f"{key} {recorded[key]!r} (file: {value!r})" for key, value in node.flags.items()
+              if key in recorded and key != "progress" and recorded[key] != value]
+    if differ:
+        raise NodeError(f"{node.id}: {node.run_dir} holds a run with other flags: {', '.join(differ)}; move it away "
+                        "to train anew")
+
+
+def _die_with_parent() -> None:
+    """Have the kernel SIGKILL this subprocess when its parent, the Ray worker, dies.
+
+    So no trainer outlives its task, and a rerun never finds two trainers in one run directory.
+    """
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
+def _mean(values: list[float]) -> float | None:
+    finite = [v for v in values if not math.isnan(v)]
+    return sum(finite) / len(finite) if finite else None
+
+
+def scores(node: Node) -> dict[str, Any]:
+    """What a finished node measured: final training scores, a VAE's or predictor's report, evaluations."""
+    if node.stage == "gamma_vae":
+        report = (read_json(node.run_dir / "vae.json") or {}).get("report", {})
+        return {"heldout": report.get("heldout"), "heldout_team_accuracy": report.get("heldout_team_accuracy")}
+    if node.stage == "predictor":
+        meta = read_json(node.run_dir / "predictor.json") or {}
+        return {"test_accuracy": meta.get("report", {}).get("test_accuracy"), "quality": meta.get("quality")}
+    if node.stage == "ablation":
+        return {name: r["mean"] for name, r in (read_json(node.run_dir / "ablation.json") or {}).items()}
+    if node.stage == "heldout" or node.stage == "heldout_hproxy":
+        assert node.zoo_target is not None
+        name = node.id.rsplit("/", 1)[1]
+        measured = (read_json(node.zoo_target) or {}).get(node.layout, {}).get(name, {})
+        return {partner: _mean(values) for partner, values in measured.items()}
+    if node.stage in ("export", "distill"):
+        assert node.stage == "distill" or node.zoo_target is not None
+        bundle = node.zoo_target if node.zoo_target is not None else node.run_dir / "bundle"
+        meta = read_json(bundle / "meta.json") or {}
+        partners = meta.get("evaluation", {}).get("partners", {})
+        evaluated = {p: _mean([r["score_mean"] for r in rows]) for p, rows in partners.items()}
+        return {**evaluated, **({"distillation_heldout_accuracy": meta["distillation"].get("heldout_accuracy")}
+                                if "distillation" in meta else {})}
+    try:
+        lines = (node.run_dir / "metrics.csv").read_text().splitlines()
+    except OSError:
+        return {}
+    header = lines[0].split(",")
+    tail = [dict(zip(header, line.split(","), strict=False)) for line in lines[-10:] if line != lines[0]]
+    return {"final_score": _mean([float(row["score"]) for row in tail]),
+            "env_steps_per_s": _mean([float(row["env_steps_per_s"]) for row in tail])}
+
+
+def _run_stage(node: Node, repo: Path, use_gpu: bool) -> None:
+    """Run the node's module as a subprocess (or copy a bundle), holding the run directory's lock."""
+    if node.copy_from is not None:
+        assert node.zoo_target is not None
+        staging = node.zoo_target.with_name(node.zoo_target.name + ".sweep-tmp")
+        shutil.rmtree(staging, ignore_errors=True)
+        shutil.copytree(node.copy_from, staging)
+        shutil.rmtree(node.zoo_target, ignore_errors=True)
+        staging.rename(node.zoo_target)
+        return
+    argv = [sys.executable, "-m", node.module, *node.argv, *(["--device", "cuda"] if use_gpu else [])]
+    if shutil.which("nice"):
+        argv = ["nice", "-n", "10", *argv]
+    lock = os.open(node.run_dir / LOCK_FILE, os.O_RDWR | os.O_CREAT)
+    try:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise NodeError(f"{node.id}: another process holds {node.run_dir / LOCK_FILE} (a trainer of another "
+                            "sweep?)") from None
+        with (node.run_dir / LOG_FILE).open("a") as log:
+            log.write(f"# {datetime.now(UTC).isoformat()} on {socket.gethostname()}: {shlex.join(argv)}\n")
+            log.flush()
+            # the trainer inherits the lock: it stays held for as long as the trainer lives
+            process = subprocess.Popen(argv, cwd=repo, stdout=log, stderr=subprocess.STDOUT, pass_fds=(lock,),
+                                       preexec_fn=_die_with_parent, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+            task = {"node": node.id, "trainer_pid": process.pid, "worker_pid": os.getpid(),
+                    "host": socket.gethostname(), "started_at": time.time()}
+            (node.run_dir / TASK_FILE).write_text(json.dumps(task) + "\n")
+            code = process.wait()
+    finally:
+        os.close(lock)
+    if code != 0:
+        tail = (node.run_dir / LOG_FILE).read_text().splitlines()[-3:]
+        raise NodeError(f"{node.id}: {node.module} exited with {code}; log {node.run_dir / LOG_FILE}: "
+                        + " | ".join(tail))
+
+
+def run_node(node: Node, repo: str, use_gpu: bool, *upstream: Any) -> dict[str, Any]:
+    """One node, as a Ray task (`upstream`: the results of its dependencies, there only to order the tasks).
+
+    Runs the stage unless its finish marker is there already, then writes and returns result.json.
+    """
+    root = Path(repo)
+    began = time.perf_counter()
+    node.run_dir.mkdir(parents=True, exist_ok=True)
+    check_clean(node, root)
+    if not (node.marker and (node.run_dir / node.marker).exists()):
+        check_resumable(node)
+        if node.lock is not None:
+            node.lock.parent.mkdir(parents=True, exist_ok=True)
+            with node.lock.open("a") as shared:  # runs that merge into one heldout.json take turns
+                fcntl.flock(shared, fcntl.LOCK_EX)
+                _run_stage(node, root, use_gpu)
+        else:
+            _run_stage(node, root, use_gpu)
+    if node.marker and not (node.run_dir / node.marker).exists():
+        raise NodeError(f"{node.id}: {node.module} exited without writing {node.marker}")
+    done = read_json(node.run_dir / "done.json") or {}
+    result = {"node": node.id, "stage": node.stage, "setting": node.setting, "layout": node.layout,
+              "command": node.command, "device": "cuda" if use_gpu else "cpu", "deps": list(node.deps),
+              "config": node.flags, "git_commit": git_commit(root), "budget_env_steps": node.budget_env_steps,
+              "env_steps": done.get("env_steps"), "wall_time_s": done.get("wall_time", time.perf_counter() - began),
+              "task_seconds": time.perf_counter() - began, "finished_at": datetime.now(UTC).isoformat(),
+              "host": socket.gethostname(), "scores": scores(node)}
+    path = node.run_dir / RESULT_FILE
+    path.with_suffix(".tmp").write_text(json.dumps(result, indent=1) + "\n")
+    path.with_suffix(".tmp").replace(path)
+    return result
+
+
+def finished(node: Node) -> bool:
+    """Whether the node has a result.json (the sweep skips it, even when it was written with other flags)."""
+    return (node.run_dir / RESULT_FILE).exists()
+
+
+def describe(experiment: Experiment, nodes: list[Node]) -> str:
+    """The graph as text: every node with its status, resources, dependencies and command."""
+    done = {n.id for n in nodes if finished(n)}
+    lines = [f"{experiment.name}: {len(nodes)} nodes, {len(done)} done; runs in {experiment.runs}, zoo "
+             f"{experiment.zoo}"]
+    for node in nodes:
+        gpus = f", {node.gpus:g} GPU where there is one" if node.gpus else ""
+        lines.append(f"{node.id}  [{status(node, done)}]  {node.cpus:g} CPU{gpus}")
+        if node.deps:
+            lines.append(f"    after: {', '.join(node.deps)}")
+        lines.append(f"    $ {shlex.join(node.command)}")
+    writers = [n for n in nodes if n.zoo is not None and n.zoo.resolve().is_relative_to(experiment.repo.resolve())
+               and n.id not in done]
+    changes = dirty_paths(experiment.repo.resolve(), experiment.zoo.resolve()) if writers else []
+    if changes:
+        lines.append(f"note: the work tree has {len(changes)} uncommitted change(s): the {len(writers)} nodes that "
+                     "write into the zoo would refuse to run")
+    return "\n".join(lines) + "\n"
+
+
+def _postfix(experiment: Experiment, pending: dict[str, Any], session: float) -> str:
+    """The running / waiting counts and the running trainers' env-steps/s, for the progress bar."""
+    running, speed = 0, 0.0
+    for node_id in pending:
+        node = experiment.nodes[node_id]
+        task = read_json(node.run_dir / TASK_FILE)
+        if task and task.get("started_at", 0) >= session:
+            running += 1
+            speed += last_metrics(node.run_dir).get("env_steps_per_s", 0.0)
+    return f"running {running}, waiting {len(pending) - running}, {speed:,.0f} env-steps/s"
+
+
+def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> int:
+    """Run the unfinished nodes on Ray; 0 when all finished, 1 when any failed, 130 when interrupted."""
+    todo = [node for node in nodes if not finished(node)]
+    sys.stderr.write(f"{experiment.name}: {len(nodes)} nodes, {len(nodes) - len(todo)} done, {len(todo)} to run "
+                     f"(runs in {experiment.runs})\n")
+    if not todo:
+        return 0
+    import ray
+    from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+    session = time.time()
+    if config.address:
+        ray.init(address=config.address, logging_level=logging.WARNING, log_to_driver=False)
+    else:
+        ray.init(num_cpus=config.cpus or os.cpu_count(), include_dashboard=False, logging_level=logging.WARNING,
+                 log_to_driver=False)
+    try:
+        has_gpu = ray.cluster_resources().get("GPU", 0) > 0
+        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
+        task = ray.remote(run_node)
+        refs: dict[str, Any] = {}
+        for node in todo:
+            use_gpu = bool(node.gpus) and has_gpu
+            options: dict[str, Any] = {"num_cpus": node.cpus, "num_gpus": node.gpus if use_gpu else 0,
+                                       "max_retries": config.retries, "name": node.id}
+            if node.zoo is not None:  # the zoo is this checkout's: write it from this machine
+                options["scheduling_strategy"] = here
+            upstream = [refs[dep] for dep in node.deps if dep in refs]
+            refs[node.id] = task.options(**options).remote(node, str(experiment.repo), use_gpu, *upstream)
+        return _watch(experiment, refs, len(nodes), session, config.progress)
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted: the trainers stop with their tasks; rerun the sweep to resume\n")
+        return 130
+    finally:
+        ray.shutdown()
+
+
+def _watch(experiment: Experiment, refs: dict[str, Any], total: int, session: float, progress: bool) -> int:
+    """Wait for the tasks, reporting each node as it finishes or fails; the exit status."""
+    import ray
+
+    order = list(experiment.nodes)
+    pending = dict(refs)
+    failed: list[str] = []
+    bar = tqdm(total=total, initial=total - len(refs), unit="node", desc=experiment.name, disable=not progress,
+               file=sys.stderr)
+    while pending:
+        ready, _ = ray.wait(list(pending.values()), num_returns=len(pending), timeout=1.0)
+        for node_id in sorted((i for i, ref in pending.items() if ref in ready), key=order.index):
+            ref = pending.pop(node_id)
+            try:
+                ray.get(ref)
+                bar.update(1)
+                tqdm.write(f"done     {node_id}", file=sys.stderr)
+            except ray.exceptions.RayError as error:
+                deps = [dep for dep in experiment.nodes[node_id].deps if dep in failed]
+                failed.append(node_id)
+                cause = getattr(error, "cause", None) or error
+                reason = f"{deps[0]} failed" if deps else str(cause).strip().splitlines()[-1][:500]
+                tqdm.write(f"{'skipped' if deps else 'failed '}  {node_id}: {reason}", file=sys.stderr)
+        bar.set_postfix_str(_postfix(experiment, pending, session))
+    bar.close()
+    if failed:
+        sys.stderr.write(f"{len(failed)} node(s) did not finish: {', '.join(failed)}; rerun to resume them\n")
+    return 1 if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    config = tyro.cli(SweepConfig, args=argv)
+    try:
+        experiment = load(config.file)
+        nodes = select(experiment, config.only)
+    except ExperimentError as error:
+        sys.stderr.write(f"error: {error}\n")
+        return 2
+    if config.dry_run:
+        sys.stdout.write(describe(experiment, nodes))
+        return 0
+    return execute(experiment, nodes, config)
+
+
+if __name__ == "__main__":
+    from training.sweep import main as sweep_main  # Ray pickles tasks by reference to training.sweep, not __main__
+
+    sys.exit(sweep_main())
