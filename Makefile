@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test lint pytest bench bench-training bench-server simulate-study human-data check-traces zoo-2p zoo-3p ibts-2p ibts-3p clean
+.PHONY: serve test lint pytest bench bench-training bench-server simulate-study human-data check-traces zoo-2p zoo-3p ibts-2p ibts-3p sweep clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check torch==2.13.0
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench,study,llm]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench,study,llm,sweep]'
 	touch $(STAMP)
 
 # The study server on 127.0.0.1:8000 (SQLite under ./data/) with the demo study open; prints the admin secret.
@@ -42,6 +42,13 @@ bench-server: $(STAMP)
 	$(PY) -m benchmarks.server --games 50 --steps 60 --pace 0.5 --agent greedy
 	$(PY) -m benchmarks.server --games 10 --steps 100 --pace 0
 	$(PY) -m benchmarks.agents
+
+# An experiments file's whole graph as Ray tasks (the shipped zoo's recipes by default: many hours on 2 cores,
+# resumable: rerun after an interruption). Runs under $IBTS_RUNS_DIR/<name>/; see docs/experiments.md.
+# make sweep SWEEP_ARGS="--dry-run"   or   SWEEP_ARGS="--only pipeline_3"   or   EXPERIMENT=experiments/smoke.toml
+EXPERIMENT ?= experiments/study.toml
+sweep: $(STAMP)
+	$(PY) -m training.sweep $(EXPERIMENT) $(SWEEP_ARGS)
 
 # Trained agents (hours on 2 cores; resumable: rerun after an interruption).
 zoo-2p: $(STAMP)

@@ -328,8 +328,9 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
     if config.address:
         ray.init(address=config.address, logging_level=logging.WARNING, log_to_driver=False)
     else:
-        ray.init(num_cpus=config.cpus or os.cpu_count(), include_dashboard=False, logging_level=logging.WARNING,
-                 log_to_driver=False)
+        # "local": a Ray of its own, not one that `ray start` left running on this machine
+        ray.init(address="local", num_cpus=config.cpus or os.cpu_count(), include_dashboard=False,
+                 logging_level=logging.WARNING, log_to_driver=False)
     try:
         has_gpu = ray.cluster_resources().get("GPU", 0) > 0
         here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)

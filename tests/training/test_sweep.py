@@ -1,0 +1,349 @@
+import dataclasses
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+import tyro
+
+from overcooked.layouts import get_layout
+from training.best_response import BestResponseConfig
+from training.distill import DistillConfig
+from training.experiment import ExperimentError, Node, load, parse, select, topological
+from training.gamma import GammaConfig
+from training.mappo import PRESETS, MappoConfig
+from training.sweep import NodeError, check_clean, check_resumable, main
+
+ROOT = Path(__file__).resolve().parents[2]
+STUDY = ROOT / "experiments" / "study.toml"
+SMOKE = ROOT / "experiments" / "smoke.toml"
+SETTINGS = ["forced_coordination", "pipeline", "asymmetric_advantages", "forced_coordination_3", "pipeline_3",
+            "asymmetric_advantages_3"]
+PATHS = {"run_dir", "pool_run", "gamma_vae", "predictor", "progress"}
+"""Config fields that name where a run lives, not how it trains."""
+
+
+@pytest.fixture
+def study(tmp_path):
+    return load(STUDY, runs=tmp_path)
+
+
+def parsed(node: Node) -> object:
+    """The config the node's trainer will run with: its command line parsed as the trainer parses it."""
+    if node.module == "training.mappo":
+        return tyro.cli(MappoConfig, default=PRESETS[node.argv[0]][1], args=list(node.argv[1:]))
+    config = {"training.best_response": BestResponseConfig, "training.gamma": GammaConfig,
+              "training.distill": DistillConfig}[node.module]
+    return tyro.cli(config, args=list(node.argv))
+
+
+def test_the_study_has_every_setting_and_stage(study):
+    nodes = study.nodes
+    for setting in SETTINGS:
+        n_agents = get_layout(setting).n_agents
+        stages = ["sp", "fcp", "mep_pool", "mep", "gamma_vae", "gamma", "ibts_pool", "predictor", "distill"]
+        assert {f"{stage}/{setting}" for stage in stages} <= set(nodes), setting
+        assert [n for n in nodes if n.startswith(f"teacher/{setting}/")] == [
+            f"teacher/{setting}/seat{seat}" for seat in range(n_agents)]
+        for policy in ("sp", "sp-heldout-3", "sp-heldout-4", "fcp", "mep", "gamma", "ibts"):
+            assert nodes[f"export/{setting}/{policy}"].zoo_target == ROOT / "agents" / "zoo" / setting / policy
+        assert f"heldout/{setting}/fcp" in nodes and f"heldout/{setting}/sp-heldout-3" not in nodes
+        # the held-out evaluation waits for the held-out partners' exports
+        assert set(nodes[f"heldout/{setting}/ibts"].deps) == {f"export/{setting}/ibts",
+                                                              f"export/{setting}/sp-heldout-3",
+                                                              f"export/{setting}/sp-heldout-4"}
+    # FCP on 3 agents, as being trained now: SP pool seed 0, 5 teams, 3M; FCP on teams 0-2, 3M
+    sp, fcp = parsed(nodes["sp/pipeline_3"]), parsed(nodes["fcp/pipeline_3"])
+    assert (sp.seed, sp.teams, sp.total_env_steps, sp.threads) == (0, 5, 3_000_000, 1)
+    assert (fcp.method, fcp.pool_teams, fcp.total_env_steps, fcp.pool_run) == (
+        "fcp", 3, 3_000_000, str(study.runs / "sp" / "pipeline_3"))
+    assert {n.id.split("/")[1] for n in nodes.values() if n.stage == "ppo_bc"} == {"forced_coordination",
+                                                                                  "asymmetric_advantages"}
+    assert "heldout_hproxy/forced_coordination/ibts" in nodes and "heldout_hproxy/pipeline/ibts" not in nodes
+
+
+def _same(where: str, config: object, recorded: dict) -> None:
+    values = dataclasses.asdict(config)
+    differ = {k: (values[k], v) for k, v in recorded.items() if k in values and k not in PATHS and values[k] != v}
+    assert not differ, f"{where}: (study.toml, shipped): {differ}"
+
+
+def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
+    """Every shipped policy's recorded recipe is what the study's node would run."""
+    nodes, checked = study.nodes, 0
+    for meta_file in sorted((ROOT / "agents" / "zoo").glob("*/*/meta.json")):
+        setting, policy = meta_file.parent.parent.name, meta_file.parent.name
+        export = nodes.get(f"export/{setting}/{policy}")
+        meta = json.loads(meta_file.read_text())
+        if export is None:
+            assert meta["method"] in ("bc", "hproxy") or setting not in SETTINGS, meta_file
+            continue
+        trained = nodes[export.deps[0]]
+        if "train_config" in meta:  # sp, fcp, mep, gamma, ppo_bc: the trainer's whole config
+            _same(str(meta_file), parsed(trained), meta["train_config"])
+            assert export.argv[export.argv.index("--team") + 1] == str(meta["seeds"]["team"])
+            checked += 1
+        if "vae" in meta:
+            vae = parsed(nodes[f"gamma_vae/{setting}"])
+            assert (vae.episodes, vae.chunk, vae.z_dim, vae.hidden) == (
+                meta["vae"]["episodes_per_team"], meta["vae"]["chunk"], meta["vae"]["shape"]["z_dim"],
+                meta["vae"]["shape"]["hidden"]), meta_file
+        card = (meta_file.parent / "README.md").read_text()
+        pool = re.search(r"\(pool: python -m training\.mappo (\w+) ([^;)]*)", card)
+        if pool:  # the pool's command, in the card of its best response
+            flags = re.sub(r"--run-dir \S+", "", pool.group(2)).split()
+            given = {flag[2:].replace("-", "_") for flag in flags if flag.startswith("--")}  # the card's own
+            card_config = dataclasses.asdict(tyro.cli(MappoConfig, default=PRESETS[pool.group(1)][1], args=flags))
+            pool_node = nodes[trained.deps[0]]
+            assert pool_node.stage == {"fcp": "sp", "mep": "mep_pool", "gamma": "mep_pool"}[trained.stage]
+            _same(f"{meta_file} pool", parsed(pool_node),
+                  {k: v for k, v in card_config.items() if k in given})
+            checked += 1
+        if meta["method"] == "ibts":
+            _same(str(meta_file), parsed(nodes[f"distill/{setting}"]),
+                  {k: v for k, v in meta["distillation"]["config"].items() if k not in ("teacher", "out", "command")})
+            ibts = re.search(r"Reproduce: `python -m training\.ibts (.*?)`", card).group(1).split()
+            baseline = ibts[ibts.index("--influence-baseline") + 1] if "--influence-baseline" in ibts else "classifier"
+            gate = float(ibts[ibts.index("--shaping-after-score") + 1]) if "--shaping-after-score" in ibts else 0.0
+            pool_config = parsed(nodes[f"ibts_pool/{setting}"])
+            assert (pool_config.influence_baseline, pool_config.shaping_after_score, pool_config.seed,
+                    pool_config.influence_lambda, pool_config.mep_lambda, pool_config.teams) == (
+                baseline, gate, 200, 5.0, 0.01, 5), meta_file
+            seeds = [parsed(nodes[t]).seed for t in nodes if t.startswith(f"teacher/{setting}/")]
+            assert seeds[0] == meta["seeds"]["train"] and seeds == list(range(201, 201 + len(seeds)))
+            assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
+            checked += 1
+    assert checked >= 30
+
+
+@pytest.mark.parametrize("file", [STUDY, SMOKE], ids=lambda p: p.name)
+def test_every_node_writes_below_its_own_run_dir_or_the_zoo(file, tmp_path):
+    experiment = load(file, runs=tmp_path)
+    for node in experiment.nodes.values():
+        assert node.run_dir == tmp_path / experiment.name / node.id
+        argv = list(node.argv)
+        for flag in ("--run-dir", "--out"):
+            if flag in argv:
+                target = Path(argv[argv.index(flag) + 1])
+                assert target.is_relative_to(node.run_dir) or target == node.zoo_target, (node.id, target)
+        if node.module in ("training.mappo", "training.best_response"):
+            assert "--run-dir" in argv and "--no-progress" in argv, node.id
+    if file == SMOKE:
+        assert experiment.zoo == tmp_path / "smoke" / "zoo"
+
+
+MINIMAL = """
+name = "t"
+[settings.cramped_room]
+env_steps = 1000
+methods = ["sp", "fcp"]
+"""
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("name = \"t\"\n[settings.cramped_room\n", r"not valid TOML"),
+    (MINIMAL.replace('"fcp"]', '"fcp", "vdn"]'), r"unknown method 'vdn'"),
+    (MINIMAL.replace("cramped_room", "cramped_kitchen"), r"unknown layout 'cramped_kitchen'"),
+    (MINIMAL.replace('["sp", "fcp"]', '["fcp"]'), r"missing dependency: method 'fcp' trains on the pool of 'sp'"),
+    (MINIMAL + "[settings.cramped_room.fcp]\nafter = [\"mep/cramped_room\"]\n",
+     r"fcp/cramped_room: missing dependency: after = 'mep/cramped_room' names no node"),
+    (MINIMAL + "[settings.cramped_room.sp]\nafter = [\"export/cramped_room/fcp\"]\n",
+     r"cycle: (sp/cramped_room|fcp/cramped_room|export/cramped_room/fcp)( needs [^ ]+)+"),
+    (MINIMAL + "[stages.fcp]\npool_size = 3\n", r"\[stages.fcp\]: unknown flag 'pool_size' for training.best_response"),
+    (MINIMAL + "[settings.cramped_room.sp]\nteams = \"five\"\n", r"teams = 'five' is not a int"),
+    (MINIMAL + "[settings.cramped_room.sp]\ninfluence_baseline = \"median\"\n", r"expected one of \['classifier'"),
+    (MINIMAL + "[stages.fcp]\npool_run = \"elsewhere\"\n", r"'pool_run' is set by the graph"),
+    (MINIMAL + "[stages.vdn]\n", r"\[stages.vdn\]: unknown stage"),
+    (MINIMAL + "[settings.cramped_room.mep]\npool_teams = 2\n", r"not a stage of the setting's methods"),
+    (MINIMAL.replace('name = "t"', 'name = "t"\nteam = 3'), r"unknown top-level key\(s\) \['team'\]"),
+    (MINIMAL.replace('name = "t"', ""), r"give the experiment a name"),
+    (MINIMAL + "[settings.cramped_room.sp]\ngpus = 1\n[settings.cramped_room.fcp]\ngpus = 1\n",
+     r"fcp/cramped_room: gpus = 1.0, but training.best_response runs on the CPU only"),
+])
+def test_bad_files_are_named(text, message, tmp_path):
+    with pytest.raises(ExperimentError, match=message) as error:
+        parse(text, Path("x.toml"), runs=tmp_path)
+    assert str(error.value).startswith("x.toml")
+
+
+def test_bad_input_exits_2_with_the_problem(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(MINIMAL.replace('["sp", "fcp"]', '["sp", "fcp", "vdn"]'))
+    assert main([str(bad)]) == 2
+    assert "error: " in (err := capsys.readouterr().err) and "unknown method 'vdn'" in err
+    assert main([str(tmp_path / "missing.toml")]) == 2
+    assert "cannot read the experiments file" in capsys.readouterr().err
+    assert main([str(SMOKE), "--only", "fcp/nowhere"]) == 2
+    assert "--only 'fcp/nowhere' matches no node" in capsys.readouterr().err
+
+
+def test_a_cycle_among_nodes_is_named():
+    def node(name, *deps):
+        return Node(name, "sp", "s", "s", "m", (), Path(name), None, deps=deps)
+
+    graph = {"a": node("a", "c"), "b": node("b", "a"), "c": node("c", "b"), "d": node("d")}
+    with pytest.raises(ExperimentError, match=r"cycle: (a needs c needs b needs a|b needs a needs c needs b|"
+                                              r"c needs b needs a needs c)"):
+        topological(graph)
+    with pytest.raises(ExperimentError, match=r"missing dependency: a needs z"):
+        topological({"a": node("a", "z")})
+
+
+def test_the_order_puts_dependencies_first_and_only_pulls_them_in(study):
+    order = list(study.nodes)
+    assert all(order.index(dep) < order.index(node.id) for node in study.nodes.values() for dep in node.deps)
+    assert [n.id for n in select(study, ["fcp/pipeline_3"])] == ["sp/pipeline_3", "fcp/pipeline_3"]
+    chosen = [n.id for n in select(study, ["heldout/pipeline/ibts"])]
+    assert set(chosen) == {"ibts_pool/pipeline", "predictor/pipeline", "teacher/pipeline/seat0",
+                           "teacher/pipeline/seat1", "distill/pipeline", "export/pipeline/ibts", "sp/pipeline",
+                           "export/pipeline/sp-heldout-3", "export/pipeline/sp-heldout-4", "heldout/pipeline/ibts"}
+    assert all(chosen.index(dep) < chosen.index(n) for n in chosen for dep in study.nodes[n].deps)
+    teachers = select(study, ["teacher"])  # a stage name: every teacher, with pools and predictors
+    assert sum(n.stage == "teacher" for n in teachers) == 15 and {n.stage for n in teachers} == {
+        "teacher", "ibts_pool", "predictor"}
+    assert {n.setting for n in select(study, ["pipeline_3"])} == {"pipeline_3"}
+    assert len(select(study, [])) == len(study.nodes)
+
+
+def test_dry_run_prints_the_nodes_their_dependencies_and_commands(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path))
+    assert main([str(SMOKE), "--dry-run", "--only", "fcp"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"smoke: 2 nodes, 0 done; runs in {tmp_path / 'smoke'}")
+    assert "fcp/forced_coordination  [waiting for sp/forced_coordination]  1 CPU\n    after: sp/forced_coordination\n" \
+        in out
+    assert (f"$ python -m training.best_response --pool-run {tmp_path}/smoke/sp/forced_coordination --method fcp "
+            f"--run-dir {tmp_path}/smoke/fcp/forced_coordination") in out
+    assert "export" not in out and not (tmp_path / "smoke").exists()  # nothing was run or written
+
+
+def _git(repo, *args):
+    subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True)
+
+
+def test_writing_the_zoo_needs_a_clean_work_tree(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "zoo").mkdir(parents=True)
+    (repo / "code.py").write_text("x = 1\n")
+    _git(repo, "init", "-q")
+    _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "add", ".")
+    _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    node = Node("export/s/sp", "export", "s", "s", "training.export", (), tmp_path / "run", None, zoo=repo / "zoo",
+                zoo_target=repo / "zoo" / "s" / "sp")
+    (repo / "zoo" / "heldout.json").write_text("{}\n")  # what the zoo's own writers leave does not count
+    check_clean(node, repo)
+    (repo / "code.py").write_text("x = 2\n")
+    with pytest.raises(NodeError, match=r"export/s/sp: refusing to write into .*zoo from a dirty work tree; "
+                                        r"commit .* \(git status:  M code.py\)"):
+        check_clean(node, repo)
+    check_clean(dataclasses.replace(node, zoo=tmp_path / "outside"), repo)  # a zoo outside the tree: no check
+
+
+def test_a_run_made_with_other_flags_is_not_continued(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"config": {"total_env_steps": 800, "teams": 5}}))
+    node = Node("sp/s", "sp", "s", "s", "training.mappo", (), run, "done.json",
+                flags={"total_env_steps": 1000, "teams": 5})
+    with pytest.raises(NodeError, match=r"sp/s: .* holds a run with other flags: total_env_steps 800 \(file: 1000\)"):
+        check_resumable(node)
+    check_resumable(dataclasses.replace(node, flags={"total_env_steps": 800, "teams": 5}))
+
+
+def _wait_for(read, what, timeout=180.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = read()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _checkpoint_update(run: Path) -> int:
+    try:
+        return int(torch.load(run / "checkpoint.pt", weights_only=False)["counters"]["update"])
+    except (OSError, EOFError, RuntimeError):
+        return 0
+
+
+def _is_dead(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] in ("Z", "X")
+    except OSError:
+        return True
+
+
+def _read(path: Path):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the trainer's death signal is Linux's")
+def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(tmp_path):
+    """SP pool -> FCP on a local Ray: the pool's task is killed part way; the rerun continues its run."""
+    pytest.importorskip("ray")
+    env = {**os.environ, "IBTS_RUNS_DIR": str(tmp_path)}
+    env.pop("RAY_ADDRESS", None)
+    sweep = [sys.executable, "-m", "training.sweep", str(SMOKE), "--only", "fcp", "--no-progress", "--cpus", "2"]
+    sp, fcp = tmp_path / "smoke" / "sp" / "forced_coordination", tmp_path / "smoke" / "fcp" / "forced_coordination"
+    updates = 10_000 // 200  # smoke.toml: 10k env-steps per team, 4 games x 50 steps per update
+
+    first = subprocess.Popen(sweep, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        task = _wait_for(lambda: _read(sp / "task.json"), "the pool's task to start its trainer")
+        trainer = task["trainer_pid"]
+        # Freeze the trainer, then let it run in 20 ms slices until a checkpoint holds two updates: it is then
+        # stopped part way through its 50 updates however fast or slow this machine is.
+        os.kill(trainer, signal.SIGSTOP)
+        while (stopped_at := _checkpoint_update(sp)) < 2:
+            assert not (sp / "done.json").exists(), "the pool finished before it could be stopped"
+            os.kill(trainer, signal.SIGCONT)
+            time.sleep(0.02)
+            os.kill(trainer, signal.SIGSTOP)
+            time.sleep(0.05)
+        assert stopped_at < updates
+        os.kill(task["worker_pid"], signal.SIGKILL)  # the Ray task dies; its trainer must die with it
+        _wait_for(lambda: _is_dead(trainer), "the trainer to die with its task", timeout=30)
+        _, err = first.communicate(timeout=180)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.wait()
+    assert first.returncode == 1, err
+    assert re.search(r"failed\s+sp/forced_coordination", err) and "skipped  fcp/forced_coordination" in err, err
+    assert not (sp / "done.json").exists() and not (sp / "result.json").exists() and not (fcp / "result.json").exists()
+    kept = (sp / "metrics.csv").read_text().splitlines()[:1 + stopped_at]  # the rows the checkpoint covers
+    config_written = (sp / "config.json").stat().st_mtime_ns
+    first_snapshot = (sp / "snapshots" / "update_00000.pt").stat().st_mtime_ns
+
+    second = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert second.returncode == 0, second.stderr
+    assert "2 nodes, 0 done, 2 to run" in second.stderr
+    rows = (sp / "metrics.csv").read_text().splitlines()
+    # resumed, not restarted: the rows before the kill are the very same (wall times and speeds included),
+    # config.json and the first snapshot were not written again, and the run went on to its whole budget
+    assert rows[:len(kept)] == kept and len(rows) == 1 + updates
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(1, updates + 1))
+    assert (sp / "config.json").stat().st_mtime_ns == config_written
+    assert (sp / "snapshots" / "update_00000.pt").stat().st_mtime_ns == first_snapshot
+    assert (sp / "log.txt").read_text().count("# ") == 2  # two attempts, one log
+    result = json.loads((sp / "result.json").read_text())
+    assert result["env_steps"] == result["budget_env_steps"] == 10_000 and result["config"]["teams"] == 5
+    assert result["git_commit"] not in ("", "unknown") and result["wall_time_s"] > 0
+    assert "final_score" in result["scores"]
+    assert json.loads((fcp / "done.json").read_text())["env_steps"] > 0 and (fcp / "result.json").exists()
+    results = {path: (path.read_bytes(), path.stat().st_mtime_ns) for path in (sp / "result.json", fcp / "result.json")}
+
+    third = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert third.returncode == 0 and "2 nodes, 2 done, 0 to run" in third.stderr, third.stderr
+    assert {path: (path.read_bytes(), path.stat().st_mtime_ns) for path in results} == results
