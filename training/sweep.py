@@ -253,8 +253,8 @@ def run_node(node: Node, repo: str, use_gpu: bool, *upstream: Any) -> dict[str, 
     began = time.perf_counter()
     node.run_dir.mkdir(parents=True, exist_ok=True)
     check_clean(node, root)
+    check_resumable(node)  # also for a finished run adopted into the node's folder
     if not (node.marker and (node.run_dir / node.marker).exists()):
-        check_resumable(node)
         if node.lock is not None:
             node.lock.parent.mkdir(parents=True, exist_ok=True)
             with node.lock.open("a") as shared:  # runs that merge into one heldout.json take turns

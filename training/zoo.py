@@ -7,7 +7,8 @@ Steps, each skipped when its run already finished (so an interrupted build resum
 4. GAMMA: the partner VAE on the MEP pool (`runs/gamma_vae/<layout>`) and a best response to its decoded
    partners, half of the slots MEP pool teams (`runs/gamma/<layout>`, same budget and slots as MEP's);
 5. export to `agents/zoo/<layout>/{sp, sp-heldout-3, sp-heldout-4, fcp, mep, gamma}` with evaluation and cards.
-`training/study_jobs.sh` runs the same commands two at a time with one thread each.
+The same recipes, with one thread per job as the shipped runs had them, are data in `experiments/study.toml`,
+which `python -m training.sweep` runs as Ray tasks (docs/experiments.md).
 """
 
 from __future__ import annotations
