@@ -96,8 +96,8 @@ def last_metrics(run_dir: Path) -> dict[str, float]:
 
 
 def is_current(node: Node, result: dict[str, Any]) -> bool:
-    """Whether a result.json was written for the node as the file describes it now."""
-    return result.get("command") == node.command and result.get("config") == node.flags
+    """Whether a result.json was written with the flags the file gives the node now (paths may have moved)."""
+    return result.get("config") == node.flags
 
 
 def status(node: Node, finished: set[str]) -> str:
@@ -376,6 +376,7 @@ def _watch(experiment: Experiment, refs: dict[str, Any], total: int, session: fl
                 reason = f"{deps[0]} failed" if deps else str(cause).strip().splitlines()[-1][:500]
                 tqdm.write(f"{'skipped' if deps else 'failed '}  {node_id}: {reason}", file=sys.stderr)
         bar.set_postfix_str(_postfix(experiment, pending, session))
+    bar.set_postfix_str(f"{len(refs) - len(failed)} run, {len(failed)} did not finish")
     bar.close()
     if failed:
         sys.stderr.write(f"{len(failed)} node(s) did not finish: {', '.join(failed)}; rerun to resume them\n")

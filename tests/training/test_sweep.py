@@ -18,7 +18,7 @@ from training.distill import DistillConfig
 from training.experiment import ExperimentError, Node, load, parse, select, topological
 from training.gamma import GammaConfig
 from training.mappo import PRESETS, MappoConfig
-from training.sweep import NodeError, check_clean, check_resumable, main
+from training.sweep import NodeError, check_clean, check_resumable, main, run_node
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "experiments" / "study.toml"
@@ -243,6 +243,9 @@ def test_writing_the_zoo_needs_a_clean_work_tree(tmp_path):
     with pytest.raises(NodeError, match=r"export/s/sp: refusing to write into .*zoo from a dirty work tree; "
                                         r"commit .* \(git status:  M code.py\)"):
         check_clean(node, repo)
+    with pytest.raises(NodeError, match="dirty work tree"):  # the task refuses before it starts anything
+        run_node(node, str(repo), False)
+    assert list((tmp_path / "run").iterdir()) == [] and not (repo / "zoo" / "s").exists()
     check_clean(dataclasses.replace(node, zoo=tmp_path / "outside"), repo)  # a zoo outside the tree: no check
 
 
@@ -347,3 +350,21 @@ def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(
     third = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
     assert third.returncode == 0 and "2 nodes, 2 done, 0 to run" in third.stderr, third.stderr
     assert {path: (path.read_bytes(), path.stat().st_mtime_ns) for path in results} == results
+
+
+def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
+    from training.sweep import status
+
+    run = tmp_path / "fcp"
+    node = Node("fcp/s", "fcp", "s", "s", "training.best_response", (), run, "done.json", deps=("sp/s",),
+                flags={"total_env_steps": 1000})
+    assert status(node, set()) == "waiting for sp/s" and status(node, {"sp/s"}) == "ready"
+    run.mkdir()
+    (run / "metrics.csv").write_text("update,env_steps,score\n1,200,nan\n2,400,1.5\n")
+    assert status(node, {"sp/s"}) == "resumes after update 2 (400 env-steps)"
+    (run / "done.json").write_text("{}")
+    assert status(node, {"sp/s"}) == "finished, result.json to write"
+    (run / "result.json").write_text(json.dumps({"config": {"total_env_steps": 1000}}))
+    assert status(node, {"sp/s"}) == "done"
+    (run / "result.json").write_text(json.dumps({"config": {"total_env_steps": 500}}))
+    assert status(node, {"sp/s"}).startswith("done with other flags")
