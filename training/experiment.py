@@ -98,6 +98,9 @@ NEEDS = {"fcp": "sp", "gamma": "mep"}
 """Methods whose stages read another method's pool."""
 SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs"}
 """Keys of a stage table that the sweep reads itself (resources, ordering, inputs), never trainer flags."""
+_ONLY_FOR = {"preset": {"sp", "mep_pool", "ibts_pool", "pool"}, "exports": {"sp"}, "partner": {"ppo_bc"},
+             "runs": {"ablation"}}
+"""Sweep keys that mean something for some stages only."""
 SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools"}
 TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings"}
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
@@ -241,6 +244,9 @@ class _Builder:
                                (where, table)):
             for key, value in values.items():
                 if key in SWEEP_KEYS:
+                    if stage not in _ONLY_FOR.get(key, {stage}):
+                        raise ExperimentError(f"{self.file}: {source}: {key!r} is for the stages "
+                                              f"{sorted(_ONLY_FOR[key])} only")
                     sweep[key] = value
                 else:
                     _check_flag(f"{self.file}: {source}", spec, key, value)
@@ -316,6 +322,8 @@ class _Builder:
                                       f"{methods}")
         policies = self.methods(name, layout.name, layout.n_agents, methods, table, budget)
         for pool, pool_table in _table(f"{where}.pools", table.get("pools", {})).items():
+            if not _NAME.match(pool):
+                raise ExperimentError(f"{where}.pools.{pool}: a pool's name may hold letters, digits and _ . + - only")
             self.add(name, layout.name, "pool", _table(f"{where}.pools.{pool}", pool_table), budget, wiring={},
                      deps=[], suffix=pool, where=f"[settings.{name}.pools.{pool}]")
         if "ablation" in table:
@@ -336,6 +344,9 @@ class _Builder:
             _, sweep = self.resolve(name, "sp", table.get("sp", {}), budget, f"[settings.{name}.sp]")
             exports = sweep.get("exports", {"sp": 0})
             for policy, team in _table(f"{self.file}: sp exports", exports).items():
+                if not _NAME.match(policy):
+                    raise ExperimentError(f"{self.file}: {sp.id}: exports {policy!r}: a policy's name may hold "
+                                          "letters, digits and _ . + - only")
                 if not isinstance(team, int) or not 0 <= team < int(sp.flags.get("teams", 1)):
                     raise ExperimentError(f"{self.file}: {sp.id}: exports {policy} = {team!r}, but the pool has "
                                           f"teams 0..{int(sp.flags.get('teams', 1)) - 1}")

@@ -160,6 +160,7 @@ methods = ["sp", "fcp"]
     (MINIMAL + "[settings.cramped_room.sp]\ninfluence_baseline = \"median\"\n", r"expected one of \['classifier'"),
     (MINIMAL + "[stages.fcp]\npool_run = \"elsewhere\"\n", r"'pool_run' is set by the graph"),
     (MINIMAL + "[stages.vdn]\n", r"\[stages.vdn\]: unknown stage"),
+    (MINIMAL + "[stages.fcp]\nexports = { fcp = 0 }\n", r"\[stages.fcp\]: 'exports' is for the stages \['sp'\] only"),
     (MINIMAL + "[settings.cramped_room.mep]\npool_teams = 2\n", r"not a stage of the setting's methods"),
     (MINIMAL.replace('name = "t"', 'name = "t"\nteam = 3'), r"unknown top-level key\(s\) \['team'\]"),
     (MINIMAL.replace('name = "t"', ""), r"give the experiment a name"),
