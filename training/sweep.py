@@ -34,7 +34,7 @@ import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import tyro
 from tqdm import tqdm
@@ -51,7 +51,7 @@ LOCK_FILE = ".sweep.lock"
 class SweepConfig:
     """Run the nodes of an experiments file (TOML) as Ray tasks; finished nodes are skipped, others resume."""
 
-    file: tyro.conf.Positional[str]
+    file: tyro.conf.Positional[Annotated[str, tyro.conf.arg(metavar="FILE")]]
     """The experiments file, e.g. experiments/study.toml (docs/experiments.md)."""
     only: tuple[str, ...] = ()
     """Run only nodes matching these globs (a node id such as fcp/pipeline_3, a stage or a setting name), and
