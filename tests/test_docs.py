@@ -199,3 +199,33 @@ def test_a_best_response_is_not_credited_to_mappo():
     assert "`runs/mep_pool/x`" in made_by(meta)
     sp = {**meta, "method": "sp", "train_config": {"hidden": 32, "teams": 5}}
     assert made_by(sp).startswith("Made by `training.mappo`") and "5 team(s) trained together" in made_by(sp)
+
+
+def _readme_block(text: str) -> str:
+    return re.sub(r"\s+\n", "\n", text).strip()
+
+
+@pytest.mark.parametrize("name", ["simulated", "synthetic_personas"])
+def test_the_readme_shows_the_committed_paper_evaluation(name: str):
+    """The README's paper-evaluation tables are `training.paper_eval render`'s output for the committed JSON."""
+    import json
+
+    from training import paper_eval
+
+    result = json.loads((ROOT / "results" / "paper_eval" / f"{name}.json").read_text())
+    draw = paper_eval.simulated_table if result["kind"] == "simulated" else paper_eval.synthetic_table
+    rendered = draw(result)
+    assert _readme_block(rendered) in _readme_block((ROOT / "README.md").read_text())
+    assert rendered == (ROOT / "results" / "paper_eval" / f"{name}.md").read_text()
+
+
+def test_the_readme_held_out_tables_are_rendered_from_heldout_json():
+    """Every layout's held-out table in the README is `training.heldout --render`'s output, from the committed JSON."""
+    import json
+
+    from training.heldout import table
+
+    stored = json.loads((ROOT / "agents" / "zoo" / "heldout.json").read_text())
+    readme = _readme_block((ROOT / "README.md").read_text())
+    for name in stored:
+        assert _readme_block(table({name: stored[name]})) in readme, name
