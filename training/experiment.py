@@ -31,11 +31,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import get_layout
+from overcooked.rules import RulesConfig
 from training.ablation import AblationConfig
 from training.best_response import BestResponseConfig
 from training.distill import DistillConfig
 from training.export import ExportConfig
+from training.fair_eval import EvaluationConfig
 from training.gamma import GammaConfig
 from training.heldout import HeldoutConfig
 from training.mappo import PRESETS as MAPPO_PRESETS
@@ -89,6 +92,8 @@ STAGES: dict[str, Stage] = {
     "heldout": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}), None),
     "heldout_hproxy": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}),
                             None),
+    "evaluate": Stage("training.fair_eval", EvaluationConfig, frozenset(
+        {"layout", "policy", "method", "team", "pool_run", "heldout_team", "partner", "out"}), "evaluation.json"),
 }
 METHODS: dict[str, tuple[str, ...]] = {
     "sp": ("sp",), "fcp": ("fcp",), "mep": ("mep_pool", "mep"), "gamma": ("gamma_vae", "gamma"),
@@ -96,13 +101,22 @@ METHODS: dict[str, tuple[str, ...]] = {
 """Each method's training stages, in order."""
 NEEDS = {"fcp": "sp", "gamma": "mep"}
 """Methods whose stages read another method's pool."""
-SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs"}
+SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs", "partners"}
 """Keys of a stage table that the sweep reads itself (resources, ordering, inputs), never trainer flags."""
 _ONLY_FOR = {"preset": {"sp", "mep_pool", "ibts_pool", "pool"}, "exports": {"sp"}, "partner": {"ppo_bc"},
-             "runs": {"ablation"}}
+             "runs": {"ablation"}, "partners": {"evaluate"}}
 """Sweep keys that mean something for some stages only."""
-SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools"}
-TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings"}
+SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds"}
+TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets"}
+REPLICATE_STRIDE = 1000
+SEED_OFFSETS = {"sp": 0, "fcp": 10, "ppo_bc": 20, "mep_pool": 100, "mep": 110, "gamma_vae": 120, "gamma": 130,
+                "ibts_pool": 200, "teacher": 201, "predictor": 210, "distill": 220, "evaluate": 900}
+"""A replicate's seed of each stage is REPLICATE_STRIDE * its seed + this (+ the seat, for a teacher): replicate 0
+keeps the study's pool seeds (SP 0, MEP 100, IBTS 200, teachers 201 + seat)."""
+PARTNERS = ("greedy", "random", "hproxy")
+"""The evaluate stage's partners when the file names none (beside the SP teams exported as sp-heldout-*)."""
+HUMAN_PROXY = "hproxy"
+"""The partner standing for the shipped human proxy of the layout (agents/zoo/<layout>/hproxy), where it exists."""
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 
 
@@ -136,6 +150,13 @@ class Node:
     """Export by copying this directory (a distilled bundle) instead of running a module."""
     lock: Path | None = None
     """A file lock held while the node runs (nodes that merge into the same heldout.json take turns)."""
+    replicate: int | None = None
+    """The seed of the setting's replicate this node belongs to (`seeds = [...]`); None without seeds."""
+
+    @property
+    def scope(self) -> str:
+        """`<setting>` or `<setting>/seed<k>`: what follows the stage in the node's id."""
+        return scope_id(self.setting, self.replicate)
 
     @property
     def command(self) -> list[str]:
@@ -156,6 +177,52 @@ class Experiment:
     zoo: Path
     repo: Path
     nodes: dict[str, Node]
+    settings: dict[str, Setting] = field(default_factory=dict)
+    equal_budgets: bool = False
+    """The file says its methods get equal budgets (`equal_budgets = true`): the sweep checks that they do."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """What a setting of the file asks for, beside its nodes (what the report of replicates reads)."""
+
+    name: str
+    layout: str
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    """The replicates' seeds; () for a setting without `seeds` (one pipeline, the file's own seeds)."""
+    policies: dict[str, str]
+    """{policy: method} of every policy the setting evaluates (not the held-out partners)."""
+    partners: tuple[str, ...] = ()
+    """The evaluate stage's partner names, in column order (settings with seeds)."""
+
+
+def scope_id(setting: str, replicate: int | None) -> str:
+    """`pipeline`, or `pipeline/seed1` for replicate 1: a node's id is `<stage>/<scope>[/<name>]`."""
+    return setting if replicate is None else f"{setting}/seed{replicate}"
+
+
+def derived_seed(replicate: int, stage: str, seat: int = 0) -> int:
+    """The seed of a stage of a replicate (docs/experiments.md): distinct across stages, seats and replicates.
+
+    Examples:
+        >>> derived_seed(0, "sp"), derived_seed(1, "sp"), derived_seed(2, "teacher", seat=1), derived_seed(1, "distill")
+        (0, 1000, 2202, 1220)
+    """
+    return REPLICATE_STRIDE * replicate + SEED_OFFSETS[stage] + seat
+
+
+def distill_env_steps(teacher_games: list[int], episodes: int, horizon: int) -> int:
+    """The env-steps `training.distill` plays: `episodes` whole-horizon rounds of every teacher's games.
+
+    A teacher's games are its pool slots times `games_per_slot` (`demonstrations` rolls each teacher out
+    in an env of that many games); the bundle's meta.json counts the same steps as `distillation.samples`.
+
+    Examples:
+        >>> distill_env_steps([5 * 8, 5 * 8], episodes=4, horizon=400)  # 2 teachers, the study recipe
+        128000
+    """
+    return episodes * horizon * sum(teacher_games)
 
 
 def runs_root() -> Path:
@@ -216,8 +283,32 @@ def _table(where: str, value: Any) -> dict[str, Any]:
     return value
 
 
+@dataclass(frozen=True)
+class _Scope:
+    """Where the builder is: a setting, its layout, and the replicate (None for a setting without seeds)."""
+
+    setting: str
+    layout: str
+    n_agents: int
+    replicate: int | None = None
+
+    @property
+    def id(self) -> str:
+        return scope_id(self.setting, self.replicate)
+
+
+def _default(stage: Stage, flags: dict[str, Any], key: str) -> Any:
+    """A flag's resolved value, or its trainer's default."""
+    if key in flags:
+        return flags[key]
+    default = {f.name: f.default for f in dataclasses.fields(stage.options)}[key]
+    if default is dataclasses.MISSING:
+        raise KeyError(key)
+    return default
+
+
 class _Builder:
-    """Turns the file's tables into nodes, one setting at a time."""
+    """Turns the file's tables into nodes, one setting (and replicate) at a time."""
 
     def __init__(self, data: dict[str, Any], file: Path, runs: Path, zoo: Path, repo: Path) -> None:
         self.file, self.runs, self.zoo, self.repo = file, runs, zoo, repo
@@ -230,18 +321,22 @@ class _Builder:
         self.sweep_command = f"python -m training.sweep {shown}"
         self.nodes: list[Node] = []
         self.afters: dict[str, list[str]] = {}
+        self.settings: dict[str, Setting] = {}
 
-    def resolve(self, setting: str, stage: str, table: dict[str, Any], budget: int | None,
+    def resolve(self, scope: _Scope, stage: str, table: dict[str, Any], budget: int | None,
                 where: str) -> tuple[dict[str, Any], dict[str, Any]]:
-        """(trainer flags, sweep keys) of a stage: defaults < setting budget < [stages.X] < the setting's table."""
+        """(trainer flags, sweep keys) of a stage: defaults < setting budget < [stages.X] < the setting's table.
+
+        In a replicate the stage's seed is derived (`derived_seed`); a seed from the file is refused there.
+        """
         spec = STAGES[stage]
         fields = {f.name for f in dataclasses.fields(spec.options)}
         flags = {k: v for k, v in self.defaults.items() if k in fields}
         if spec.budget and budget is not None:
             flags["total_env_steps"] = budget
         sweep: dict[str, Any] = {}
-        for source, values in ((f"[stages.{stage}]", _table(f"[stages.{stage}]", self.recipes.get(stage, {}))),
-                               (where, table)):
+        recipe = _table(f"[stages.{stage}]", self.recipes.get(stage, {}))
+        for source, values in ((f"[stages.{stage}]", recipe), (where, table)):
             for key, value in values.items():
                 if key in SWEEP_KEYS:
                     if stage not in _ONLY_FOR.get(key, {stage}):
@@ -251,15 +346,27 @@ class _Builder:
                 else:
                     _check_flag(f"{self.file}: {source}", spec, key, value)
                     flags[key] = value
+        if scope.replicate is not None and "seed" in fields:
+            for source, values in (("[defaults]", self.defaults), (f"[stages.{stage}]", recipe), (where, table)):
+                if "seed" in values:
+                    raise ExperimentError(f"{self.file}: {source}: seed = {values['seed']!r}, but the setting has "
+                                          f"seeds = [...]: every stage's seed is derived from the replicate's "
+                                          f"({REPLICATE_STRIDE} * seed + {SEED_OFFSETS[stage]} for {stage}); "
+                                          "remove it")
+            flags["seed"] = derived_seed(scope.replicate, stage)
         return flags, sweep
 
-    def add(self, setting: str, layout: str, stage: str, table: dict[str, Any], budget: int | None, *,
+    def sets(self, scope: _Scope, stage: str, table: dict[str, Any], key: str) -> bool:
+        """Whether the file itself sets a flag of a stage ([defaults], [stages.X] or the setting's table)."""
+        return any(key in values for values in (self.defaults, self.recipes.get(stage, {}), table))
+
+    def add(self, scope: _Scope, stage: str, table: dict[str, Any], budget: int | None, *,
             wiring: dict[str, Any], deps: list[str], suffix: str = "", where: str = "",
             flags_extra: dict[str, Any] | None = None) -> Node:
-        """Make the node of one stage of one setting."""
+        """Make the node of one stage of one setting (or replicate)."""
         spec = STAGES[stage]
-        node_id = f"{stage}/{setting}" + (f"/{suffix}" if suffix else "")
-        flags, sweep = self.resolve(setting, stage, table, budget, where or f"[settings.{setting}.{stage}]")
+        node_id = f"{stage}/{scope.id}" + (f"/{suffix}" if suffix else "")
+        flags, sweep = self.resolve(scope, stage, table, budget, where or f"[settings.{scope.setting}.{stage}]")
         flags.update(flags_extra or {})
         run_dir = self.runs / node_id
         fields = {f.name for f in dataclasses.fields(spec.options)}
@@ -270,16 +377,17 @@ class _Builder:
                 raise ExperimentError(f"{self.file}: {node_id}: preset {preset!r}, expected one of "
                                       f"{list(MAPPO_PRESETS)}")
             prefix = [preset]
-            wiring = {"layout": layout, **wiring}
+            wiring = {"layout": scope.layout, **wiring}
         if "run_dir" in fields:  # every trainer writes its run into the node's own directory, never a default
             wiring = {**wiring, "run_dir": str(run_dir), "progress": False}
         gpus = float(sweep.get("gpus", 0))
         if gpus and not spec.gpu:
             raise ExperimentError(f"{self.file}: {node_id}: gpus = {gpus}, but {spec.module} runs on the CPU only")
-        node = Node(id=node_id, stage=stage, setting=setting, layout=layout, module=spec.module,
+        node = Node(id=node_id, stage=stage, setting=scope.setting, layout=scope.layout, module=spec.module,
                     argv=tuple(prefix + to_flags(wiring) + to_flags(flags)), run_dir=run_dir, marker=spec.marker,
                     deps=tuple(deps), cpus=float(sweep.get("cpus", flags.get("threads", 1))), gpus=gpus,
-                    budget_env_steps=flags.get("total_env_steps") if spec.budget else None, flags=flags)
+                    budget_env_steps=flags.get("total_env_steps") if spec.budget else None, flags=flags,
+                    replicate=scope.replicate)
         after = sweep.get("after", [])
         if not isinstance(after, list) or not all(isinstance(a, str) for a in after):
             raise ExperimentError(f"{self.file}: {node_id}: after = {after!r}, expected a list of node ids")
@@ -288,7 +396,7 @@ class _Builder:
         return node
 
     def setting(self, name: str, table: dict[str, Any]) -> None:
-        """Add every node of one setting."""
+        """Add every node of one setting: one pipeline, or one per seed of `seeds`."""
         where = f"{self.file}: [settings.{name}]"
         if not _NAME.match(name):
             raise ExperimentError(f"{where}: a setting's name may hold letters, digits and _ . + - only")
@@ -315,33 +423,71 @@ class _Builder:
                                       f"{NEEDS[method]!r}; add {NEEDS[method]!r} to methods")
         if not isinstance(table.get("human_proxy", False), bool):
             raise ExperimentError(f"{where}: human_proxy = {table['human_proxy']!r}, expected true or false")
+        seeds = self.seeds(where, table)
+        evaluation_stages = ("evaluate",) if seeds else ("export", "heldout", "heldout_hproxy", "ablation")
         for stage in STAGES:
-            if stage in table and not any(stage in METHODS[m] for m in methods) and stage not in (
-                    "export", "heldout", "heldout_hproxy", "ablation"):
+            if stage in table and not any(stage in METHODS[m] for m in methods) and stage not in evaluation_stages:
+                hint = ""
+                if stage in ("evaluate", "export", "heldout", "heldout_hproxy", "ablation"):
+                    hint = (" (a setting with seeds is evaluated by the evaluate stage, without exports)" if seeds
+                            else " (the evaluate stage is for settings with seeds)")
                 raise ExperimentError(f"{where}: [settings.{name}.{stage}] is not a stage of the setting's methods "
-                                      f"{methods}")
-        policies = self.methods(name, layout.name, layout.n_agents, methods, table, budget)
-        for pool, pool_table in _table(f"{where}.pools", table.get("pools", {})).items():
-            if not _NAME.match(pool):
-                raise ExperimentError(f"{where}.pools.{pool}: a pool's name may hold letters, digits and _ . + - only")
-            self.add(name, layout.name, "pool", _table(f"{where}.pools.{pool}", pool_table), budget, wiring={},
-                     deps=[], suffix=pool, where=f"[settings.{name}.pools.{pool}]")
-        if "ablation" in table:
-            self.ablation(name, layout.name, _table(f"{where}.ablation", table["ablation"]))
-        self.evaluations(name, layout.name, table, policies)
+                                      f"{methods}{hint}")
+        if not seeds:
+            scope = _Scope(name, layout.name, layout.n_agents)
+            policies = self.methods(scope, methods, table, budget)
+            for pool, pool_table in _table(f"{where}.pools", table.get("pools", {})).items():
+                if not _NAME.match(pool):
+                    raise ExperimentError(f"{where}.pools.{pool}: a pool's name may hold letters, digits and "
+                                          "_ . + - only")
+                self.add(scope, "pool", _table(f"{where}.pools.{pool}", pool_table), budget, wiring={},
+                         deps=[], suffix=pool, where=f"[settings.{name}.pools.{pool}]")
+            if "ablation" in table:
+                self.ablation(scope, _table(f"{where}.ablation", table["ablation"]))
+            self.evaluations(scope, table, policies)
+            evaluated = {p: m for p, (_, m, _) in policies.items() if not p.startswith(HELDOUT_PARTNER)}
+            self.settings[name] = Setting(name, layout.name, tuple(methods), (), evaluated)
+            return
+        for key in ("pools", "human_proxy"):
+            if key in table:
+                raise ExperimentError(f"{where}: {key!r} is not for a setting with seeds (the evaluate stage's "
+                                      "partners name the human proxy)")
+        partners: tuple[str, ...] = ()
+        for seed in seeds:
+            scope = _Scope(name, layout.name, layout.n_agents, seed)
+            policies = self.methods(scope, methods, table, budget)
+            partners = self.replicate_evaluations(scope, table, policies)
+        evaluated = {p: m for p, (_, m, _) in policies.items() if not p.startswith(HELDOUT_PARTNER)}
+        self.settings[name] = Setting(name, layout.name, tuple(methods), tuple(seeds), evaluated, partners)
 
-    def methods(self, name: str, layout: str, n_agents: int, methods: list[str], table: dict[str, Any],
+    def seeds(self, where: str, table: dict[str, Any]) -> list[int]:
+        """The setting's `seeds`: distinct non-negative integers; [] without the key."""
+        if "seeds" not in table:
+            return []
+        seeds = table["seeds"]
+        if not isinstance(seeds, list) or not seeds or not all(
+                isinstance(s, int) and not isinstance(s, bool) and 0 <= s for s in seeds):
+            raise ExperimentError(f"{where}: seeds = {seeds!r}, expected a list of non-negative integers such as "
+                                  "[0, 1, 2]")
+        if len(set(seeds)) != len(seeds):
+            raise ExperimentError(f"{where}: seeds = {seeds!r} names a seed twice")
+        return seeds
+
+    def methods(self, scope: _Scope, methods: list[str], table: dict[str, Any],
                 budget: int | None) -> dict[str, tuple[Node, str, int]]:
         """The training nodes of a setting's methods; returns {policy name: (node, export method, team)}."""
+        name, s = scope.setting, scope.id
+
         def stage(stage: str, **kwargs: Any) -> Node:
-            return self.add(name, layout, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
+            return self.add(scope, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
                             **kwargs)
 
-        run = {s: str(self.runs / f"{s}/{name}") for s in ("sp", "mep_pool", "gamma_vae", "ibts_pool", "predictor")}
+        run = {stage: str(self.runs / f"{stage}/{s}") for stage in ("sp", "mep_pool", "gamma_vae", "ibts_pool",
+                                                                     "predictor")}
         policies: dict[str, tuple[Node, str, int]] = {}
         if "sp" in methods:
             sp = stage("sp", wiring={}, deps=[])
-            _, sweep = self.resolve(name, "sp", table.get("sp", {}), budget, f"[settings.{name}.sp]")
+            _, sweep = self.resolve(scope, "sp", table.get("sp", {}), budget, f"[settings.{name}.sp]")
             exports = sweep.get("exports", {"sp": 0})
             for policy, team in _table(f"{self.file}: sp exports", exports).items():
                 if not _NAME.match(policy):
@@ -352,71 +498,93 @@ class _Builder:
                                           f"teams 0..{int(sp.flags.get('teams', 1)) - 1}")
                 policies[policy] = (sp, "sp", team)
         if "fcp" in methods:
-            policies["fcp"] = (stage("fcp", wiring={"pool_run": run["sp"], "method": "fcp"}, deps=[f"sp/{name}"]),
+            policies["fcp"] = (stage("fcp", wiring={"pool_run": run["sp"], "method": "fcp"}, deps=[f"sp/{s}"]),
                                "fcp", 0)
         if "mep" in methods:
             stage("mep_pool", wiring={}, deps=[])
             policies["mep"] = (stage("mep", wiring={"pool_run": run["mep_pool"], "method": "mep"},
-                                     deps=[f"mep_pool/{name}"]), "mep", 0)
+                                     deps=[f"mep_pool/{s}"]), "mep", 0)
         if "gamma" in methods:
-            stage("gamma_vae", wiring={"pool_run": run["mep_pool"], "out": run["gamma_vae"]}, deps=[f"mep_pool/{name}"])
+            stage("gamma_vae", wiring={"pool_run": run["mep_pool"], "out": run["gamma_vae"]}, deps=[f"mep_pool/{s}"])
             policies["gamma"] = (stage("gamma", wiring={"pool_run": run["mep_pool"], "method": "gamma",
                                                         "gamma_vae": run["gamma_vae"]},
-                                       deps=[f"mep_pool/{name}", f"gamma_vae/{name}"]), "gamma", 0)
+                                       deps=[f"mep_pool/{s}", f"gamma_vae/{s}"]), "gamma", 0)
         if "ibts" in methods:
-            policies["ibts"] = (self.ibts(name, layout, n_agents, table, budget, run), "ibts", 0)
+            policies["ibts"] = (self.ibts(scope, table, budget, run), "ibts", 0)
         if "ppo_bc" in methods:
-            _, sweep = self.resolve(name, "ppo_bc", table.get("ppo_bc", {}), budget, f"[settings.{name}.ppo_bc]")
-            partner = self.path(str(sweep.get("partner", "{zoo}/{layout}/bc")), layout)
+            _, sweep = self.resolve(scope, "ppo_bc", table.get("ppo_bc", {}), budget, f"[settings.{name}.ppo_bc]")
+            partner = self.path(str(sweep.get("partner", "{zoo}/{layout}/bc")), scope.layout)
             policies["ppo_bc"] = (stage("ppo_bc", wiring={"pool_run": str(partner), "method": "bc"}, deps=[]),
                                   "ppo_bc", 0)
         return policies
 
-    def ibts(self, name: str, layout: str, n_agents: int, table: dict[str, Any], budget: int | None,
-             run: dict[str, str]) -> Node:
-        """Pool -> predictor -> one steering teacher per seat -> the distilled student bundle."""
+    def ibts(self, scope: _Scope, table: dict[str, Any], budget: int | None, run: dict[str, str]) -> Node:
+        """Pool -> predictor -> one steering teacher per seat -> the distilled student bundle.
+
+        IBTS's best-response stage is its teachers and the distillation's rollouts together: a teacher whose
+        `total_env_steps` the file does not set gets an equal share of the setting's `env_steps` less those
+        rollouts (the first seats one env-step more where it does not divide).
+        """
+        name, s = scope.setting, scope.id
+
         def stage(stage: str, **kwargs: Any) -> Node:
-            return self.add(name, layout, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
+            return self.add(scope, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
                             **kwargs)
 
         stage("ibts_pool", wiring={}, deps=[])
-        stage("predictor", wiring={"pool_run": run["ibts_pool"], "out": run["predictor"]}, deps=[f"ibts_pool/{name}"])
+        stage("predictor", wiring={"pool_run": run["ibts_pool"], "out": run["predictor"]}, deps=[f"ibts_pool/{s}"])
+        teacher_table, distill_table = table.get("teacher", {}), table.get("distill", {})
+        flags, _ = self.resolve(scope, "teacher", teacher_table, budget, f"[settings.{name}.teacher]")
+        distill_flags, _ = self.resolve(scope, "distill", distill_table, budget, f"[settings.{name}.distill]")
+        games = _default(STAGES["teacher"], flags, "pool_teams") * _default(STAGES["teacher"], flags, "games_per_slot")
+        rollouts = distill_env_steps([games] * scope.n_agents, _default(STAGES["distill"], distill_flags, "episodes"),
+                                     RulesConfig().horizon)
+        shares: list[dict[str, Any]] = [{} for _ in range(scope.n_agents)]
+        if budget is not None and not self.sets(scope, "teacher", teacher_table, "total_env_steps"):
+            if rollouts >= budget:
+                raise ExperimentError(f"{self.file}: [settings.{name}]: env_steps = {budget:,}, but IBTS's "
+                                      f"distillation alone plays {rollouts:,} env-steps (give the teachers "
+                                      "total_env_steps, or fewer distill episodes)")
+            share, extra = divmod(budget - rollouts, scope.n_agents)
+            shares = [{"total_env_steps": share + (seat < extra)} for seat in range(scope.n_agents)]
         teachers = []
-        for seat in range(n_agents):
-            flags, _ = self.resolve(name, "teacher", table.get("teacher", {}), budget, f"[settings.{name}.teacher]")
-            teachers.append(stage("teacher", suffix=f"seat{seat}", deps=[f"ibts_pool/{name}", f"predictor/{name}"],
+        for seat in range(scope.n_agents):
+            teachers.append(stage("teacher", suffix=f"seat{seat}", deps=[f"ibts_pool/{s}", f"predictor/{s}"],
                                   wiring={"pool_run": run["ibts_pool"], "method": "mep", "seat": seat,
                                           "predictor": run["predictor"]},
-                                  flags_extra={"seed": int(flags.get("seed", 0)) + seat}))
-        bundle = self.runs / f"distill/{name}/bundle"
-        return stage("distill", deps=[t.id for t in teachers],
+                                  flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat]}))
+        bundle = self.runs / f"distill/{s}/bundle"
+        node = stage("distill", deps=[t.id for t in teachers],
                      wiring={"teacher": [str(t.run_dir) for t in teachers], "out": str(bundle),
-                             "command": f"{self.sweep_command} --only distill/{name}"})
+                             "command": f"{self.sweep_command} --only distill/{s}"})
+        self.nodes[-1] = node = dataclasses.replace(node, budget_env_steps=rollouts)
+        return node
 
-    def ablation(self, name: str, layout: str, table: dict[str, Any]) -> None:
+    def ablation(self, scope: _Scope, table: dict[str, Any]) -> None:
         """Self-play scores of every team of some pools (`training.ablation`): `runs = {NAME = "node id"}`."""
+        name = scope.setting
         runs = _table(f"{self.file}: [settings.{name}.ablation] runs", table.get("runs", {}))
         if not runs:
             raise ExperimentError(f"{self.file}: [settings.{name}.ablation]: runs = {{NAME = \"pool node id\"}} "
                                   "is empty")
         arguments = [f"{label}={self.runs / str(node_id)}" for label, node_id in runs.items()]
-        self.add(name, layout, "ablation", table, None, deps=[str(n) for n in runs.values()],
+        self.add(scope, "ablation", table, None, deps=[str(n) for n in runs.values()],
                  wiring={"run": arguments, "out": str(self.runs / f"ablation/{name}/ablation.json")},
                  where=f"[settings.{name}.ablation]")
 
-    def evaluations(self, name: str, layout: str, table: dict[str, Any],
-                    policies: dict[str, tuple[Node, str, int]]) -> None:
+    def evaluations(self, scope: _Scope, table: dict[str, Any], policies: dict[str, tuple[Node, str, int]]) -> None:
         """Export every policy into the zoo, then evaluate it with the held-out partners."""
+        name, layout = scope.setting, scope.layout
         exports = {}
         for policy, (trained, method, team) in policies.items():
             target = self.zoo / layout / policy
             node_table = _table(f"[settings.{name}.export]", table.get("export", {}))
             if method == "ibts":
-                node = self.add(name, layout, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={})
+                node = self.add(scope, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={})
                 node = dataclasses.replace(node, copy_from=trained.run_dir / "bundle", zoo=self.zoo,
                                            zoo_target=target, argv=())
             else:
-                node = self.add(name, layout, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={
+                node = self.add(scope, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={
                     "run": str(trained.run_dir), "out": str(target), "method": method, "team": team,
                     "command": f"{self.sweep_command} --only export/{name}/{policy}"})
                 node = dataclasses.replace(node, zoo=self.zoo, zoo_target=target)
@@ -428,14 +596,71 @@ class _Builder:
             if policy.startswith(HELDOUT_PARTNER):
                 continue
             wiring: dict[str, Any] = {"layout": [layout], "methods": [policy], "zoo": str(self.zoo)}
-            held = self.add(name, layout, "heldout", _table("heldout", table.get("heldout", {})), None,
+            held = self.add(scope, "heldout", _table("heldout", table.get("heldout", {})), None,
                             suffix=policy, deps=[export.id, *partners], wiring=wiring)
             self.nodes[-1] = dataclasses.replace(held, zoo=self.zoo, zoo_target=self.zoo / "heldout.json", lock=lock)
             if table.get("human_proxy", False):
-                proxy = self.add(name, layout, "heldout_hproxy", _table("hproxy", table.get("heldout_hproxy", {})),
+                proxy = self.add(scope, "heldout_hproxy", _table("hproxy", table.get("heldout_hproxy", {})),
                                  None, suffix=policy, deps=[held.id], wiring={**wiring, "partners": ["hproxy"]})
                 self.nodes[-1] = dataclasses.replace(proxy, zoo=self.zoo, zoo_target=self.zoo / "heldout.json",
                                                      lock=lock)
+
+    def replicate_evaluations(self, scope: _Scope, table: dict[str, Any],
+                              policies: dict[str, tuple[Node, str, int]]) -> tuple[str, ...]:
+        """One evaluate node per policy of a replicate, straight from its run; returns the partner names.
+
+        The partners are the SP teams named `sp-heldout-*` in the SP stage's `exports` (of this replicate's own
+        pool), then the stage's `partners`: agent specs, and `hproxy` where the shipped zoo has the layout's.
+        """
+        where = f"[settings.{scope.setting}.evaluate]"
+        eval_table = _table(where, table.get("evaluate", {}))
+        _, sweep = self.resolve(scope, "evaluate", eval_table, None, where)
+        heldout = {p: (node, team) for p, (node, _, team) in policies.items() if p.startswith(HELDOUT_PARTNER)}
+        if "fcp" in policies:
+            fcp = policies["fcp"][0]
+            trained_with = int(_default(STAGES["fcp"], fcp.flags, "pool_teams"))
+            for policy, (_, team) in heldout.items():
+                if team < trained_with:
+                    raise ExperimentError(f"{self.file}: [settings.{scope.setting}]: {policy} is team {team} of the "
+                                          f"SP pool, which FCP trains with (pool_teams = {trained_with}): not a "
+                                          "held-out partner")
+        for policy, (_, method, team) in policies.items():
+            if method == "sp" and policy not in heldout and team in {t for _, t in heldout.values()}:
+                raise ExperimentError(f"{self.file}: [settings.{scope.setting}]: {policy} is team {team} of the SP "
+                                      "pool, which is also a held-out partner")
+        names = [*heldout]
+        others = []
+        listed = sweep.get("partners", list(PARTNERS))
+        if not isinstance(listed, list) or not all(isinstance(p, str) for p in listed):
+            raise ExperimentError(f"{self.file}: {where}: partners = {listed!r}, expected a list of agent specs")
+        for spec in listed:
+            if spec == HUMAN_PROXY:
+                proxy = self.repo / "agents" / "zoo" / scope.layout / HUMAN_PROXY
+                if (proxy / "meta.json").exists():
+                    names.append(HUMAN_PROXY)
+                    others.append(f"{HUMAN_PROXY}={proxy}")
+                continue
+            try:
+                load_agent(spec)
+            except AgentSpecError as error:
+                raise ExperimentError(f"{self.file}: {where}: partners: {error}") from None
+            names.append(spec)
+            others.append(spec)
+        if len(set(names)) != len(names):
+            raise ExperimentError(f"{self.file}: {where}: partners = {names!r} names a partner twice")
+        pool = next(iter(heldout.values()))[0] if heldout else None
+        for policy, (trained, method, team) in policies.items():
+            if policy in heldout:
+                continue
+            run = trained.run_dir / "bundle" if method == "ibts" else trained.run_dir
+            wiring: dict[str, Any] = {"layout": scope.layout, "policy": str(run), "method": method, "team": team}
+            if pool is not None:
+                wiring.update(pool_run=str(pool.run_dir), heldout_team=[team for _, team in heldout.values()])
+            node_id = f"evaluate/{scope.id}/{policy}"
+            wiring.update(partner=others, out=str(self.runs / node_id / "evaluation.json"))
+            self.add(scope, "evaluate", eval_table, None, suffix=policy, where=where, wiring=wiring,
+                     deps=list(dict.fromkeys([trained.id, *([pool.id] if pool else [])])))
+        return tuple(names)
 
     def path(self, text: str, layout: str) -> Path:
         """A path of the file: `{zoo}`, `{runs}` and `{layout}` filled in, relative ones from the repository root."""
@@ -532,8 +757,12 @@ def parse(text: str, file: Path, runs: Path | None = None, repo: Path = REPO) ->
     clash = {str(t) for t in targets if targets.count(t) > 1}
     if clash:
         raise ExperimentError(f"{file}: two settings export to the same policy directory: {sorted(clash)}")
+    equal = data.get("equal_budgets", False)
+    if not isinstance(equal, bool):
+        raise ExperimentError(f"{file}: equal_budgets = {equal!r}, expected true or false")
     return Experiment(name=name, file=file, runs=folder, zoo=builder.zoo, repo=repo,
-                      nodes=_ordered(builder.nodes, builder.afters, file))
+                      nodes=_ordered(builder.nodes, builder.afters, file), settings=builder.settings,
+                      equal_budgets=equal)
 
 
 def load(path: str | Path, runs: Path | None = None) -> Experiment:

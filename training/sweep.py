@@ -40,6 +40,7 @@ import tyro
 from tqdm import tqdm
 
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Node, load, select
+from training.fair_report import budget_problems, budget_table
 
 TASK_FILE = "task.json"
 """Written by a node's task when its subprocess starts: pids, host, start time (what `--dry-run` and tests read)."""
@@ -66,6 +67,8 @@ class SweepConfig:
     """Times Ray reruns a node whose worker died (the rerun resumes from the run's checkpoint)."""
     progress: bool = True
     """Show the progress bar (nodes done / running / waiting, env-steps/s)."""
+    allow_unequal: bool = False
+    """Run a file with equal_budgets = true although its budgets differ (say in the file why that is intended)."""
 
 
 class NodeError(RuntimeError):
@@ -188,6 +191,9 @@ def scores(node: Node) -> dict[str, Any]:
         name = node.id.rsplit("/", 1)[1]
         measured = (read_json(node.zoo_target) or {}).get(node.layout, {}).get(name, {})
         return {partner: _mean(values) for partner, values in measured.items()}
+    if node.stage == "evaluate":
+        partners = (read_json(node.run_dir / "evaluation.json") or {}).get("partners", {})
+        return {partner: values["mean"] for partner, values in partners.items()}
     if node.stage in ("export", "distill"):
         assert node.stage == "distill" or node.zoo_target is not None
         bundle = node.zoo_target if node.zoo_target is not None else node.run_dir / "bundle"
@@ -266,15 +272,23 @@ def run_node(node: Node, repo: str, use_gpu: bool, *upstream: Any) -> dict[str, 
         raise NodeError(f"{node.id}: {node.module} exited without writing {node.marker}")
     done = read_json(node.run_dir / "done.json") or {}
     result = {"node": node.id, "stage": node.stage, "setting": node.setting, "layout": node.layout,
-              "command": node.command, "device": "cuda" if use_gpu else "cpu", "deps": list(node.deps),
-              "config": node.flags, "git_commit": git_commit(root), "budget_env_steps": node.budget_env_steps,
-              "env_steps": done.get("env_steps"), "wall_time_s": done.get("wall_time", time.perf_counter() - began),
+              "replicate": node.replicate, "command": node.command, "device": "cuda" if use_gpu else "cpu",
+              "deps": list(node.deps), "config": node.flags, "git_commit": git_commit(root),
+              "budget_env_steps": node.budget_env_steps, "env_steps": env_steps(node, done),
+              "wall_time_s": done.get("wall_time", time.perf_counter() - began),
               "task_seconds": time.perf_counter() - began, "finished_at": datetime.now(UTC).isoformat(),
               "host": socket.gethostname(), "scores": scores(node)}
     path = node.run_dir / RESULT_FILE
     path.with_suffix(".tmp").write_text(json.dumps(result, indent=1) + "\n")
     path.with_suffix(".tmp").replace(path)
     return result
+
+
+def env_steps(node: Node, done: dict[str, Any]) -> int | None:
+    """The env-steps a node played: a trainer's (per pool team), or the distillation's rollouts."""
+    if node.stage == "distill":  # every recorded sample is one env-step of a teacher's rollout
+        return (read_json(node.run_dir / "bundle" / "meta.json") or {}).get("distillation", {}).get("samples")
+    return done.get("env_steps")
 
 
 def finished(node: Node) -> bool:
@@ -299,7 +313,8 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     if changes:
         lines.append(f"note: the work tree has {len(changes)} uncommitted change(s): the {len(writers)} nodes that "
                      "write into the zoo would refuse to run")
-    return "\n".join(lines) + "\n"
+    budgets = budget_table(experiment, {node.scope for node in nodes})
+    return "\n".join(lines + ([budgets] if budgets else [])) + "\n"
 
 
 def _postfix(experiment: Experiment, pending: dict[str, Any], session: float) -> str:
@@ -391,6 +406,14 @@ def main(argv: list[str] | None = None) -> int:
     except ExperimentError as error:
         sys.stderr.write(f"error: {error}\n")
         return 2
+    problems = budget_problems(experiment) if experiment.equal_budgets else []
+    if problems:
+        what = "warning" if config.allow_unequal else "error"
+        sys.stderr.write(f"{what}: {config.file} says equal_budgets = true, but:\n"
+                         + "".join(f"  {problem}\n" for problem in problems))
+        if not config.allow_unequal:
+            sys.stderr.write("pass --allow-unequal if that is intended\n")
+            return 2
     if config.dry_run:
         sys.stdout.write(describe(experiment, nodes))
         return 0

@@ -1,0 +1,281 @@
+r"""Fair comparisons: each method's budget, and the tables over seeds: `python -m training.fair_report FILE`.
+
+    python -m training.fair_report experiments/fair.toml --out results/fair   # collect, write JSON + markdown
+    python -m training.fair_report experiments/fair.toml --out results/fair --render   # print the stored tables
+
+Budgets (`method_budgets`, checked by `budget_problems`, which `training.sweep` runs for a file with
+`equal_budgets = true`): a method's best-response stage is its best response (FCP, MEP, GAMMA, PPO_BC),
+or for IBTS its seat teachers and the distillation's rollouts together; its pool is the self-play pool it
+trains (SP) or trains against (FCP), the MEP pool (MEP, GAMMA) or the IBTS pool, counted per team.
+
+The report reads the `result.json` of every finished node of the settings with seeds. Per setting, rows
+are the evaluated policies and columns the held-out partners; a cell is the mean ± standard error over
+seeds (`scipy.stats.sem`) of each seed's mean over its games. Beside them: how many seeds finished (a
+row with fewer says so; nothing is padded), the env-steps done by the pool (per team) and the
+best-response stage, and the training wall time of a seed's whole pipeline. `<out>/<setting>.json` holds
+the numbers and `<out>/<setting>.md` the table rendered from that JSON alone (`render`), so the tables can
+be checked against the committed files without the runs.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import tyro
+
+from training.experiment import RESULT_FILE, Experiment, ExperimentError, Setting, load, scope_id
+
+POOL_OF = {"sp": "sp", "fcp": "sp", "mep": "mep_pool", "gamma": "mep_pool", "ibts": "ibts_pool", "ppo_bc": None}
+"""The pool stage each method trains (sp) or trains against (PPO_BC's partner is the zoo's bc, not a pool)."""
+BR_STAGES = {"sp": (), "fcp": ("fcp",), "mep": ("mep",), "gamma": ("gamma",), "ibts": ("teacher", "distill"),
+             "ppo_bc": ("ppo_bc",)}
+"""The stages of each method's best-response stage, whose env-steps are what equal budgets compare."""
+PIPELINE = {"sp": ("sp",), "fcp": ("sp", "fcp"), "mep": ("mep_pool", "mep"),
+            "gamma": ("mep_pool", "gamma_vae", "gamma"), "ibts": ("ibts_pool", "predictor", "teacher", "distill"),
+            "ppo_bc": ("ppo_bc",)}
+"""Every training stage of one seed of a method, from its pool on (the wall time a row reports)."""
+
+
+@dataclass(frozen=True)
+class MethodBudget:
+    """The budgets of one method in one setting or replicate, as the graph plans them [env-steps]."""
+
+    method: str
+    scope: str
+    """The setting, or `<setting>/seed<k>` of a replicate."""
+    pool: str | None
+    """The pool's node id."""
+    pool_env_steps: int | None
+    """The pool's total_env_steps per team."""
+    stage: dict[str, int]
+    """{node id: env-steps} of the best-response stage (teachers' total_env_steps, distillation rollouts)."""
+
+    @property
+    def total(self) -> int | None:
+        """The best-response stage's env-steps; None for a method without one (SP)."""
+        return sum(self.stage.values()) if self.stage else None
+
+    def describe(self) -> str:
+        """`5,000,000`, or for a stage of several nodes `5,000,000 (teacher/seat0 2,436,000 + ... + distill 128,000)`.
+
+        Examples:
+            >>> MethodBudget("ibts", "pl", "ibts_pool/pl", 10, {"teacher/pl/seat0": 6, "distill/pl": 4}).describe()
+            '10 (teacher/seat0 6 + distill 4)'
+        """
+        if self.total is None:
+            return "none"
+        if len(self.stage) == 1:
+            return f"{self.total:,}"
+        parts = [f"{node_id.replace('/' + self.scope, '', 1)} {steps:,}" for node_id, steps in self.stage.items()]
+        return f"{self.total:,} ({' + '.join(parts)})"
+
+
+def _stage_nodes(experiment: Experiment, stage: str, scope: str) -> list[str]:
+    """The ids of a stage's nodes in one scope: `<stage>/<scope>` and `<stage>/<scope>/<name>`."""
+    return [node_id for node_id, node in experiment.nodes.items() if node.stage == stage and node.scope == scope]
+
+
+def scopes(setting: Setting) -> list[str]:
+    """The scopes of a setting: its replicates, or the setting itself without seeds."""
+    return [scope_id(setting.name, seed) for seed in setting.seeds] or [setting.name]
+
+
+def method_budgets(experiment: Experiment) -> dict[str, dict[str, MethodBudget]]:
+    """{scope: {method: budget}} of every setting (and replicate) of the experiment."""
+    budgets: dict[str, dict[str, MethodBudget]] = {}
+    for setting in experiment.settings.values():
+        for scope in scopes(setting):
+            budgets[scope] = {}
+            for method in setting.methods:
+                pool_stage = POOL_OF[method]
+                pool = f"{pool_stage}/{scope}" if pool_stage else None
+                stage = {node_id: int(experiment.nodes[node_id].budget_env_steps or 0)
+                         for br in BR_STAGES[method] for node_id in _stage_nodes(experiment, br, scope)}
+                budgets[scope][method] = MethodBudget(
+                    method, scope, pool, experiment.nodes[pool].budget_env_steps if pool else None, stage)
+    return budgets
+
+
+def budget_problems(experiment: Experiment) -> list[str]:
+    """What makes the budgets unequal, one line per setting or replicate; [] when they are equal.
+
+    Within a scope, every method's best-response stage must have the same env-steps, and every pool the same
+    env-steps per team.
+    """
+    problems = []
+    for scope, methods in method_budgets(experiment).items():
+        staged = {m: b for m, b in methods.items() if b.total is not None}
+        if len({b.total for b in staged.values()}) > 1:
+            problems.append(f"{scope}: the best-response stages differ: "
+                            + "; ".join(f"{m} {b.describe()}" for m, b in staged.items()))
+        pools = {b.pool: b.pool_env_steps for b in methods.values() if b.pool is not None}
+        if len(set(pools.values())) > 1:
+            problems.append(f"{scope}: the pools differ per team: "
+                            + ", ".join(f"{pool} {steps:,}" for pool, steps in pools.items()))
+    return problems
+
+
+def budget_table(experiment: Experiment, only: set[str] | None = None) -> str:
+    """Each method's pool and best-response budget per setting or replicate, as text (`--dry-run` prints it)."""
+    lines = []
+    for scope, methods in method_budgets(experiment).items():
+        if only is not None and scope not in only:
+            continue
+        lines.append(f"budgets of {scope} [env-steps]:")
+        for method, budget in methods.items():
+            pool = f"{budget.pool_env_steps:,} per team ({budget.pool})" if budget.pool else "no pool"
+            lines.append(f"    {method:7} best-response stage {budget.describe()}; pool {pool}")
+    return "\n".join(lines)
+
+
+def _read(path: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _sem(values: list[float]) -> float | None:
+    """The standard error of the mean over seeds; None for fewer than two."""
+    if len(values) < 2:
+        return None
+    from scipy.stats import sem  # the study extra's; only the report needs it
+
+    return float(sem(values))
+
+
+def _summary(values: list[float]) -> dict[str, float | None]:
+    return {"mean": float(np.mean(values)) if values else None, "sem": _sem(values), "n": len(values)}
+
+
+def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
+    """The aggregated results of one setting with seeds, from the result.json of its finished nodes."""
+    budgets = method_budgets(experiment)
+    rows: dict[str, Any] = {}
+    for policy, method in setting.policies.items():
+        per_seed: dict[str, Any] = {}
+        for seed in setting.seeds:
+            scope = scope_id(setting.name, seed)
+            result = _read(experiment.runs / f"evaluate/{scope}/{policy}" / RESULT_FILE)
+            if result is None:
+                continue
+            trained = {node_id: _read(experiment.runs / node_id / RESULT_FILE) or {}
+                       for stage in PIPELINE[method] for node_id in _stage_nodes(experiment, stage, scope)}
+            budget = budgets[scope][method]
+            per_seed[str(seed)] = {
+                "partners": {p: result["scores"].get(p) for p in setting.partners},
+                "pool_env_steps": (trained.get(budget.pool) or {}).get("env_steps") if budget.pool else None,
+                "stage_env_steps": sum(int(trained[n].get("env_steps") or 0) for n in budget.stage) or None,
+                "wall_time_s": sum(float(r.get("wall_time_s") or 0.0) for r in trained.values()),
+                "stage_wall_time_s": sum(float(trained[n].get("wall_time_s") or 0.0) for n in budget.stage),
+                "git_commits": sorted({str(r.get("git_commit")) for r in [result, *trained.values()]}),
+            }
+        finished = list(per_seed.values())
+        means = {p: _summary([s["partners"][p] for s in finished if s["partners"].get(p) is not None])
+                 for p in setting.partners}
+        overall = [float(np.mean([v for v in s["partners"].values() if v is not None])) for s in finished
+                   if any(v is not None for v in s["partners"].values())]
+        budget = budgets[scope_id(setting.name, setting.seeds[0])][method]
+        rows[policy] = {"method": method, "seeds_finished": [int(s) for s in per_seed], "per_seed": per_seed,
+                        "partners": means, "mean_over_partners": _summary(overall),
+                        "budget": {"pool_per_team": budget.pool_env_steps, "stage": budget.total},
+                        "wall_time_s": _summary([s["wall_time_s"] for s in finished])}
+    return {"experiment": experiment.name, "file": experiment.file.name, "setting": setting.name,
+            "layout": setting.layout, "seeds": list(setting.seeds), "partners": list(setting.partners),
+            "policies": rows}
+
+
+def _cell(summary: dict[str, Any]) -> str:
+    if summary["mean"] is None:
+        return "–"
+    return f"{summary['mean']:.1f} ± {summary['sem']:.1f}" if summary["sem"] is not None else f"{summary['mean']:.1f}"
+
+
+def _steps(done: list[int | None], planned: int | None) -> str:
+    """Env-steps done (one value, or a range where seeds differ), else the planned budget marked as such.
+
+    Examples:
+        >>> _steps([4_992_000, 4_992_000], 5_000_000), _steps([1, 3, 2], 5), _steps([], 5), _steps([None], None)
+        ('4,992,000', '1–3', '(5 planned)', '–')
+    """
+    values = sorted({v for v in done if v is not None})
+    if not values:
+        return "–" if planned is None else f"({planned:,} planned)"
+    return f"{values[0]:,}" if len(values) == 1 else f"{values[0]:,}–{values[-1]:,}"
+
+
+def render(summary: dict[str, Any]) -> str:
+    """The markdown table of one setting, from its aggregated JSON alone."""
+    partners, seeds = summary["partners"], summary["seeds"]
+    lines = [f"**{summary['setting']}** ({len(seeds)} seeds planned: {', '.join(map(str, seeds))})", "",
+             "| method | seeds | pool env-steps/team | BR-stage env-steps | train h/seed | " + " | ".join(partners)
+             + " | mean |", "|---" * (len(partners) + 6) + "|"]
+    partial = False
+    for policy, row in summary["policies"].items():
+        done = len(row["seeds_finished"])
+        partial |= done < len(seeds)
+        finished = row["per_seed"].values()
+        wall = row["wall_time_s"]["mean"]
+        lines.append(
+            f"| {policy} | {done}/{len(seeds)}{'' if done == len(seeds) else ' (partial)'} | "
+            f"{_steps([s['pool_env_steps'] for s in finished], row['budget']['pool_per_team'])} | "
+            f"{_steps([s['stage_env_steps'] for s in finished], row['budget']['stage'])} | "
+            f"{'–' if wall is None else f'{wall / 3600:.2f}'} | "
+            + " | ".join(_cell(row["partners"][p]) for p in partners) + f" | {_cell(row['mean_over_partners'])} |")
+    lines += ["", "Mean ± standard error over seeds of each seed's mean score over its games (every partner at "
+              "every seat but the policy's); `mean`: over the partner columns. Env-steps are those done (whole "
+              "updates), the same for every seed unless a range is shown; train h: the wall time of one seed's "
+              "pipeline from its pool on, on 1 core."]
+    if partial:
+        lines.append("Rows marked partial hold only the seeds that finished; nothing is padded.")
+    return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class ReportConfig:
+    """The tables of a fair comparison over seeds, from the finished nodes' result.json files."""
+
+    file: tyro.conf.Positional[Annotated[str, tyro.conf.arg(metavar="FILE")]]
+    """The experiments file, e.g. experiments/fair.toml."""
+    out: str = "results/fair"
+    """Where <setting>.json and <setting>.md go."""
+    render: bool = False
+    """Collect nothing: print the tables from the JSON files in --out."""
+
+
+def main(config: ReportConfig) -> int:
+    try:
+        experiment = load(config.file)
+    except ExperimentError as error:
+        sys.stderr.write(f"error: {error}\n")
+        return 2
+    settings = [s for s in experiment.settings.values() if s.seeds]
+    if not settings:
+        sys.stderr.write(f"error: {config.file}: no setting has seeds = [...]: nothing to report over seeds\n")
+        return 2
+    out = Path(config.out)
+    for setting in settings:
+        path = out / f"{setting.name}.json"
+        if config.render:
+            stored = _read(path)
+            if stored is None:
+                sys.stderr.write(f"error: {path}: missing or not JSON; run the report without --render first\n")
+                return 2
+            sys.stdout.write(render(stored) + "\n")
+            continue
+        summary = collect(experiment, setting)
+        out.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+        table = render(json.loads(path.read_text()))
+        (out / f"{setting.name}.md").write_text(table)
+        sys.stdout.write(table + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(tyro.cli(ReportConfig)))
