@@ -15,18 +15,20 @@ Each method is a fixed chain of stages (the wiring is code, the numbers are data
 * `ppo_bc`: a best response `ppo_bc/<s>` to the behaviour-cloned human model in the zoo.
 Every policy then gets `export/<s>/<name>` (into the zoo) and `heldout/<s>/<name>` (`training.heldout`).
 Extra pools (`pool/<s>/<name>`) and a population comparison (`ablation/<s>`) serve ablations.
+
+A setting with `seeds = [...]` is built once per seed, as replicates: `<s>` is then `<setting>/seed<k>`,
+every stage's seed is derived from k, and instead of exports each policy gets `evaluate/<s>/<name>`
+(`training.fair_eval`), straight from its run. What each stage runs and takes is `training.stages`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import fnmatch
-import functools
 import graphlib
 import os
 import re
 import tomllib
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,89 +36,31 @@ from typing import Any
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import get_layout
 from overcooked.rules import RulesConfig
-from training.ablation import AblationConfig
-from training.best_response import BestResponseConfig
-from training.distill import DistillConfig
-from training.export import ExportConfig
-from training.fair_eval import EvaluationConfig
-from training.gamma import GammaConfig
-from training.heldout import HeldoutConfig
 from training.mappo import PRESETS as MAPPO_PRESETS
 from training.mappo import MappoConfig
-from training.predictor import PredictorConfig
+from training.stages import (
+    HELDOUT_PARTNER,
+    HUMAN_PROXY,
+    METHODS,
+    NEEDS,
+    ONLY_FOR,
+    PARTNERS,
+    REPLICATE_STRIDE,
+    SEED_OFFSETS,
+    SETTING_KEYS,
+    STAGES,
+    SWEEP_KEYS,
+    TOP_KEYS,
+    ExperimentError,
+    check_flag,
+    derived_seed,
+    distill_env_steps,
+    stage_default,
+    to_flags,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 RESULT_FILE = "result.json"
-HELDOUT_PARTNER = "sp-heldout-"
-"""Exported policies whose name starts so are the held-out partners of `training.heldout`, not evaluated."""
-
-
-class ExperimentError(ValueError):
-    """The experiments file is wrong; the message names the file, the place and the problem."""
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One kind of node: the module it runs and what its flags may name."""
-
-    module: str
-    options: type
-    """The module's config dataclass: a flag in the file must be one of its scalar fields."""
-    wired: frozenset[str]
-    """Fields the graph sets (run directories, pools, seats): not flags of the file."""
-    marker: str | None
-    """A file in the run directory whose presence says the stage finished; None: only result.json does."""
-    budget: bool = False
-    """Takes the setting's `env_steps` as `total_env_steps` unless the file sets it."""
-    gpu: bool = False
-    """Can train on a GPU (`--device cuda`) when the cluster has one."""
-
-
-_POOL = frozenset({"layout", "run_dir", "progress", "device"})
-_BR = frozenset({"pool_run", "method", "run_dir", "progress", "seat", "predictor", "gamma_vae"})
-STAGES: dict[str, Stage] = {
-    "sp": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "fcp": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "mep_pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "mep": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "gamma_vae": Stage("training.gamma", GammaConfig, frozenset({"pool_run", "out"}), "vae.json"),
-    "gamma": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "ibts_pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "predictor": Stage("training.predictor", PredictorConfig, frozenset({"pool_run", "out"}), "predictor.json"),
-    "teacher": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "distill": Stage("training.distill", DistillConfig, frozenset({"teacher", "out", "command"}), None),
-    "ppo_bc": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "ablation": Stage("training.ablation", AblationConfig, frozenset({"run", "out"}), "ablation.json"),
-    "export": Stage("training.export", ExportConfig, frozenset({"run", "out", "method", "team", "command"}), None),
-    "heldout": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}), None),
-    "heldout_hproxy": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}),
-                            None),
-    "evaluate": Stage("training.fair_eval", EvaluationConfig, frozenset(
-        {"layout", "policy", "method", "team", "pool_run", "heldout_team", "partner", "out"}), "evaluation.json"),
-}
-METHODS: dict[str, tuple[str, ...]] = {
-    "sp": ("sp",), "fcp": ("fcp",), "mep": ("mep_pool", "mep"), "gamma": ("gamma_vae", "gamma"),
-    "ibts": ("ibts_pool", "predictor", "teacher", "distill"), "ppo_bc": ("ppo_bc",)}
-"""Each method's training stages, in order."""
-NEEDS = {"fcp": "sp", "gamma": "mep"}
-"""Methods whose stages read another method's pool."""
-SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs", "partners"}
-"""Keys of a stage table that the sweep reads itself (resources, ordering, inputs), never trainer flags."""
-_ONLY_FOR = {"preset": {"sp", "mep_pool", "ibts_pool", "pool"}, "exports": {"sp"}, "partner": {"ppo_bc"},
-             "runs": {"ablation"}, "partners": {"evaluate"}}
-"""Sweep keys that mean something for some stages only."""
-SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds"}
-TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets"}
-REPLICATE_STRIDE = 1000
-SEED_OFFSETS = {"sp": 0, "fcp": 10, "ppo_bc": 20, "mep_pool": 100, "mep": 110, "gamma_vae": 120, "gamma": 130,
-                "ibts_pool": 200, "teacher": 201, "predictor": 210, "distill": 220, "evaluate": 900}
-"""A replicate's seed of each stage is REPLICATE_STRIDE * its seed + this (+ the seat, for a teacher): replicate 0
-keeps the study's pool seeds (SP 0, MEP 100, IBTS 200, teachers 201 + seat)."""
-PARTNERS = ("greedy", "random", "hproxy")
-"""The evaluate stage's partners when the file names none (beside the SP teams exported as sp-heldout-*)."""
-HUMAN_PROXY = "hproxy"
-"""The partner standing for the shipped human proxy of the layout (agents/zoo/<layout>/hproxy), where it exists."""
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 
 
@@ -167,6 +111,21 @@ class Node:
 
 
 @dataclass(frozen=True)
+class Setting:
+    """What a setting of the file asks for, beside its nodes (what the report of replicates reads)."""
+
+    name: str
+    layout: str
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    """The replicates' seeds; () for a setting without `seeds` (one pipeline, the file's own seeds)."""
+    policies: dict[str, str]
+    """{policy: method} of every policy the setting evaluates (not the held-out partners)."""
+    partners: tuple[str, ...] = ()
+    """The evaluate stage's partner names, in column order (settings with seeds)."""
+
+
+@dataclass(frozen=True)
 class Experiment:
     """A parsed experiments file: its nodes in a topological order."""
 
@@ -182,47 +141,9 @@ class Experiment:
     """The file says its methods get equal budgets (`equal_budgets = true`): the sweep checks that they do."""
 
 
-@dataclass(frozen=True)
-class Setting:
-    """What a setting of the file asks for, beside its nodes (what the report of replicates reads)."""
-
-    name: str
-    layout: str
-    methods: tuple[str, ...]
-    seeds: tuple[int, ...]
-    """The replicates' seeds; () for a setting without `seeds` (one pipeline, the file's own seeds)."""
-    policies: dict[str, str]
-    """{policy: method} of every policy the setting evaluates (not the held-out partners)."""
-    partners: tuple[str, ...] = ()
-    """The evaluate stage's partner names, in column order (settings with seeds)."""
-
-
 def scope_id(setting: str, replicate: int | None) -> str:
     """`pipeline`, or `pipeline/seed1` for replicate 1: a node's id is `<stage>/<scope>[/<name>]`."""
     return setting if replicate is None else f"{setting}/seed{replicate}"
-
-
-def derived_seed(replicate: int, stage: str, seat: int = 0) -> int:
-    """The seed of a stage of a replicate (docs/experiments.md): distinct across stages, seats and replicates.
-
-    Examples:
-        >>> derived_seed(0, "sp"), derived_seed(1, "sp"), derived_seed(2, "teacher", seat=1), derived_seed(1, "distill")
-        (0, 1000, 2202, 1220)
-    """
-    return REPLICATE_STRIDE * replicate + SEED_OFFSETS[stage] + seat
-
-
-def distill_env_steps(teacher_games: list[int], episodes: int, horizon: int) -> int:
-    """The env-steps `training.distill` plays: `episodes` whole-horizon rounds of every teacher's games.
-
-    A teacher's games are its pool slots times `games_per_slot` (`demonstrations` rolls each teacher out
-    in an env of that many games); the bundle's meta.json counts the same steps as `distillation.samples`.
-
-    Examples:
-        >>> distill_env_steps([5 * 8, 5 * 8], episodes=4, horizon=400)  # 2 teachers, the study recipe
-        128000
-    """
-    return episodes * horizon * sum(teacher_games)
 
 
 def runs_root() -> Path:
@@ -230,51 +151,6 @@ def runs_root() -> Path:
     if os.environ.get("IBTS_RUNS_DIR"):
         return Path(os.environ["IBTS_RUNS_DIR"]).expanduser().resolve()
     return Path(os.environ.get("XDG_CACHE_HOME") or "~/.cache").expanduser() / "ibts" / "runs"
-
-
-def to_flags(values: dict[str, Any]) -> list[str]:
-    """The tyro command-line flags of config fields.
-
-    Examples:
-        >>> to_flags({"total_env_steps": 5_000_000, "progress": False, "mep_lambda": 0.01, "teacher": ["a", "b"]})
-        ['--total-env-steps', '5000000', '--no-progress', '--mep-lambda', '0.01', '--teacher', 'a', '--teacher', 'b']
-    """
-    argv: list[str] = []
-    for key, value in values.items():
-        flag = "--" + key.replace("_", "-")
-        if isinstance(value, bool):
-            argv.append(flag if value else "--no-" + key.replace("_", "-"))
-        elif isinstance(value, list | tuple):
-            for item in value:
-                argv += [flag, str(item)]
-        else:
-            argv += [flag, str(value)]
-    return argv
-
-
-_hints = functools.cache(typing.get_type_hints)
-
-
-def _check_flag(where: str, stage: Stage, key: str, value: Any) -> None:
-    """Refuse a flag that the stage's module does not take, or a value of the wrong type."""
-    hints = _hints(stage.options)
-    fields = {f.name for f in dataclasses.fields(stage.options)}
-    if key in stage.wired:
-        raise ExperimentError(f"{where}: {key!r} is set by the graph (run directories, pools, seats), not the file")
-    if key not in fields:
-        known = ", ".join(sorted(fields - stage.wired))
-        raise ExperimentError(f"{where}: unknown flag {key!r} for {stage.module} (it takes: {known})")
-    hint = hints[key]
-    if typing.get_origin(hint) is typing.Literal:
-        if value not in typing.get_args(hint):
-            raise ExperimentError(f"{where}: {key} = {value!r}, expected one of {list(typing.get_args(hint))}")
-        return
-    ok = {bool: isinstance(value, bool), int: isinstance(value, int) and not isinstance(value, bool),
-          float: isinstance(value, int | float) and not isinstance(value, bool), str: isinstance(value, str)}
-    if hint not in ok:
-        raise ExperimentError(f"{where}: {key!r} is not a scalar flag; the graph sets it")
-    if not ok[hint]:
-        raise ExperimentError(f"{where}: {key} = {value!r} is not a {hint.__name__}")
 
 
 def _table(where: str, value: Any) -> dict[str, Any]:
@@ -295,16 +171,6 @@ class _Scope:
     @property
     def id(self) -> str:
         return scope_id(self.setting, self.replicate)
-
-
-def _default(stage: Stage, flags: dict[str, Any], key: str) -> Any:
-    """A flag's resolved value, or its trainer's default."""
-    if key in flags:
-        return flags[key]
-    default = {f.name: f.default for f in dataclasses.fields(stage.options)}[key]
-    if default is dataclasses.MISSING:
-        raise KeyError(key)
-    return default
 
 
 class _Builder:
@@ -339,12 +205,12 @@ class _Builder:
         for source, values in ((f"[stages.{stage}]", recipe), (where, table)):
             for key, value in values.items():
                 if key in SWEEP_KEYS:
-                    if stage not in _ONLY_FOR.get(key, {stage}):
+                    if stage not in ONLY_FOR.get(key, {stage}):
                         raise ExperimentError(f"{self.file}: {source}: {key!r} is for the stages "
-                                              f"{sorted(_ONLY_FOR[key])} only")
+                                              f"{sorted(ONLY_FOR[key])} only")
                     sweep[key] = value
                 else:
-                    _check_flag(f"{self.file}: {source}", spec, key, value)
+                    check_flag(f"{self.file}: {source}", spec, key, value)
                     flags[key] = value
         if scope.replicate is not None and "seed" in fields:
             for source, values in (("[defaults]", self.defaults), (f"[stages.{stage}]", recipe), (where, table)):
@@ -536,9 +402,10 @@ class _Builder:
         teacher_table, distill_table = table.get("teacher", {}), table.get("distill", {})
         flags, _ = self.resolve(scope, "teacher", teacher_table, budget, f"[settings.{name}.teacher]")
         distill_flags, _ = self.resolve(scope, "distill", distill_table, budget, f"[settings.{name}.distill]")
-        games = _default(STAGES["teacher"], flags, "pool_teams") * _default(STAGES["teacher"], flags, "games_per_slot")
-        rollouts = distill_env_steps([games] * scope.n_agents, _default(STAGES["distill"], distill_flags, "episodes"),
-                                     RulesConfig().horizon)
+        teacher = STAGES["teacher"]
+        games = stage_default(teacher, flags, "pool_teams") * stage_default(teacher, flags, "games_per_slot")
+        episodes = stage_default(STAGES["distill"], distill_flags, "episodes")
+        rollouts = distill_env_steps([games] * scope.n_agents, episodes, RulesConfig().horizon)
         shares: list[dict[str, Any]] = [{} for _ in range(scope.n_agents)]
         if budget is not None and not self.sets(scope, "teacher", teacher_table, "total_env_steps"):
             if rollouts >= budget:
@@ -618,7 +485,7 @@ class _Builder:
         heldout = {p: (node, team) for p, (node, _, team) in policies.items() if p.startswith(HELDOUT_PARTNER)}
         if "fcp" in policies:
             fcp = policies["fcp"][0]
-            trained_with = int(_default(STAGES["fcp"], fcp.flags, "pool_teams"))
+            trained_with = int(stage_default(STAGES["fcp"], fcp.flags, "pool_teams"))
             for policy, (_, team) in heldout.items():
                 if team < trained_with:
                     raise ExperimentError(f"{self.file}: [settings.{scope.setting}]: {policy} is team {team} of the "

@@ -15,19 +15,12 @@ from scipy.stats import sem
 from overcooked.layouts import get_layout
 from training.best_response import BestResponseConfig
 from training.distill import DistillConfig
-from training.experiment import (
-    REPLICATE_STRIDE,
-    SEED_OFFSETS,
-    ExperimentError,
-    derived_seed,
-    distill_env_steps,
-    load,
-    parse,
-)
+from training.experiment import ExperimentError, load, parse
 from training.fair_eval import EvaluationConfig
 from training.fair_report import ReportConfig, budget_problems, collect, method_budgets, render
 from training.fair_report import main as report_main
 from training.mappo import PRESETS, MappoConfig
+from training.stages import REPLICATE_STRIDE, SEED_OFFSETS, derived_seed, distill_env_steps
 from training.sweep import main as sweep_main
 
 ROOT = Path(__file__).resolve().parents[2]
