@@ -483,6 +483,10 @@ class _Builder:
         eval_table = _table(where, table.get("evaluate", {}))
         _, sweep = self.resolve(scope, "evaluate", eval_table, None, where)
         heldout = {p: (node, team) for p, (node, _, team) in policies.items() if p.startswith(HELDOUT_PARTNER)}
+        for policy, (_, team) in heldout.items():
+            if policy != f"{HELDOUT_PARTNER}{team}":
+                raise ExperimentError(f"{self.file}: [stages.sp] exports: {policy} = {team}: in a setting with seeds "
+                                      f"a held-out team is named {HELDOUT_PARTNER}<team> ({HELDOUT_PARTNER}{team})")
         if "fcp" in policies:
             fcp = policies["fcp"][0]
             trained_with = int(stage_default(STAGES["fcp"], fcp.flags, "pool_teams"))

@@ -214,6 +214,8 @@ def test_the_teachers_derived_budget_is_equal_when_stated_by_hand(tmp_path):
     (('"sp-heldout-3" = 3', '"sp-heldout-1" = 1'), r"sp-heldout-1 is team 1 of the SP pool, which FCP trains "
                                                    r"with \(pool_teams = 3\): not a held-out partner"),
     (("sp = 0,", "sp = 3,"), r"sp is team 3 of the SP pool, which is also a held-out partner"),
+    (('"sp-heldout-4" = 4', '"sp-heldout-x" = 4'), r"sp-heldout-x = 4: in a setting with seeds a held-out team is "
+                                                   r"named sp-heldout-<team> \(sp-heldout-4\)"),
     (("equal_budgets = true", "equal_budgets = \"yes\""), r"equal_budgets = 'yes', expected true or false"),
     (("env_steps = 3_000_000", "env_steps = 100_000"), r"env_steps = 100,000, but IBTS's distillation alone plays "
                                                        r"192,000 env-steps"),
