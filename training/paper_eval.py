@@ -156,11 +156,12 @@ def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
     return job.setting, scores, time.perf_counter() - started
 
 
-def git_commit() -> dict[str, Any]:
-    """The commit the results were made at, and whether the work tree had changes."""
+def git_commit(out: str) -> dict[str, Any]:
+    """The commit the results were made at, and whether the tree had changes outside `out` (earlier results)."""
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                     f":(exclude){Path(out).resolve()}"], capture_output=True,
                                     text=True, check=True).stdout.strip())
     except (OSError, subprocess.CalledProcessError):
         return {"git_commit": None, "git_dirty": None}
@@ -194,7 +195,7 @@ def simulated(config: Simulated, argv: Sequence[str]) -> dict[str, Any]:
                 config.batch) for s in config.settings if found[s]]
     started = time.perf_counter()
     scores, seconds = run_jobs(jobs, config.workers)
-    return {"kind": "simulated", "command": command(argv), **git_commit(), "episodes": config.episodes,
+    return {"kind": "simulated", "command": command(argv), **git_commit(config.out), "episodes": config.episodes,
             "seed": config.seed, "missing": missing, "wall_time_s": time.perf_counter() - started,
             "setting_time_s": seconds, "machine": machine(),
             "scores": {s: scores[s] for s in config.settings if s in scores}}
@@ -212,7 +213,7 @@ def synthetic(config: Synthetic, argv: Sequence[str]) -> dict[str, Any]:
     started = time.perf_counter()
     # LLM partners share one client (its cache, budget and rate limit) only within a process: one process.
     scores, seconds = run_jobs(jobs, 1 if config.partners == "llm" else config.workers)
-    result = {"kind": "synthetic", "partners": config.partners, "command": command(argv), **git_commit(),
+    result = {"kind": "synthetic", "partners": config.partners, "command": command(argv), **git_commit(config.out),
               "episodes": config.episodes, "seed": config.seed, "missing": missing,
               "wall_time_s": time.perf_counter() - started, "setting_time_s": seconds, "machine": machine(),
               "scores": {p: {s: {m: scores[s][m][p] for m in scores[s]} for s in config.settings if s in scores}
