@@ -158,13 +158,16 @@ def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
 
 def git_commit(out: str) -> dict[str, Any]:
     """The commit the results were made at, and whether the tree had changes outside `out` (earlier results)."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], capture_output=True, text=True, check=True).stdout
+
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                     f":(exclude){Path(out).resolve()}"], capture_output=True,
-                                    text=True, check=True).stdout.strip())
+        head, top = git("rev-parse", "HEAD").strip(), git("rev-parse", "--show-toplevel").strip()
+        changed = [line[3:] for line in git("status", "--porcelain", "--untracked-files=no").splitlines()]
     except (OSError, subprocess.CalledProcessError):
         return {"git_commit": None, "git_dirty": None}
+    results = os.path.relpath(Path(out).resolve(), top)
+    dirty = any(path != results and not path.startswith(results + "/") for path in changed)
     return {"git_commit": head, "git_dirty": dirty}
 
 

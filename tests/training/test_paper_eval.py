@@ -31,6 +31,7 @@ def test_simulated_plays_every_seat_with_every_held_out_partner_as_evaluate_does
         evaluate("forced_coordination", [partner, policy], 1).scores
     assert fc["ibts"]["hproxy"] == [float(s) for s in alone]  # seat 0, then seat 1
     assert result["missing"] == [] and result["git_commit"] and result["episodes"] == 1
+    assert isinstance(result["git_dirty"], bool)
     table = (tmp_path / "simulated.md").read_text()
     mean, se = paper_eval.partner_mean_se(fc["ibts"])
     assert f"| ibts | {mean:.0f} ± {se:.0f} |" in table
