@@ -45,15 +45,27 @@ class HeldoutConfig:
 HUMAN_PROXY = "hproxy"
 
 
+def held_out_partners(folder: Path) -> dict[str, str]:
+    """The held-out partners of one layout's zoo folder, name -> agent spec, in table order."""
+    partners = {p.name: str(p) for p in sorted(folder.glob("sp-heldout-*"))}
+    partners.update(greedy="greedy", random="random")
+    if (folder / HUMAN_PROXY).exists():
+        partners[HUMAN_PROXY] = str(folder / HUMAN_PROXY)
+    return partners
+
+
+def method_order(method: str) -> int:
+    """Sort key of the methods in tables: SP, FCP, MEP, GAMMA, IBTS, PPO_BC, then anything else."""
+    order = HeldoutConfig.methods
+    return order.index(method) if method in order else len(order)
+
+
 def heldout(config: HeldoutConfig) -> dict[str, dict[str, dict[str, list[float]]]]:
     results: dict[str, dict[str, dict[str, list[float]]]] = {}
     for name in config.layout:
         layout = get_layout(name)
         folder = Path(config.zoo) / name
-        partners = {p.name: str(p) for p in sorted(folder.glob("sp-heldout-*"))}
-        partners.update(greedy="greedy", random="random")
-        if (folder / HUMAN_PROXY).exists():
-            partners[HUMAN_PROXY] = str(folder / HUMAN_PROXY)
+        partners = held_out_partners(folder)
         if config.partners:
             partners = {name: spec for name, spec in partners.items() if name in config.partners}
         results[name] = {}
@@ -104,18 +116,13 @@ def table(results: dict[str, dict[str, dict[str, list[float]]]]) -> str:
             values = scores.get(partner)
             return f"{np.mean(values):.0f} ± {np.std(values):.0f}" if values else "–"
 
-        for method, scores in sorted(methods.items(), key=lambda item: _order(item[0])):
+        for method, scores in sorted(methods.items(), key=lambda item: method_order(item[0])):
             means = [np.mean(scores[p]) for p in partners if p in scores]
             pooled = f"{np.mean(means):.0f}" if means else "–"
             self_play = f"{np.mean(scores['self-play']):.0f}" if "self-play" in scores else "–"
             lines.append(f"| {method} | {self_play} | " + " | ".join(cell(scores, p) for p in partners) +
                          f" | {pooled} |" + (f" {cell(scores, HUMAN_PROXY)} |" if human else ""))
     return "\n".join(lines)
-
-
-def _order(method: str) -> int:
-    order = HeldoutConfig.methods
-    return order.index(method) if method in order else len(order)
 
 
 def main(config: HeldoutConfig) -> int:

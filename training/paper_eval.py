@@ -42,6 +42,8 @@ import numpy as np
 import tyro
 from scipy import stats
 
+from training.heldout import HUMAN_PROXY, held_out_partners, method_order
+
 SETTINGS = ("forced_coordination", "pipeline", "asymmetric_advantages",
             "forced_coordination_3", "pipeline_3", "asymmetric_advantages_3")
 """The paper's six study settings (layout and team size)."""
@@ -51,7 +53,6 @@ METHODS = ("sp", "fcp", "mep", "gamma", "ibts")
 BASELINES = ("fcp", "mep", "gamma")
 """The methods Figure 4 compares IBTS with."""
 PERSONAS = ("agreeable", "extraverted", "neurotic")
-HUMAN_PROXY = "hproxy"
 PAPER_SYNTHETIC_MEAN = {"ibts": 186.9, "gamma": 158.6, "mep": 133.7, "fcp": 110.6}
 """The paper's mean score per method over its synthetic (GPT-5-mini persona) evaluation."""
 PAPER_IN_DISTRIBUTION = {("pipeline", "ibts"): 231.7, ("pipeline", "mep"): 198.8, ("pipeline_3", "ibts"): 148.3,
@@ -117,15 +118,6 @@ class Job:
     seed: int
     zoo: str
     batch: int
-
-
-def held_out_partners(folder: Path) -> tuple[tuple[str, str], ...]:
-    """The held-out partners of one setting's zoo folder, in table order."""
-    partners = [(p.name, str(p)) for p in sorted(folder.glob("sp-heldout-*"))]
-    partners += [("greedy", "greedy"), ("random", "random")]
-    if (folder / HUMAN_PROXY).exists():
-        partners.append((HUMAN_PROXY, str(folder / HUMAN_PROXY)))
-    return tuple(partners)
 
 
 def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
@@ -194,8 +186,8 @@ def present(config: Common) -> tuple[dict[str, tuple[str, ...]], list[str]]:
 
 def simulated(config: Simulated, argv: Sequence[str]) -> dict[str, Any]:
     found, missing = present(config)
-    jobs = [Job(s, found[s], held_out_partners(Path(config.zoo) / s), config.episodes, config.seed, config.zoo,
-                config.batch) for s in config.settings if found[s]]
+    jobs = [Job(s, found[s], tuple(held_out_partners(Path(config.zoo) / s).items()), config.episodes, config.seed,
+                config.zoo, config.batch) for s in config.settings if found[s]]
     started = time.perf_counter()
     scores, seconds = run_jobs(jobs, config.workers)
     return {"kind": "simulated", "command": command(argv), **git_commit(config.out), "episodes": config.episodes,
@@ -280,13 +272,9 @@ def synthetic_cells(result: dict[str, Any]) -> dict[str, dict[str, dict[str, tup
 def synthetic_means(result: dict[str, Any]) -> dict[str, tuple[float, int]]:
     """Each method's mean over every (persona, setting) cell it played, equally weighted, and how many cells."""
     cells = synthetic_cells(result)
-    methods = sorted({m for settings in cells.values() for ms in settings.values() for m in ms}, key=_method_order)
+    methods = sorted({m for settings in cells.values() for ms in settings.values() for m in ms}, key=method_order)
     played = {m: [ms[m][0] for settings in cells.values() for ms in settings.values() if m in ms] for m in methods}
     return {m: (float(np.mean(values)), len(values)) for m, values in played.items()}
-
-
-def _method_order(method: str) -> int:
-    return METHODS.index(method) if method in METHODS else len(METHODS)
 
 
 # ---- tables and figures -----------------------------------------------------------------------------------
@@ -294,7 +282,7 @@ def _method_order(method: str) -> int:
 
 def simulated_table(result: dict[str, Any]) -> str:
     settings = list(result["scores"])
-    methods = sorted({m for s in settings for m in result["scores"][s]}, key=_method_order)
+    methods = sorted({m for s in settings for m in result["scores"][s]}, key=method_order)
     lines = ["| method | " + " | ".join(SHORT.get(s, s) for s in settings) + " |", "|---" * (len(settings) + 1) + "|"]
     for method in methods:
         cells = []
@@ -318,7 +306,7 @@ def synthetic_table(result: dict[str, Any]) -> str:
     lines = []
     for persona, settings in cells.items():
         names = list(settings)
-        methods = sorted({m for ms in settings.values() for m in ms}, key=_method_order)
+        methods = sorted({m for ms in settings.values() for m in ms}, key=method_order)
         lines += [f"**{persona}**", "", "| method | " + " | ".join(SHORT.get(s, s) for s in names) + " |",
                   "|---" * (len(names) + 1) + "|"]
         for method in methods:
@@ -354,7 +342,7 @@ def simulated_figure(result: dict[str, Any], out: Path) -> Path:
     import matplotlib.pyplot as plt
 
     settings = list(result["scores"])
-    methods = sorted({m for s in settings for m in result["scores"][s]}, key=_method_order)
+    methods = sorted({m for s in settings for m in result["scores"][s]}, key=method_order)
     fig, ax = plt.subplots(figsize=(10, 4))
     width = 0.8 / len(methods)
     for k, method in enumerate(methods):
