@@ -421,9 +421,12 @@ class _Builder:
                                           "predictor": run["predictor"]},
                                   flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat]}))
         bundle = self.runs / f"distill/{s}/bundle"
+        # the bundle's card is what the zoo ships (its export copies it): it names the node that rebuilds the
+        # zoo's copy; a replicate's bundle stays in its run folder, and its own node rebuilds it
+        rebuilt_by = f"distill/{s}" if scope.replicate is not None else f"export/{name}/ibts"
         node = stage("distill", deps=[t.id for t in teachers],
                      wiring={"teacher": [str(t.run_dir) for t in teachers], "out": str(bundle),
-                             "command": f"{self.sweep_command} --only distill/{s}"})
+                             "command": f"{self.sweep_command} --only {rebuilt_by}"})
         self.nodes[-1] = node = dataclasses.replace(node, budget_env_steps=rollouts)
         return node
 
