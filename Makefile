@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test lint pytest bench bench-training bench-server simulate-study human-data check-traces zoo-2p zoo-3p ibts-2p ibts-3p sweep clean
+.PHONY: serve test lint pytest bench bench-training bench-server simulate-study human-data check-traces sweep clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -43,34 +43,18 @@ bench-server: $(STAMP)
 	$(PY) -m benchmarks.server --games 10 --steps 100 --pace 0
 	$(PY) -m benchmarks.agents
 
-# An experiments file's whole graph as Ray tasks (the shipped zoo's recipes by default: many hours on 2 cores,
-# resumable: rerun after an interruption). Runs under $IBTS_RUNS_DIR/<name>/; see docs/experiments.md.
-# make sweep SWEEP_ARGS="--dry-run"   or   SWEEP_ARGS="--only pipeline_3"   or   EXPERIMENT=experiments/smoke.toml
+# An experiments file's graph as Ray tasks: by default experiments/study.toml, the recipes of every trained agent
+# in agents/zoo (many hours on 2 cores for the whole zoo; resumable: rerun after an interruption). Runs go to
+# $IBTS_RUNS_DIR/<name>/<node id>; nodes that write into agents/zoo need a committed work tree. docs/experiments.md.
+#   make sweep SWEEP_ARGS="--dry-run"                              the graph: every node's status and command
+#   make sweep SWEEP_ARGS="--only pipeline"                        one layout's agents, every method, evaluated
+#   make sweep SWEEP_ARGS="--only forced_coordination asymmetric_advantages pipeline"   the 2-agent settings
+#   make sweep SWEEP_ARGS="--only '*_3'"                           the 3-agent settings
+#   make sweep SWEEP_ARGS="--only export/pipeline/ibts"            one agent (here IBTS on pipeline) and its inputs
+#   make sweep EXPERIMENT=experiments/smoke.toml                   every stage with tiny budgets (minutes)
 EXPERIMENT ?= experiments/study.toml
 sweep: $(STAMP)
 	$(PY) -m training.sweep $(EXPERIMENT) $(SWEEP_ARGS)
-
-# Trained agents (hours on 2 cores; resumable: rerun after an interruption).
-zoo-2p: $(STAMP)
-	for layout in forced_coordination asymmetric_advantages pipeline; do \
-		nice $(PY) -m training.zoo --layout $$layout || exit 1; done
-
-zoo-3p: $(STAMP)
-	for layout in forced_coordination_3 asymmetric_advantages_3 pipeline_3; do \
-		nice $(PY) -m training.zoo --layout $$layout || exit 1; done
-
-# IBTS bundles (pool -> predictor -> seat teachers -> student; resumable, see docs/ibts.md).
-# FC's pool was trained with the paper's classifier baseline, PL's and AA's with the marginal one (docs/ibts.md);
-# PL-3's pool earns its intrinsic rewards only once it cooks (--shaping-after-score, docs/ibts.md).
-ibts-2p: $(STAMP)
-	nice $(PY) -m training.ibts --layout forced_coordination
-	for layout in pipeline asymmetric_advantages; do \
-		nice $(PY) -m training.ibts --layout $$layout --influence-baseline marginal || exit 1; done
-
-ibts-3p: $(STAMP)
-	nice $(PY) -m training.ibts --layout pipeline_3 --influence-baseline marginal --shaping-after-score 20
-	for layout in forced_coordination_3 asymmetric_advantages_3; do \
-		nice $(PY) -m training.ibts --layout $$layout --influence-baseline marginal || exit 1; done
 
 # The paper's study with bot participants (10 units per condition, 400-step games), then release, verify and
 # analysis: about 6 minutes on 2 cores. Writes $(SIM_DIR)/{release,report}.

@@ -3,10 +3,12 @@
 import dataclasses
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+import tyro
 
 from agents.ibts import IBTSAgent
 from agents.match import play_game
@@ -19,11 +21,15 @@ from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
 from training.best_response import BestResponseConfig, train
 from training.distill import DistillConfig, distill
-from training.mappo import PRESETS
+from training.experiment import parse
+from training.mappo import PRESETS, MappoConfig
 from training.mappo import train as train_mappo
 from training.predictor import PredictorConfig
 from training.predictor import main as train_predictor
 from training.steering import steering_rewards
+
+ROOT = Path(__file__).resolve().parents[2]
+SMOKE = ROOT / "experiments" / "smoke.toml"
 
 
 def test_steering_reward_on_a_hand_made_quality_sequence():
@@ -148,33 +154,72 @@ def test_damaged_or_mismatched_bundles_fail_clearly(bundle, tmp_path):
         load_agent(str(unlisted))
 
 
-def test_the_ibts_pipeline_builds_a_bundle_and_resumes(tmp_path):
-    from training.ibts import IbtsConfig, build
+def test_the_sweep_builds_ibts_stage_by_stage_and_skips_what_finished(tmp_path):
+    """experiments/smoke.toml's IBTS nodes, each run as the sweep's Ray task runs it (`run_node`), one at a time.
 
-    config = IbtsConfig(layout="cramped_room", preset="smoke", runs=str(tmp_path / "runs"), zoo=str(tmp_path / "zoo"),
-                        episodes=1, stage="predictor")
-    assert build(config) is None and (tmp_path / "runs" / "predictor" / "cramped_room" / "predictor.json").exists()
-    assert not (tmp_path / "runs" / "teacher").exists()
-    bundle = build(dataclasses.replace(config, stage="all"))  # picks up after the predictor
+    `--only predictor/...` stops after the pool and the predictor; `--only export/.../ibts` then trains the
+    teachers, distils the bundle and copies it into the zoo, and a rerun redoes nothing.
+    """
+    from training.experiment import load, select
+    from training.sweep import finished, run_node, status
+
+    experiment = load(SMOKE, runs=tmp_path)
+    setting = "forced_coordination"
+
+    def sweep(pattern: str) -> list[str]:
+        """The unfinished nodes of `--only pattern`, run in the graph's order; returns their ids."""
+        ran = []
+        for node in select(experiment, [pattern]):
+            if not finished(node):
+                run_node(node, str(ROOT), False)
+                ran.append(node.id)
+        return ran
+
+    nodes = experiment.nodes
+    assert sweep(f"predictor/{setting}") == [f"ibts_pool/{setting}", f"predictor/{setting}"]
+    assert (nodes[f"predictor/{setting}"].run_dir / "predictor.json").exists()
+    assert not (experiment.runs / "teacher").exists()
+    teachers = [f"teacher/{setting}/seat{seat}" for seat in (0, 1)]
+    assert sweep(f"export/{setting}/ibts") == [*teachers, f"distill/{setting}", f"export/{setting}/ibts"]
+    bundle = experiment.zoo / setting / "ibts"
     meta = json.loads((bundle / "meta.json").read_text())
-    assert meta["method"] == "ibts" and meta["teachers"][1].endswith("seat1")
+    assert meta["method"] == "ibts" and meta["teachers"] == [str(nodes[t].run_dir) for t in teachers]
     assert meta["env_steps"] == 2 * 600  # two teachers, two updates of 3 slots x 2 games x 50 steps each
+    assert meta["seeds"]["train"] == 201  # smoke.toml's teacher seed; seat 1 trains with 202
+    assert json.loads((nodes[teachers[1]].run_dir / "config.json").read_text())["config"]["seed"] == 202
     assert isinstance(load_agent(str(bundle)), IBTSAgent)
+    assert f"Reproduce: `python -m training.sweep experiments/smoke.toml --only export/{setting}/ibts`" in (
+        bundle / "README.md").read_text()
+    result = json.loads((nodes[f"distill/{setting}"].run_dir / "result.json").read_text())
+    assert result["env_steps"] == meta["distillation"]["samples"] == 2 * 3 * 2 * 400  # its rollouts
     written = (bundle / "meta.json").stat().st_mtime_ns
-    assert build(dataclasses.replace(config, stage="all")) == bundle  # all done: nothing is redone
+    assert sweep(f"export/{setting}/ibts") == []  # all done: nothing is redone
     assert (bundle / "meta.json").stat().st_mtime_ns == written
-    (tmp_path / "runs" / "teacher" / "cramped_room" / "seat0" / "done.json").touch()  # a retrained teacher
-    build(dataclasses.replace(config, stage="all"))
-    assert (bundle / "meta.json").stat().st_mtime_ns > written
+    assert status(nodes[f"distill/{setting}"], set()) == "done"
 
 
-@pytest.mark.parametrize("preset, given, expected", [("paper", -1, 5_000_000), ("study", -1, 0), ("paper", 0, 0),
-                                                     ("study", 1000, 1000)])
-def test_pool_diversity_start_follows_the_preset_unless_given(tmp_path, monkeypatch, preset, given, expected):
-    from training import ibts
-
-    seen = []
-    monkeypatch.setattr(ibts.mappo, "train", lambda config: seen.append(config))
-    ibts.build(ibts.IbtsConfig(layout="cramped_room", preset=preset, mep_start=given, stage="pool",
-                               runs=str(tmp_path)))
-    assert [config.mep_start for config in seen] == [expected]
+def test_the_papers_late_diversity_start_is_a_flag_of_the_file(tmp_path):
+    """The pool's diversity term starting after 5M env-steps per team (the paper's first round-robin cycle) is
+    written in the experiments file, beside the paper preset, and reaches the pool's command; the study keeps 0."""
+    text = """
+name = "paper"
+[stages.ibts_pool]
+preset = "paper"
+mep_start = 5_000_000
+[settings.cramped_room]
+env_steps = 30_000_000
+methods = ["ibts"]
+[settings.pipeline]
+methods = ["ibts"]
+[settings.pipeline.ibts_pool]
+preset = "study"
+mep_start = 0
+"""
+    nodes = parse(text, Path("paper.toml"), runs=tmp_path).nodes
+    pools = {}
+    for setting in ("cramped_room", "pipeline"):
+        argv = nodes[f"ibts_pool/{setting}"].argv
+        pools[setting] = tyro.cli(MappoConfig, default=PRESETS[argv[0]][1], args=list(argv[1:]))
+    paper, study = pools["cramped_room"], pools["pipeline"]
+    assert (paper.mep_start, paper.total_env_steps, paper.lr) == (5_000_000, 30_000_000, PRESETS["paper"][1].lr)
+    assert (study.mep_start, study.lr) == (0, PRESETS["study"][1].lr)

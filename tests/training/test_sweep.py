@@ -108,7 +108,7 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
         if meta["method"] == "ibts":
             _same(str(meta_file), parsed(nodes[f"distill/{setting}"]),
                   {k: v for k, v in meta["distillation"]["config"].items() if k not in ("teacher", "out", "command")})
-            ibts = re.search(r"Reproduce: `python -m training\.ibts (.*?)`", card).group(1).split()
+            ibts = meta["distillation"]["config"]["command"].split()  # the command the shipped bundle came from
             baseline = ibts[ibts.index("--influence-baseline") + 1] if "--influence-baseline" in ibts else "classifier"
             gate = float(ibts[ibts.index("--shaping-after-score") + 1]) if "--shaping-after-score" in ibts else 0.0
             pool_config = parsed(nodes[f"ibts_pool/{setting}"])
