@@ -95,6 +95,7 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
                 meta["vae"]["episodes_per_team"], meta["vae"]["chunk"], meta["vae"]["shape"]["z_dim"],
                 meta["vae"]["shape"]["hidden"]), meta_file
         card = (meta_file.parent / "README.md").read_text()
+        assert f"Reproduce: `python -m training.sweep experiments/study.toml --only {export.id}`" in card, meta_file
         pool = re.search(r"\(pool: python -m training\.mappo (\w+) ([^;)]*)", card)
         if pool:  # the pool's command, in the card of its best response
             flags = re.sub(r"--run-dir \S+", "", pool.group(2)).split()
