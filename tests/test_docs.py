@@ -7,8 +7,8 @@
   `docs/<file>` named anywhere in the code or docs exists.
 - No file refers to documents outside the repository (the `shared/` folder beside the checkout, or the
   documents it held): what the code relies on is in docs/ in our own words.
-- Every `python -m <module>` of ours that README.md or docs/*.md names exists, and a few cheap ones answer
-  `--help`.
+- Every `python -m <module>` of ours that README.md, docs/*.md, the Makefile, experiments/*.toml or a
+  shipped card names exists, and a few cheap ones answer `--help`.
 - docs/deployment.md lists every setting the server reads, by its environment variable, and nothing else.
 - Every shipped MLP policy's card names the trainer that made it as `training.export` writes it now.
 """
@@ -135,15 +135,24 @@ def test_nothing_refers_to_documents_outside_the_repository():
     assert not found, found
 
 
-def modules_named() -> set[str]:
-    """Our modules that README.md and docs/*.md run as `python -m <module>`."""
-    names = {m for doc in DOCS for m in re.findall(r"python -m ([A-Za-z_][\w.]*)", doc.read_text())}
+RUNNERS = [ROOT / "Makefile", *sorted((ROOT / "experiments").glob("*.toml")),
+           *sorted((ROOT / "agents" / "zoo").glob("*/*/README.md"))]
+"""Beside the docs, what tells people a command to run: make's targets, the experiments files, the cards."""
+
+
+def modules_named(files: list[Path]) -> set[str]:
+    """Our modules that `files` run as `python -m <module>` (or make's `$(PY) -m <module>`)."""
+    names = {m for path in files for m in re.findall(r"(?:python|\$\(PY\)) -m ([A-Za-z_][\w.]*)", path.read_text())}
     return {m.rstrip(".") for m in names if m.split(".")[0] in OUR_PACKAGES}
 
 
-def test_every_module_the_docs_run_exists():
-    named = modules_named()
-    assert {"overcooked", "server", "training.mappo", "study.release"} <= named
+@pytest.mark.parametrize(("files", "expected"), [
+    (DOCS, {"overcooked", "server", "training.mappo", "study.release"}),
+    (RUNNERS, {"training.sweep", "training.mappo", "benchmarks.server"}),
+], ids=["docs", "makefile-experiments-cards"])
+def test_every_module_the_docs_run_exists(files: list[Path], expected: set[str]):
+    named = modules_named(files)
+    assert expected <= named
     missing = []
     for module in sorted(named):
         spec = importlib.util.find_spec(module)
