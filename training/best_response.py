@@ -42,7 +42,7 @@ from overcooked.rewards import Rewards
 from overcooked.rules import RulesConfig
 from training.gamma import GammaPartners, load_decoder
 from training.loop import Iteration, LoopPlan, train_loop
-from training.partners import Partners, Pool, PoolPartners
+from training.partners import Partners, Pool, PoolPartners, RandomWarmup
 from training.ppo import Population, PPOSettings, ValueNorm, update
 from training.rollout import N_ACTIONS, EpisodeTracker, Rollout
 from training.steering import Steering
@@ -89,6 +89,9 @@ class BestResponseConfig(PPOSettings):
     """team: r_env, every agent's sparse + shaped reward (our reading of the paper); own-shaping: the team's
     sparse reward plus only the learner's own shaped reward (Carroll et al.'s convention, a named extra
     variant: a partner's potting no longer pays a learner that stands aside). Scores are team totals either way."""
+    warmup_env_steps: int = 0
+    """Play the first this many env-steps of the budget with uniformly random partners, then the method's own
+    (a named extra variant outside the paper, `training.partners.RandomWarmup`; docs/partners.md). 0: the paper's."""
 
 
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
@@ -154,11 +157,18 @@ def bc_pool(directory: Path, copies: int, n_agents: int) -> Pool:
 
 def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> Partners:
     """The partners a best response (or a teacher, or a distillation rollout) plays with."""
+    partners: Partners
     if config.method == "gamma":
-        return gamma_partners(config, layout.name, layout.n_agents, generator)
-    pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, layout.n_agents)
-    return PoolPartners(pool, layout.n_agents, games_per_slot=config.games_per_slot, seat=config.seat,
-                        prioritized=config.prioritized, priority_alpha=config.priority_alpha, generator=generator)
+        partners = gamma_partners(config, layout.name, layout.n_agents, generator)
+    else:
+        pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, layout.n_agents)
+        partners = PoolPartners(pool, layout.n_agents, games_per_slot=config.games_per_slot, seat=config.seat,
+                                prioritized=config.prioritized, priority_alpha=config.priority_alpha,
+                                generator=generator)
+    if config.warmup_env_steps:
+        return RandomWarmup(partners, config.warmup_env_steps, layout.n_agents,
+                            partners.slots * config.games_per_slot)
+    return partners
 
 
 def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int, steering: Steering | None) -> torch.Tensor:

@@ -96,7 +96,7 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
             raise ValueError(f"{run}: teachers must share the pool and predictor of {runs[0]}")
         layout = get_layout(info["layout"])
         generator = torch.Generator().manual_seed(seed + index)
-        partners = make_partners(config, layout, generator)
+        partners = make_partners(dataclasses.replace(config, warmup_env_steps=0), layout, generator)  # its pool
         env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)
         games = torch.arange(env.num_games)

@@ -5,7 +5,9 @@ the learner takes one seat of every game (`seat`, (B,)). Implementations:
 * `PoolPartners`: frozen teams of a pool (FCP snapshots, an MEP population, a behaviour-cloned human
   model), one entry per slot drawn per episode, uniformly or by MEP's prioritized sampling; steering
   teachers play these at a fixed seat;
-* `training.gamma.GammaPartners`: partners decoded from a GAMMA VAE, one z per partner seat and episode.
+* `training.gamma.GammaPartners`: partners decoded from a GAMMA VAE, one z per partner seat and episode;
+* `RandomWarmup`: uniformly random partners for the first env-steps of the budget, then any of the above
+  (`--warmup-env-steps`, a named extra variant outside the paper).
 """
 
 from __future__ import annotations
@@ -112,3 +114,57 @@ class PoolPartners:
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.entry, self.seat = state["entry"], state["seat"]
         self.returns, self.seen = state["returns"], state["seen"]
+
+
+class RandomWarmup:
+    """Uniformly random partners for the first `env_steps` of training, then `inner` (`--warmup-env-steps`).
+
+    A named extra variant outside the paper (docs/partners.md). A learner that meets competent partners
+    before it can cook learns to keep out of their way and never takes up the task; with random partners
+    it must do the whole task itself, as a self-play team does at the start. The switch happens at the
+    first episode that starts after `env_steps`, so no episode mixes the two (a resumed run starts fresh
+    episodes, and so decides again). Warm-up episodes are not recorded into the inner partners' returns
+    (MEP's prioritized sampling ranks the real partners only).
+    """
+
+    def __init__(self, inner: Partners, env_steps: int, n_agents: int, games: int) -> None:
+        if env_steps < 0:
+            raise ValueError(f"--warmup-env-steps {env_steps}: must be >= 0")
+        self.inner, self.env_steps, self.n_agents, self.games = inner, env_steps, n_agents, games
+        self.done = 0
+        """Env-steps played so far (warm-up or not)."""
+        self.warming = env_steps > 0
+
+    @property
+    def slots(self) -> int:
+        return self.inner.slots
+
+    @property
+    def seat(self) -> torch.Tensor:
+        return self.inner.seat
+
+    @property
+    def entries(self) -> list[str]:
+        return self.inner.entries
+
+    def draw(self) -> None:
+        self.warming = self.done < self.env_steps
+        self.inner.draw()
+
+    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        self.done += self.games
+        if self.warming:
+            return torch.randint(0, N_ACTIONS, (self.games, self.n_agents), generator=generator)
+        return self.inner.act(obs, generator)
+
+    def record(self, scores: np.ndarray) -> None:
+        if not self.warming:
+            self.inner.record(scores)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"inner": self.inner.state_dict(), "warmup_done": self.done}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.inner.load_state_dict(state["inner"])
+        self.done = state["warmup_done"]
+        self.warming = self.done < self.env_steps  # the resumed run's games start a new episode

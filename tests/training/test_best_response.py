@@ -122,3 +122,79 @@ def test_own_shaping_trains_on_learner_reward_and_logs_team_scores(sp_run, tmp_p
     seen.clear()
     train(dataclasses.replace(config, reward="team", run_dir=str(tmp_path / "team")))
     assert not seen  # the default trains on r_env
+
+
+class _Constant:
+    """A stand-in pool: every partner plays INTERACT (5); it logs draws and recorded episodes."""
+
+    slots, entries = 2, ["a", "b"]
+
+    def __init__(self) -> None:
+        self.seat = torch.zeros(4, dtype=torch.long)
+        self.draws, self.recorded = 0, []
+
+    def draw(self) -> None:
+        self.draws += 1
+
+    def act(self, obs, generator):
+        return torch.full((4, 2), 5)
+
+    def record(self, scores) -> None:
+        self.recorded.append(scores)
+
+    def state_dict(self):
+        return {"draws": self.draws}
+
+    def load_state_dict(self, state) -> None:
+        self.draws = state["draws"]
+
+
+def test_random_warmup_plays_random_partners_until_an_episode_starts_after_the_warmup():
+    from training.partners import RandomWarmup
+
+    generator = torch.Generator().manual_seed(0)
+    inner = _Constant()
+    warm = RandomWarmup(inner, env_steps=8, n_agents=2, games=4)
+    warm.draw()
+    first = torch.stack([warm.act(None, generator) for _ in range(25)])  # 100 env-steps, past the 8 of warm-up
+    assert first.shape == (25, 4, 2) and set(first.unique().tolist()) == set(range(6))  # uniform, all six actions
+    warm.record([1.0] * 4)
+    assert inner.recorded == []  # warm-up episodes never reach MEP's priorities
+    saved = warm.state_dict()
+    warm.draw()  # the next episode plays the pool
+    assert (warm.act(None, generator) == 5).all() and inner.draws == 2
+    warm.record([2.0] * 4)
+    assert inner.recorded == [[2.0] * 4]
+
+    resumed = RandomWarmup(_Constant(), env_steps=8, n_agents=2, games=4)
+    resumed.load_state_dict(saved)  # resumed games start a new episode: past the warm-up, it meets the pool
+    assert resumed.done == 100 and (resumed.act(None, generator) == 5).all()
+    early = RandomWarmup(_Constant(), env_steps=800, n_agents=2, games=4)
+    early.load_state_dict(saved)
+    assert early.warming and not (early.act(None, generator) == 5).all()
+    with pytest.raises(ValueError, match="warmup-env-steps -1"):
+        RandomWarmup(_Constant(), env_steps=-1, n_agents=2, games=4)
+
+
+def test_warmup_best_response_meets_the_pool_only_after_the_warmup_and_resumes_it(sp_run, tmp_path, monkeypatch):
+    from training.partners import PoolPartners
+
+    calls = []
+    real_act = PoolPartners.act
+    monkeypatch.setattr(PoolPartners, "act", lambda self, obs, g: calls.append(1) or real_act(self, obs, g))
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=100, total_env_steps=4800, hidden=16, minibatch=200, epochs=1,
+                                run_dir=str(tmp_path / "warm"), progress=False, checkpoint_every=1,
+                                warmup_env_steps=1200)
+    train(config)
+    assert len(calls) == 400  # 6 games x 400 steps of the first episode are warm-up: only the second meets the pool
+    assert json.loads((tmp_path / "warm" / "config.json").read_text())["config"]["warmup_env_steps"] == 1200
+    calls.clear()
+    early = dataclasses.replace(config, total_env_steps=600, run_dir=str(tmp_path / "halves"))
+    train(early)  # stops inside the warm-up
+    assert not calls
+    assert torch.load(tmp_path / "halves" / "checkpoint.pt", weights_only=False)["partners"]["warmup_done"] == 600
+    train(dataclasses.replace(early, total_env_steps=1800))  # resumed: 600 more warm-up env-steps are owed
+    assert not calls
+    train(dataclasses.replace(early, total_env_steps=2400))  # resumed past the warm-up: fresh episodes meet the pool
+    assert len(calls) == 100
