@@ -19,6 +19,9 @@ Extra pools (`pool/<s>/<name>`) and a population comparison (`ablation/<s>`) ser
 A setting with `seeds = [...]` is built once per seed, as replicates: `<s>` is then `<setting>/seed<k>`,
 every stage's seed is derived from k, and instead of exports each policy gets `evaluate/<s>/<name>`
 (`training.fair_eval`), straight from its run. What each stage runs and takes is `training.stages`.
+A named variant (`[variants.<name>]`, `training.variants`) listed in such a setting's methods adds its
+method's best-response nodes once more, with its flags and its name: `fcp/<s>/<variant>`,
+`teacher/<s>/<variant>/seat<i>`, `distill/<s>/<variant>`, `evaluate/<s>/<variant>`, on the method's pools.
 """
 
 from __future__ import annotations
@@ -27,7 +30,6 @@ import dataclasses
 import fnmatch
 import graphlib
 import os
-import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +44,7 @@ from training.stages import (
     HELDOUT_PARTNER,
     HUMAN_PROXY,
     METHODS,
+    NAME,
     NEEDS,
     ONLY_FOR,
     PARTNERS,
@@ -58,10 +61,12 @@ from training.stages import (
     stage_default,
     to_flags,
 )
+from training.variants import Variant, parse_variants, setting_variants
 
 REPO = Path(__file__).resolve().parents[1]
 RESULT_FILE = "result.json"
-_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
+POOL_RUNS = ("sp", "mep_pool", "gamma_vae", "ibts_pool", "predictor")
+"""The stages whose runs the best responses read (pools, GAMMA's VAE, IBTS's predictor)."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +101,8 @@ class Node:
     """A file lock held while the node runs (nodes that merge into the same heldout.json take turns)."""
     replicate: int | None = None
     """The seed of the setting's replicate this node belongs to (`seeds = [...]`); None without seeds."""
+    variant: str | None = None
+    """The named variant (`[variants.<name>]`) this node trains or evaluates; None for the paper's methods."""
 
     @property
     def scope(self) -> str:
@@ -117,12 +124,15 @@ class Setting:
     name: str
     layout: str
     methods: tuple[str, ...]
+    """The paper's methods, then the setting's variants (as the file lists them)."""
     seeds: tuple[int, ...]
     """The replicates' seeds; () for a setting without `seeds` (one pipeline, the file's own seeds)."""
     policies: dict[str, str]
     """{policy: method} of every policy the setting evaluates (not the held-out partners)."""
     partners: tuple[str, ...] = ()
     """The evaluate stage's partner names, in column order (settings with seeds)."""
+    variants: dict[str, Variant] = field(default_factory=dict)
+    """{name: variant} of the variants among `methods` (each also a policy, evaluated as its method)."""
 
 
 @dataclass(frozen=True)
@@ -185,15 +195,18 @@ class _Builder:
                 raise ExperimentError(f"{file}: [stages.{stage}]: unknown stage (stages: {', '.join(STAGES)})")
         shown = file.relative_to(repo) if file.is_relative_to(repo) else file
         self.sweep_command = f"python -m training.sweep {shown}"
+        self.variants = parse_variants(file, data.get("variants", {}))
         self.nodes: list[Node] = []
         self.afters: dict[str, list[str]] = {}
         self.settings: dict[str, Setting] = {}
 
     def resolve(self, scope: _Scope, stage: str, table: dict[str, Any], budget: int | None,
-                where: str) -> tuple[dict[str, Any], dict[str, Any]]:
-        """(trainer flags, sweep keys) of a stage: defaults < setting budget < [stages.X] < the setting's table.
+                where: str, variant: Variant | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
+        """(trainer flags, sweep keys) of a stage: defaults < budget < [stages.X] < the setting's table < a variant's.
 
-        In a replicate the stage's seed is derived (`derived_seed`); a seed from the file is refused there.
+        A variant's flags are those of `in_setting`: its own, then the setting's for it. In a replicate the
+        stage's seed is derived (`derived_seed`), the same for a variant's stage as for its method's; a seed
+        from the file is refused there.
         """
         spec = STAGES[stage]
         fields = {f.name for f in dataclasses.fields(spec.options)}
@@ -202,7 +215,10 @@ class _Builder:
             flags["total_env_steps"] = budget
         sweep: dict[str, Any] = {}
         recipe = _table(f"[stages.{stage}]", self.recipes.get(stage, {}))
-        for source, values in ((f"[stages.{stage}]", recipe), (where, table)):
+        sources = [(f"[stages.{stage}]", recipe), (where, table)]
+        if variant is not None:
+            sources.append((f"[variants.{variant.name}.{stage}]", variant.table(stage)))
+        for source, values in sources:
             for key, value in values.items():
                 if key in SWEEP_KEYS:
                     if stage not in ONLY_FOR.get(key, {stage}):
@@ -213,7 +229,7 @@ class _Builder:
                     check_flag(f"{self.file}: {source}", spec, key, value)
                     flags[key] = value
         if scope.replicate is not None and "seed" in fields:
-            for source, values in (("[defaults]", self.defaults), (f"[stages.{stage}]", recipe), (where, table)):
+            for source, values in [("[defaults]", self.defaults), *sources]:
                 if "seed" in values:
                     raise ExperimentError(f"{self.file}: {source}: seed = {values['seed']!r}, but the setting has "
                                           f"seeds = [...]: every stage's seed is derived from the replicate's "
@@ -222,17 +238,19 @@ class _Builder:
             flags["seed"] = derived_seed(scope.replicate, stage)
         return flags, sweep
 
-    def sets(self, scope: _Scope, stage: str, table: dict[str, Any], key: str) -> bool:
-        """Whether the file itself sets a flag of a stage ([defaults], [stages.X] or the setting's table)."""
-        return any(key in values for values in (self.defaults, self.recipes.get(stage, {}), table))
+    def sets(self, stage: str, table: dict[str, Any], key: str, variant: Variant | None = None) -> bool:
+        """Whether the file itself sets a flag of a stage ([defaults], [stages.X], the setting's or the variant's)."""
+        own = variant.table(stage) if variant is not None else {}
+        return any(key in values for values in (self.defaults, self.recipes.get(stage, {}), table, own))
 
     def add(self, scope: _Scope, stage: str, table: dict[str, Any], budget: int | None, *,
             wiring: dict[str, Any], deps: list[str], suffix: str = "", where: str = "",
-            flags_extra: dict[str, Any] | None = None) -> Node:
-        """Make the node of one stage of one setting (or replicate)."""
+            flags_extra: dict[str, Any] | None = None, variant: Variant | None = None) -> Node:
+        """Make the node of one stage of one setting (or replicate): `<stage>/<scope>[/<variant>][/<suffix>]`."""
         spec = STAGES[stage]
-        node_id = f"{stage}/{scope.id}" + (f"/{suffix}" if suffix else "")
-        flags, sweep = self.resolve(scope, stage, table, budget, where or f"[settings.{scope.setting}.{stage}]")
+        node_id = "/".join([stage, scope.id, *([variant.name] if variant else []), *([suffix] if suffix else [])])
+        flags, sweep = self.resolve(scope, stage, table, budget, where or f"[settings.{scope.setting}.{stage}]",
+                                    variant)
         flags.update(flags_extra or {})
         run_dir = self.runs / node_id
         fields = {f.name for f in dataclasses.fields(spec.options)}
@@ -253,7 +271,7 @@ class _Builder:
                     argv=tuple(prefix + to_flags(wiring) + to_flags(flags)), run_dir=run_dir, marker=spec.marker,
                     deps=tuple(deps), cpus=float(sweep.get("cpus", flags.get("threads", 1))), gpus=gpus,
                     budget_env_steps=flags.get("total_env_steps") if spec.budget else None, flags=flags,
-                    replicate=scope.replicate)
+                    replicate=scope.replicate, variant=variant.name if variant else None)
         after = sweep.get("after", [])
         if not isinstance(after, list) or not all(isinstance(a, str) for a in after):
             raise ExperimentError(f"{self.file}: {node_id}: after = {after!r}, expected a list of node ids")
@@ -261,10 +279,15 @@ class _Builder:
         self.nodes.append(node)
         return node
 
+    def stage(self, scope: _Scope, stage: str, table: dict[str, Any], budget: int | None, **kwargs: Any) -> Node:
+        """`add` one stage of a method with the setting's table of that stage ([settings.<s>.<stage>])."""
+        where = f"[settings.{scope.setting}.{stage}]"
+        return self.add(scope, stage, _table(where, table.get(stage, {})), budget, **kwargs)
+
     def setting(self, name: str, table: dict[str, Any]) -> None:
         """Add every node of one setting: one pipeline, or one per seed of `seeds`."""
         where = f"{self.file}: [settings.{name}]"
-        if not _NAME.match(name):
+        if not NAME.match(name):
             raise ExperimentError(f"{where}: a setting's name may hold letters, digits and _ . + - only")
         unknown = set(table) - SETTING_KEYS - set(STAGES)
         if unknown:
@@ -282,14 +305,23 @@ class _Builder:
         if not isinstance(methods, list) or not methods:
             raise ExperimentError(f"{where}: methods = {methods!r}, expected a list such as [\"sp\", \"fcp\"]")
         for method in methods:
+            if method in self.variants:
+                continue  # checked by setting_variants
             if method not in METHODS:
-                raise ExperimentError(f"{where}: unknown method {method!r} (methods: {', '.join(METHODS)})")
+                known = f"; variants of the file: {', '.join(self.variants)}" if self.variants else ""
+                raise ExperimentError(f"{where}: unknown method {method!r} (methods: {', '.join(METHODS)}{known})")
             if method in NEEDS and NEEDS[method] not in methods:
                 raise ExperimentError(f"{where}: missing dependency: method {method!r} trains on the pool of "
                                       f"{NEEDS[method]!r}; add {NEEDS[method]!r} to methods")
         if not isinstance(table.get("human_proxy", False), bool):
             raise ExperimentError(f"{where}: human_proxy = {table['human_proxy']!r}, expected true or false")
         seeds = self.seeds(where, table)
+        variants = setting_variants(self.variants, where, methods, table.get("variants", {}))
+        methods = [m for m in methods if m not in self.variants]
+        if variants and not seeds:
+            raise ExperimentError(f"{where}: variant(s) {[v.name for v in variants]} in a setting without seeds: "
+                                  "variants are compared over seeds = [...] and never exported into the zoo, which "
+                                  "holds the paper's methods only")
         evaluation_stages = ("evaluate",) if seeds else ("export", "heldout", "heldout_hproxy", "ablation")
         for stage in STAGES:
             if stage in table and not any(stage in METHODS[m] for m in methods) and stage not in evaluation_stages:
@@ -303,7 +335,7 @@ class _Builder:
             scope = _Scope(name, layout.name, layout.n_agents)
             policies = self.methods(scope, methods, table, budget)
             for pool, pool_table in _table(f"{where}.pools", table.get("pools", {})).items():
-                if not _NAME.match(pool):
+                if not NAME.match(pool):
                     raise ExperimentError(f"{where}.pools.{pool}: a pool's name may hold letters, digits and "
                                           "_ . + - only")
                 self.add(scope, "pool", _table(f"{where}.pools.{pool}", pool_table), budget, wiring={},
@@ -322,9 +354,16 @@ class _Builder:
         for seed in seeds:
             scope = _Scope(name, layout.name, layout.n_agents, seed)
             policies = self.methods(scope, methods, table, budget)
+            for variant in variants:  # after the paper's methods, on their pools
+                if variant.name in policies:
+                    raise ExperimentError(f"{where}: variant {variant.name!r} has the name of a policy the SP stage "
+                                          "exports; rename one")
+                policies[variant.name] = (self.best_response(scope, variant.method, table, budget, variant),
+                                          variant.method, 0)
             partners = self.replicate_evaluations(scope, table, policies)
         evaluated = {p: m for p, (_, m, _) in policies.items() if not p.startswith(HELDOUT_PARTNER)}
-        self.settings[name] = Setting(name, layout.name, tuple(methods), tuple(seeds), evaluated, partners)
+        self.settings[name] = Setting(name, layout.name, tuple(methods + [v.name for v in variants]), tuple(seeds),
+                                      evaluated, partners, {v.name: v for v in variants})
 
     def seeds(self, where: str, table: dict[str, Any]) -> list[int]:
         """The setting's `seeds`: distinct non-negative integers; [] without the key."""
@@ -343,20 +382,14 @@ class _Builder:
                 budget: int | None) -> dict[str, tuple[Node, str, int]]:
         """The training nodes of a setting's methods; returns {policy name: (node, export method, team)}."""
         name, s = scope.setting, scope.id
-
-        def stage(stage: str, **kwargs: Any) -> Node:
-            return self.add(scope, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
-                            **kwargs)
-
-        run = {stage: str(self.runs / f"{stage}/{s}") for stage in ("sp", "mep_pool", "gamma_vae", "ibts_pool",
-                                                                     "predictor")}
+        run = self.pool_runs(scope)
         policies: dict[str, tuple[Node, str, int]] = {}
         if "sp" in methods:
-            sp = stage("sp", wiring={}, deps=[])
+            sp = self.stage(scope, "sp", table, budget, wiring={}, deps=[])
             _, sweep = self.resolve(scope, "sp", table.get("sp", {}), budget, f"[settings.{name}.sp]")
             exports = sweep.get("exports", {"sp": 0})
             for policy, team in _table(f"{self.file}: sp exports", exports).items():
-                if not _NAME.match(policy):
+                if not NAME.match(policy):
                     raise ExperimentError(f"{self.file}: {sp.id}: exports {policy!r}: a policy's name may hold "
                                           "letters, digits and _ . + - only")
                 if not isinstance(team, int) or not 0 <= team < int(sp.flags.get("teams", 1)):
@@ -364,50 +397,71 @@ class _Builder:
                                           f"teams 0..{int(sp.flags.get('teams', 1)) - 1}")
                 policies[policy] = (sp, "sp", team)
         if "fcp" in methods:
-            policies["fcp"] = (stage("fcp", wiring={"pool_run": run["sp"], "method": "fcp"}, deps=[f"sp/{s}"]),
-                               "fcp", 0)
+            policies["fcp"] = (self.best_response(scope, "fcp", table, budget), "fcp", 0)
         if "mep" in methods:
-            stage("mep_pool", wiring={}, deps=[])
-            policies["mep"] = (stage("mep", wiring={"pool_run": run["mep_pool"], "method": "mep"},
-                                     deps=[f"mep_pool/{s}"]), "mep", 0)
+            self.stage(scope, "mep_pool", table, budget, wiring={}, deps=[])
+            policies["mep"] = (self.best_response(scope, "mep", table, budget), "mep", 0)
         if "gamma" in methods:
-            stage("gamma_vae", wiring={"pool_run": run["mep_pool"], "out": run["gamma_vae"]}, deps=[f"mep_pool/{s}"])
-            policies["gamma"] = (stage("gamma", wiring={"pool_run": run["mep_pool"], "method": "gamma",
-                                                        "gamma_vae": run["gamma_vae"]},
-                                       deps=[f"mep_pool/{s}", f"gamma_vae/{s}"]), "gamma", 0)
+            self.stage(scope, "gamma_vae", table, budget, wiring={"pool_run": run["mep_pool"], "out": run["gamma_vae"]},
+                       deps=[f"mep_pool/{s}"])
+            policies["gamma"] = (self.best_response(scope, "gamma", table, budget), "gamma", 0)
         if "ibts" in methods:
-            policies["ibts"] = (self.ibts(scope, table, budget, run), "ibts", 0)
+            self.stage(scope, "ibts_pool", table, budget, wiring={}, deps=[])
+            self.stage(scope, "predictor", table, budget, deps=[f"ibts_pool/{s}"],
+                       wiring={"pool_run": run["ibts_pool"], "out": run["predictor"]})
+            policies["ibts"] = (self.best_response(scope, "ibts", table, budget), "ibts", 0)
         if "ppo_bc" in methods:
-            _, sweep = self.resolve(scope, "ppo_bc", table.get("ppo_bc", {}), budget, f"[settings.{name}.ppo_bc]")
-            partner = self.path(str(sweep.get("partner", "{zoo}/{layout}/bc")), scope.layout)
-            policies["ppo_bc"] = (stage("ppo_bc", wiring={"pool_run": str(partner), "method": "bc"}, deps=[]),
-                                  "ppo_bc", 0)
+            policies["ppo_bc"] = (self.best_response(scope, "ppo_bc", table, budget), "ppo_bc", 0)
         return policies
 
-    def ibts(self, scope: _Scope, table: dict[str, Any], budget: int | None, run: dict[str, str]) -> Node:
-        """Pool -> predictor -> one steering teacher per seat -> the distilled student bundle.
+    def pool_runs(self, scope: _Scope) -> dict[str, str]:
+        """{stage: run directory} of the scope's pools, VAE and predictor (a variant reads its method's)."""
+        return {stage: str(self.runs / f"{stage}/{scope.id}") for stage in POOL_RUNS}
+
+    def best_response(self, scope: _Scope, method: str, table: dict[str, Any], budget: int | None,
+                      variant: Variant | None = None) -> Node:
+        """The node of a method's best-response stage (IBTS's: the distillation after its teachers), after its pools.
+
+        A variant's nodes are its method's, with the variant's flags added and its name in their ids
+        (`fcp/<s>/<variant>`); they read the method's pools, in the same scope.
+        """
+        s, run = scope.id, self.pool_runs(scope)
+        if method == "fcp":
+            return self.stage(scope, "fcp", table, budget, wiring={"pool_run": run["sp"], "method": "fcp"},
+                              deps=[f"sp/{s}"], variant=variant)
+        if method == "mep":
+            return self.stage(scope, "mep", table, budget, wiring={"pool_run": run["mep_pool"], "method": "mep"},
+                              deps=[f"mep_pool/{s}"], variant=variant)
+        if method == "gamma":
+            return self.stage(scope, "gamma", table, budget, wiring={
+                "pool_run": run["mep_pool"], "method": "gamma", "gamma_vae": run["gamma_vae"]},
+                deps=[f"mep_pool/{s}", f"gamma_vae/{s}"], variant=variant)
+        if method == "ibts":
+            return self.ibts(scope, table, budget, run, variant)
+        _, sweep = self.resolve(scope, "ppo_bc", table.get("ppo_bc", {}), budget, f"[settings.{scope.setting}.ppo_bc]",
+                                variant)
+        partner = self.path(str(sweep.get("partner", "{zoo}/{layout}/bc")), scope.layout)
+        return self.stage(scope, "ppo_bc", table, budget, wiring={"pool_run": str(partner), "method": "bc"}, deps=[],
+                          variant=variant)
+
+    def ibts(self, scope: _Scope, table: dict[str, Any], budget: int | None, run: dict[str, str],
+             variant: Variant | None = None) -> Node:
+        """One steering teacher per seat (on the pool and predictor) -> the distilled student bundle.
 
         IBTS's best-response stage is its teachers and the distillation's rollouts together: a teacher whose
         `total_env_steps` the file does not set gets an equal share of the setting's `env_steps` less those
         rollouts (the first seats one env-step more where it does not divide).
         """
         name, s = scope.setting, scope.id
-
-        def stage(stage: str, **kwargs: Any) -> Node:
-            return self.add(scope, stage, _table(f"[settings.{name}.{stage}]", table.get(stage, {})), budget,
-                            **kwargs)
-
-        stage("ibts_pool", wiring={}, deps=[])
-        stage("predictor", wiring={"pool_run": run["ibts_pool"], "out": run["predictor"]}, deps=[f"ibts_pool/{s}"])
         teacher_table, distill_table = table.get("teacher", {}), table.get("distill", {})
-        flags, _ = self.resolve(scope, "teacher", teacher_table, budget, f"[settings.{name}.teacher]")
-        distill_flags, _ = self.resolve(scope, "distill", distill_table, budget, f"[settings.{name}.distill]")
+        flags, _ = self.resolve(scope, "teacher", teacher_table, budget, f"[settings.{name}.teacher]", variant)
+        distill_flags, _ = self.resolve(scope, "distill", distill_table, budget, f"[settings.{name}.distill]", variant)
         teacher = STAGES["teacher"]
         games = stage_default(teacher, flags, "pool_teams") * stage_default(teacher, flags, "games_per_slot")
         episodes = stage_default(STAGES["distill"], distill_flags, "episodes")
         rollouts = distill_env_steps([games] * scope.n_agents, episodes, RulesConfig().horizon)
         shares: list[dict[str, Any]] = [{} for _ in range(scope.n_agents)]
-        if budget is not None and not self.sets(scope, "teacher", teacher_table, "total_env_steps"):
+        if budget is not None and not self.sets("teacher", teacher_table, "total_env_steps", variant):
             if rollouts >= budget:
                 raise ExperimentError(f"{self.file}: [settings.{name}]: env_steps = {budget:,}, but IBTS's "
                                       f"distillation alone plays {rollouts:,} env-steps (give the teachers "
@@ -416,17 +470,19 @@ class _Builder:
             shares = [{"total_env_steps": share + (seat < extra)} for seat in range(scope.n_agents)]
         teachers = []
         for seat in range(scope.n_agents):
-            teachers.append(stage("teacher", suffix=f"seat{seat}", deps=[f"ibts_pool/{s}", f"predictor/{s}"],
-                                  wiring={"pool_run": run["ibts_pool"], "method": "mep", "seat": seat,
-                                          "predictor": run["predictor"]},
-                                  flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat]}))
-        bundle = self.runs / f"distill/{s}/bundle"
+            teachers.append(self.stage(scope, "teacher", table, budget, suffix=f"seat{seat}", variant=variant,
+                                       deps=[f"ibts_pool/{s}", f"predictor/{s}"],
+                                       wiring={"pool_run": run["ibts_pool"], "method": "mep", "seat": seat,
+                                               "predictor": run["predictor"]},
+                                       flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat]}))
+        distill = "/".join(["distill", s, *([variant.name] if variant else [])])
+        bundle = self.runs / distill / "bundle"
         # the bundle's card is what the zoo ships (its export copies it): it names the node that rebuilds the
         # zoo's copy; a replicate's bundle stays in its run folder, and its own node rebuilds it
-        rebuilt_by = f"distill/{s}" if scope.replicate is not None else f"export/{name}/ibts"
-        node = stage("distill", deps=[t.id for t in teachers],
-                     wiring={"teacher": [str(t.run_dir) for t in teachers], "out": str(bundle),
-                             "command": f"{self.sweep_command} --only {rebuilt_by}"})
+        rebuilt_by = distill if scope.replicate is not None else f"export/{name}/ibts"
+        node = self.stage(scope, "distill", table, budget, deps=[t.id for t in teachers], variant=variant,
+                          wiring={"teacher": [str(t.run_dir) for t in teachers], "out": str(bundle),
+                                  "command": f"{self.sweep_command} --only {rebuilt_by}"})
         self.nodes[-1] = node = dataclasses.replace(node, budget_env_steps=rollouts)
         return node
 
@@ -490,14 +546,15 @@ class _Builder:
             if policy != f"{HELDOUT_PARTNER}{team}":
                 raise ExperimentError(f"{self.file}: [stages.sp] exports: {policy} = {team}: in a setting with seeds "
                                       f"a held-out team is named {HELDOUT_PARTNER}<team> ({HELDOUT_PARTNER}{team})")
-        if "fcp" in policies:
-            fcp = policies["fcp"][0]
+        for trainer, (fcp, method, _) in policies.items():  # FCP and its variants
+            if method != "fcp":
+                continue
             trained_with = int(stage_default(STAGES["fcp"], fcp.flags, "pool_teams"))
             for policy, (_, team) in heldout.items():
                 if team < trained_with:
                     raise ExperimentError(f"{self.file}: [settings.{scope.setting}]: {policy} is team {team} of the "
-                                          f"SP pool, which FCP trains with (pool_teams = {trained_with}): not a "
-                                          "held-out partner")
+                                          f"SP pool, which {'FCP' if trainer == 'fcp' else trainer} trains with "
+                                          f"(pool_teams = {trained_with}): not a held-out partner")
         for policy, (_, method, team) in policies.items():
             if method == "sp" and policy not in heldout and team in {t for _, t in heldout.values()}:
                 raise ExperimentError(f"{self.file}: [settings.{scope.setting}]: {policy} is team {team} of the SP "
@@ -532,8 +589,9 @@ class _Builder:
                 wiring.update(pool_run=str(pool.run_dir), heldout_team=[team for _, team in heldout.values()])
             node_id = f"evaluate/{scope.id}/{policy}"
             wiring.update(partner=others, out=str(self.runs / node_id / "evaluation.json"))
-            self.add(scope, "evaluate", eval_table, None, suffix=policy, where=where, wiring=wiring,
-                     deps=list(dict.fromkeys([trained.id, *([pool.id] if pool else [])])))
+            node = self.add(scope, "evaluate", eval_table, None, suffix=policy, where=where, wiring=wiring,
+                            deps=list(dict.fromkeys([trained.id, *([pool.id] if pool else [])])))
+            self.nodes[-1] = dataclasses.replace(node, variant=trained.variant)
         return tuple(names)
 
     def path(self, text: str, layout: str) -> Path:
@@ -610,7 +668,7 @@ def parse(text: str, file: Path, runs: Path | None = None, repo: Path = REPO) ->
     if unknown:
         raise ExperimentError(f"{file}: unknown top-level key(s) {sorted(unknown)} (keys: {sorted(TOP_KEYS)})")
     name = data.get("name")
-    if not isinstance(name, str) or not _NAME.match(name):
+    if not isinstance(name, str) or not NAME.match(name):
         raise ExperimentError(f"{file}: name = {name!r}: give the experiment a name (letters, digits, _ . + -); "
                               "its runs go to <runs root>/<name>/")
     folder = (runs or runs_root()) / name
@@ -650,7 +708,7 @@ def load(path: str | Path, runs: Path | None = None) -> Experiment:
 
 
 def select(experiment: Experiment, patterns: tuple[str, ...] | list[str]) -> list[Node]:
-    """The nodes matching any pattern (a glob on node ids, or a stage or setting name), with their dependencies.
+    """The nodes matching any pattern (a glob on node ids, or a stage, setting or variant name), with their deps.
 
     Examples:
         >>> graph = {"sp/x": Node("sp/x", "sp", "x", "x", "m", (), Path("r"), None),
@@ -665,7 +723,8 @@ def select(experiment: Experiment, patterns: tuple[str, ...] | list[str]) -> lis
     chosen: set[str] = set()
     for pattern in patterns:
         matched = {n.id for n in nodes.values() if fnmatch.fnmatchcase(n.id, pattern)
-                   or (fnmatch.fnmatchcase(n.stage, pattern) or fnmatch.fnmatchcase(n.setting, pattern))}
+                   or (fnmatch.fnmatchcase(n.stage, pattern) or fnmatch.fnmatchcase(n.setting, pattern))
+                   or (n.variant is not None and fnmatch.fnmatchcase(n.variant, pattern))}
         if not matched:
             raise ExperimentError(f"--only {pattern!r} matches no node of {experiment.file.name} "
                                   f"(ids look like {next(iter(nodes))})")

@@ -15,6 +15,10 @@ row with fewer says so; nothing is padded), the env-steps done by the pool (per 
 best-response stage, and the training wall time of a seed's whole pipeline. `<out>/<setting>.json` holds
 the numbers and `<out>/<setting>.md` the table rendered from that JSON alone (`render`), so the tables can
 be checked against the committed files without the runs.
+
+A named variant (`training.variants`) is a method of its own here: its best-response stage must have the
+same budget as the others, and it gets a row, labelled by its name, after the paper's methods, with its
+method, flags and description in a note under the table. Its pool is its method's, counted once.
 """
 
 from __future__ import annotations
@@ -29,11 +33,12 @@ import numpy as np
 import tyro
 
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Setting, load, scope_id
+from training.stages import BEST_RESPONSE_STAGES
+from training.variants import describe_flags
 
 POOL_OF = {"sp": "sp", "fcp": "sp", "mep": "mep_pool", "gamma": "mep_pool", "ibts": "ibts_pool", "ppo_bc": None}
 """The pool stage each method trains (sp) or trains against (PPO_BC's partner is the zoo's bc, not a pool)."""
-BR_STAGES = {"sp": (), "fcp": ("fcp",), "mep": ("mep",), "gamma": ("gamma",), "ibts": ("teacher", "distill"),
-             "ppo_bc": ("ppo_bc",)}
+BR_STAGES = BEST_RESPONSE_STAGES
 """The stages of each method's best-response stage, whose env-steps are what equal budgets compare."""
 PIPELINE = {"sp": ("sp",), "fcp": ("sp", "fcp"), "mep": ("mep_pool", "mep"),
             "gamma": ("mep_pool", "gamma_vae", "gamma"), "ibts": ("ibts_pool", "predictor", "teacher", "distill"),
@@ -75,9 +80,16 @@ class MethodBudget:
         return f"{self.total:,} ({' + '.join(parts)})"
 
 
-def _stage_nodes(experiment: Experiment, stage: str, scope: str) -> list[str]:
-    """The ids of a stage's nodes in one scope: `<stage>/<scope>` and `<stage>/<scope>/<name>`."""
-    return [node_id for node_id, node in experiment.nodes.items() if node.stage == stage and node.scope == scope]
+def _stage_nodes(experiment: Experiment, stage: str, scope: str, variant: str | None = None) -> list[str]:
+    """The ids of a stage's nodes in one scope (`<stage>/<scope>[/<name>]`), of the paper's methods or a variant."""
+    return [node_id for node_id, node in experiment.nodes.items()
+            if node.stage == stage and node.scope == scope and node.variant == variant]
+
+
+def _method_of(setting: Setting, name: str) -> tuple[str, str | None]:
+    """(the paper's method, the variant or None) of a method or variant named in a setting's methods."""
+    variant = setting.variants.get(name)
+    return (variant.method, name) if variant is not None else (name, None)
 
 
 def scopes(setting: Setting) -> list[str]:
@@ -86,18 +98,19 @@ def scopes(setting: Setting) -> list[str]:
 
 
 def method_budgets(experiment: Experiment) -> dict[str, dict[str, MethodBudget]]:
-    """{scope: {method: budget}} of every setting (and replicate) of the experiment."""
+    """{scope: {method or variant: budget}} of every setting (and replicate) of the experiment."""
     budgets: dict[str, dict[str, MethodBudget]] = {}
     for setting in experiment.settings.values():
         for scope in scopes(setting):
             budgets[scope] = {}
-            for method in setting.methods:
+            for name in setting.methods:
+                method, variant = _method_of(setting, name)
                 pool_stage = POOL_OF[method]
                 pool = f"{pool_stage}/{scope}" if pool_stage else None
                 stage = {node_id: int(experiment.nodes[node_id].budget_env_steps or 0)
-                         for br in BR_STAGES[method] for node_id in _stage_nodes(experiment, br, scope)}
-                budgets[scope][method] = MethodBudget(
-                    method, scope, pool, experiment.nodes[pool].budget_env_steps if pool else None, stage)
+                         for br in BR_STAGES[method] for node_id in _stage_nodes(experiment, br, scope, variant)}
+                budgets[scope][name] = MethodBudget(
+                    name, scope, pool, experiment.nodes[pool].budget_env_steps if pool else None, stage)
     return budgets
 
 
@@ -158,15 +171,17 @@ def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
     budgets = method_budgets(experiment)
     rows: dict[str, Any] = {}
     for policy, method in setting.policies.items():
+        variant = policy if policy in setting.variants else None
         per_seed: dict[str, Any] = {}
         for seed in setting.seeds:
             scope = scope_id(setting.name, seed)
             result = _read(experiment.runs / f"evaluate/{scope}/{policy}" / RESULT_FILE)
             if result is None:
                 continue
-            trained = {node_id: _read(experiment.runs / node_id / RESULT_FILE) or {}
-                       for stage in PIPELINE[method] for node_id in _stage_nodes(experiment, stage, scope)}
-            budget = budgets[scope][method]
+            trained = {node_id: _read(experiment.runs / node_id / RESULT_FILE) or {} for stage in PIPELINE[method]
+                       for node_id in _stage_nodes(experiment, stage, scope,
+                                                   variant if stage in BR_STAGES[method] else None)}
+            budget = budgets[scope][variant or method]
             per_seed[str(seed)] = {
                 "partners": {p: result["scores"].get(p) for p in setting.partners},
                 "pool_env_steps": (trained.get(budget.pool) or {}).get("env_steps") if budget.pool else None,
@@ -180,14 +195,18 @@ def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
                  for p in setting.partners}
         overall = [float(np.mean([v for v in s["partners"].values() if v is not None])) for s in finished
                    if any(v is not None for v in s["partners"].values())]
-        budget = budgets[scope_id(setting.name, setting.seeds[0])][method]
+        budget = budgets[scope_id(setting.name, setting.seeds[0])][variant or method]
         rows[policy] = {"method": method, "seeds_finished": [int(s) for s in per_seed], "per_seed": per_seed,
                         "partners": means, "mean_over_partners": _summary(overall),
                         "budget": {"pool_per_team": budget.pool_env_steps, "stage": budget.total},
                         "wall_time_s": _summary([s["wall_time_s"] for s in finished])}
-    return {"experiment": experiment.name, "file": experiment.file.name, "setting": setting.name,
-            "layout": setting.layout, "seeds": list(setting.seeds), "partners": list(setting.partners),
-            "policies": rows}
+    summary = {"experiment": experiment.name, "file": experiment.file.name, "setting": setting.name,
+               "layout": setting.layout, "seeds": list(setting.seeds), "partners": list(setting.partners),
+               "policies": rows}
+    if setting.variants:  # only where there are any: the JSON of a file without variants stays as it was
+        summary["variants"] = {name: {"method": v.method, "description": v.description, "flags": v.flags}
+                               for name, v in setting.variants.items()}
+    return summary
 
 
 def _cell(summary: dict[str, Any]) -> str:
@@ -233,6 +252,12 @@ def render(summary: dict[str, Any]) -> str:
               "pipeline from its pool on, on 1 core."]
     if partial:
         lines.append("Rows marked partial hold only the seeds that finished; nothing is padded.")
+    variants = summary.get("variants", {})
+    if variants:
+        lines += ["", "Named variants, outside the paper (each a method of the paper with extra flags on its "
+                  "best-response stage, on the same pools and seeds):", ""]
+        lines += [f"* {name}: {v['method']} with {describe_flags(v['flags'])}"
+                  + (f". {v['description']}" if v["description"] else "") for name, v in variants.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import re
 import typing
 from dataclasses import dataclass
 from typing import Any
@@ -79,13 +80,20 @@ METHODS: dict[str, tuple[str, ...]] = {
 """Each method's training stages, in order."""
 NEEDS = {"fcp": "sp", "gamma": "mep"}
 """Methods whose stages read another method's pool."""
+BEST_RESPONSE_STAGES: dict[str, tuple[str, ...]] = {
+    "sp": (), "fcp": ("fcp",), "mep": ("mep",), "gamma": ("gamma",), "ibts": ("teacher", "distill"),
+    "ppo_bc": ("ppo_bc",)}
+"""Each method's best-response stage: what equal budgets compare, and what a named variant may give flags to (its
+other stages are pools, shared with the method)."""
 SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs", "partners"}
 """Keys of a stage table that the sweep reads itself (resources, ordering, inputs), never trainer flags."""
 ONLY_FOR = {"preset": {"sp", "mep_pool", "ibts_pool", "pool"}, "exports": {"sp"}, "partner": {"ppo_bc"},
              "runs": {"ablation"}, "partners": {"evaluate"}}
 """Sweep keys that mean something for some stages only."""
-SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds"}
-TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets"}
+SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds", "variants"}
+TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets", "variants"}
+NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
+"""What the names of experiments, settings, pools, policies and variants may hold (they become paths)."""
 REPLICATE_STRIDE = 1000
 SEED_OFFSETS = {"sp": 0, "fcp": 10, "ppo_bc": 20, "mep_pool": 100, "mep": 110, "gamma_vae": 120, "gamma": 130,
                 "ibts_pool": 200, "teacher": 201, "predictor": 210, "distill": 220, "evaluate": 900}
