@@ -140,9 +140,10 @@ def budget_table(experiment: Experiment, only: set[str] | None = None) -> str:
         if only is not None and scope not in only:
             continue
         lines.append(f"budgets of {scope} [env-steps]:")
+        width = max([7, *map(len, methods)])  # a variant's name may be longer than the methods'
         for method, budget in methods.items():
             pool = f"{budget.pool_env_steps:,} per team ({budget.pool})" if budget.pool else "no pool"
-            lines.append(f"    {method:7} best-response stage {budget.describe()}; pool {pool}")
+            lines.append(f"    {method:{width}} best-response stage {budget.describe()}; pool {pool}")
     return "\n".join(lines)
 
 

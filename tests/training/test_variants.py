@@ -13,7 +13,7 @@ from training.best_response import BestResponseConfig
 from training.distill import DistillConfig
 from training.experiment import ExperimentError, load, parse, select
 from training.fair_eval import EvaluationConfig
-from training.fair_report import budget_problems, collect, method_budgets, render
+from training.fair_report import budget_problems, budget_table, collect, method_budgets, render
 from training.stages import derived_seed
 from training.variants import describe_flags
 
@@ -132,6 +132,9 @@ def test_a_variant_is_a_method_of_its_own_in_the_budgets(varied, tmp_path):
                                             192_000}
     assert budgets["ibts"].total == budgets["ibts-warmup"].total == 3_000_000
     assert budgets["gamma-warmup"].pool == "mep_pool/forced_coordination_3/seed2"
+    table = budget_table(varied, {"pipeline/seed0"})  # what --dry-run prints, in columns
+    assert "\n    sp           best-response stage none;" in table
+    assert "\n    gamma-warmup best-response stage 5,000,000; pool 5,000,000 per team (mep_pool/" in table
     shorter = "mep = { warmup_env_steps = 2_000_000, total_env_steps = 4_000_000 }"
     unequal = parse(with_variants(WARMUP.replace("mep = { warmup_env_steps = 2_000_000 }", shorter)), FAIR,
                     runs=tmp_path)
