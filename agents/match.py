@@ -19,7 +19,7 @@ from overcooked.layouts import Layout
 from overcooked.rewards import compute_rewards
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import to_snapshot
-from overcooked.state import reset
+from overcooked.state import State, reset
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,22 @@ class GameResult:
 def agent_seed(seed: int, seat: int) -> int:
     """The seed an agent at `seat` of the game seeded `seed` is reset with."""
     return seed * 1000 + seat
+
+
+def start_histories(layout: Layout, state: State, rules: RulesConfig, games: Sequence[int]) -> list[History]:
+    """A History for each listed game of the batch `state`, holding that game's current snapshot."""
+    return [History(snapshots=[to_snapshot(layout, state, rules, g)]) for g in games]
+
+
+def extend_histories(histories: Sequence[History], layout: Layout, state: State, rules: RulesConfig,
+                     joint: np.ndarray, games: Sequence[int]) -> None:
+    """Record one lockstep step of the listed games: game g's joint action `joint[g]` and its snapshot in `state`.
+
+    `joint` is (B, A), the actions every game of the batch took; `state` is the batch they led to;
+    `histories[i]` is the History of game `games[i]`.
+    """
+    for g, history in zip(games, histories, strict=True):
+        history.append(joint[g].tolist(), to_snapshot(layout, state, rules, g))
 
 
 def play_game(
@@ -71,7 +87,7 @@ def play_games(
             agent.reset(layout=layout, seat=seat, n_agents=n, seed=agent_seed(seed, seat), rules=rules)
     games = len(lineups)
     state = reset(layout, games)
-    histories = [History(snapshots=[to_snapshot(layout, state, rules, g)]) for g in range(games)]
+    histories = start_histories(layout, state, rules, range(games))
     seat_histories = [history for history in histories for _ in range(n)]  # aligned with `agents`
     sparse = np.zeros((games, n), dtype=np.int64)
     shaped = np.zeros((games, n), dtype=np.int64)
@@ -83,8 +99,7 @@ def play_games(
         sparse += rewards.sparse
         shaped += rewards.shaped
         deliveries += events.soup_delivered.reshape(games, -1).sum(axis=1)
-        for g, history in enumerate(histories):
-            history.append(joint[g].tolist(), to_snapshot(layout, state, rules, g))
+        extend_histories(histories, layout, state, rules, joint, range(games))
     return [GameResult(score=int(sparse[g].sum() + shaped[g].sum()), deliveries=int(deliveries[g]),
                        sparse_by_seat=sparse[g].tolist(), shaped_by_seat=shaped[g].tolist(), history=histories[g])
             for g in range(games)]
