@@ -20,6 +20,9 @@ The critic sees the global state and the learner's seat one-hot. The horizon is 
 Steering teachers (IBTS stage 3) are best responses with `--predictor`: a fixed `--seat`, the frozen
 trajectory predictor stepping inside the rollout, the actor's input (o_t, c_t), the critic's (global,
 seat, c_t), and the reward r_env + alpha * r_steer (`training.steering`).
+
+Named extra variants outside the paper (docs/partners.md): `--warmup-env-steps` (random partners first) and
+`--scripted-partners SPEC --scripted-mix F` (scripted agents in a fraction of the slots), on any method.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from overcooked.rewards import Rewards
 from overcooked.rules import RulesConfig
 from training.gamma import GammaPartners, load_decoder
 from training.loop import Iteration, LoopPlan, train_loop
-from training.partners import Partners, Pool, PoolPartners, RandomWarmup
+from training.partners import Partners, Pool, PoolPartners, RandomWarmup, ScriptedPartners, check_scripted_flags
 from training.ppo import Population, PPOSettings, ValueNorm, update
 from training.rollout import N_ACTIONS, EpisodeTracker, Rollout
 from training.steering import Steering
@@ -92,6 +95,13 @@ class BestResponseConfig(PPOSettings):
     warmup_env_steps: int = 0
     """Play the first this many env-steps of the budget with uniformly random partners, then the method's own
     (a named extra variant outside the paper, `training.partners.RandomWarmup`; docs/partners.md). 0: the paper's."""
+    scripted_partners: str = ""
+    """An agent spec (agents.specs: greedy, persona:agreeable, ...) that plays every partner seat of a
+    --scripted-mix of the slots (a named extra variant outside the paper, `training.partners.ScriptedPartners`;
+    docs/partners.md). Empty: the paper's, the method's partners only."""
+    scripted_mix: float = 0.0
+    """Fraction of the slots that play --scripted-partners instead of the method's partners, drawn per episode
+    (rounded half up, at least one slot); needs --scripted-partners."""
 
 
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
@@ -156,7 +166,11 @@ def bc_pool(directory: Path, copies: int, n_agents: int) -> Pool:
 
 
 def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> Partners:
-    """The partners a best response (or a teacher, or a distillation rollout) plays with."""
+    """The partners a best response (or a teacher, or a distillation rollout) plays with.
+
+    Wrappers, inside out: the method's partners, the scripted ones in part of the slots, then the warm-up.
+    """
+    check_scripted_flags(config.scripted_partners, config.scripted_mix)  # before any pool is loaded
     partners: Partners
     if config.method == "gamma":
         partners = gamma_partners(config, layout.name, layout.n_agents, generator)
@@ -165,6 +179,9 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
         partners = PoolPartners(pool, layout.n_agents, games_per_slot=config.games_per_slot, seat=config.seat,
                                 prioritized=config.prioritized, priority_alpha=config.priority_alpha,
                                 generator=generator)
+    if config.scripted_partners:  # plays the rules of `train`'s VectorEnv, the defaults
+        partners = ScriptedPartners(partners, config.scripted_partners, config.scripted_mix, layout=layout,
+                                    rules=RulesConfig(), games_per_slot=config.games_per_slot, generator=generator)
     if config.warmup_env_steps:
         return RandomWarmup(partners, config.warmup_env_steps, layout.n_agents,
                             partners.slots * config.games_per_slot)
@@ -210,10 +227,11 @@ def learner_reward(rewards: Rewards, seat: np.ndarray) -> np.ndarray:
     return (rewards.sparse.sum(axis=1) + rewards.shaped[games, seat]).astype(np.float32)
 
 
-def step_games(env: VectorEnv, joint: torch.Tensor, steering: Steering | None) -> Transition:
-    """Play the joint actions (B, A) of every game; a teacher's predictor sees the step too."""
+def step_games(env: VectorEnv, joint: torch.Tensor, partners: Partners, steering: Steering | None) -> Transition:
+    """Play the joint actions (B, A) of every game; the partners and a teacher's predictor see the step too."""
     before = env.state
     out = env.step(joint.numpy())
+    partners.observe(joint, env.state)
     if steering:
         steering.observe(before, joint.numpy(), out.truncated)
     return out
@@ -241,7 +259,7 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
             value = pop.value_norm.denormalize(pop.critics(glob)[..., 0])
             joint = partners.act(obs, generator)
         joint[games, partners.seat] = action[0]
-        out = step_games(env, joint, steering)
+        out = step_games(env, joint, partners, steering)
         team = out.rewards.team_total.astype(np.float32)
         scores, deliveries = episodes.step(team, out.events.soup_delivered.sum(axis=1), out.truncated)
         reward = team if config.reward == "team" else learner_reward(out.rewards, partners.seat.numpy())

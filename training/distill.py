@@ -96,7 +96,8 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
             raise ValueError(f"{run}: teachers must share the pool and predictor of {runs[0]}")
         layout = get_layout(info["layout"])
         generator = torch.Generator().manual_seed(seed + index)
-        partners = make_partners(dataclasses.replace(config, warmup_env_steps=0), layout, generator)  # its pool
+        own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0)
+        partners = make_partners(own, layout, generator)  # its pool: the method's own partners, no variant's
         env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)
         games = torch.arange(env.num_games)
@@ -108,7 +109,7 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
                     probs = torch.softmax(actor(inputs[None])[0], -1)
                     joint = partners.act(obs, generator)
                 joint[games, partners.seat] = torch.multinomial(probs, 1, generator=generator)[:, 0]
-                step_games(env, joint, steering)
+                step_games(env, joint, partners, steering)
                 for key, value in (("inputs", inputs), ("probs", probs), ("teacher", torch.full_like(games, index)),
                                    ("game", games + games_so_far)):
                     parts[key].append(value)

@@ -40,6 +40,7 @@ from overcooked.enums import Action
 from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import encode_vector, vector_size
+from overcooked.state import State
 from training.rollout import N_ACTIONS
 
 VAE_FILE = "vae.json"
@@ -373,14 +374,18 @@ class GammaPartners:
             by_slot[pooled] = sampled.reshape(-1, a, grouped.shape[2]).transpose(1, 2)
         return actions
 
-    def record(self, scores: np.ndarray) -> None:
-        """Fold finished-episode scores (B,) into the EMA of decoded partners and of each pool team (logging)."""
-        per_slot = scores.reshape(self.slots, -1).mean(axis=1)
+    def observe(self, joint: torch.Tensor, state: State) -> None:
+        """Nothing: decoded partners act from the observation and their z alone."""
+
+    def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
+        """Fold finished-episode scores (B,) of the `played` slots into the EMA of decoded partners and pool teams."""
+        per_slot = np.asarray(scores).reshape(self.slots, -1).mean(axis=1)
+        kept = np.ones(self.slots, dtype=bool) if played is None else played
         index = self.entry.numpy() + 1  # 0 = decoded partners, e + 1 = pool team e
-        for played in np.unique(index):
-            mean = float(per_slot[index == played].mean())
-            self.returns[played] = mean if not self.seen[played] else 0.95 * self.returns[played] + 0.05 * mean
-            self.seen[played] = 1
+        for entry in np.unique(index[kept]):
+            mean = float(per_slot[(index == entry) & kept].mean())
+            self.returns[entry] = mean if not self.seen[entry] else 0.95 * self.returns[entry] + 0.05 * mean
+            self.seen[entry] = 1
 
     def state_dict(self) -> dict[str, Any]:
         return {"z": self.z, "seat": self.seat, "entry": self.entry, "returns": self.returns, "seen": self.seen}

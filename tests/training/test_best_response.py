@@ -1,5 +1,6 @@
 import dataclasses
 import json
+from pathlib import Path
 
 import pytest
 import torch
@@ -139,7 +140,7 @@ class _Constant:
     def act(self, obs, generator):
         return torch.full((4, 2), 5)
 
-    def record(self, scores) -> None:
+    def record(self, scores, played=None) -> None:
         self.recorded.append(scores)
 
     def state_dict(self):
@@ -198,3 +199,180 @@ def test_warmup_best_response_meets_the_pool_only_after_the_warmup_and_resumes_i
     assert not calls
     train(dataclasses.replace(early, total_env_steps=2400))  # resumed past the warm-up: fresh episodes meet the pool
     assert len(calls) == 100
+
+
+class _Seats:
+    """A stand-in pool for the scripted wrapper: every partner plays STAY (4), learner seats drawn per episode."""
+
+    def __init__(self, slots: int, games_per_slot: int, n_agents: int, generator) -> None:
+        self.slots, self.entries = slots, [f"e{k}" for k in range(slots)]
+        self.games, self.n_agents, self.generator = slots * games_per_slot, n_agents, generator
+        self.recorded, self.observed = [], 0
+        self.draw()
+
+    def draw(self) -> None:
+        self.seat = torch.randint(0, self.n_agents, (self.games,), generator=self.generator)
+
+    def act(self, obs, generator):
+        return torch.full((self.games, self.n_agents), 4)
+
+    def observe(self, joint, state) -> None:
+        self.observed += 1
+
+    def record(self, scores, played=None) -> None:
+        self.recorded.append(played.copy())
+
+    def state_dict(self):
+        return {"seat": self.seat}
+
+    def load_state_dict(self, state) -> None:
+        self.seat = state["seat"]
+
+
+class _Replay:
+    """An agent that plays the actions a learner took, step by step."""
+
+    def __init__(self, actions: list[int]) -> None:
+        self.actions = actions
+
+    def reset(self, *, layout, seat, n_agents, seed, rules) -> None:
+        pass
+
+    def act(self, history) -> int:
+        return self.actions[len(history.actions)]
+
+
+@pytest.mark.parametrize("spec", ["greedy", "persona:neurotic"])
+def test_scripted_slots_play_what_the_agents_choose_in_agents_match(spec):
+    """The wrapper's scripted seats act as `play_games` would: same agents, seeds, rules and learner actions."""
+    from agents.match import play_games
+    from overcooked.env import VectorEnv
+    from training.best_response import step_games
+    from training.partners import ScriptedPartners
+
+    layout, rules = LAYOUTS["forced_coordination_3"], RulesConfig(horizon=40)
+    generator = torch.Generator().manual_seed(3)
+    inner = _Seats(slots=2, games_per_slot=2, n_agents=3, generator=generator)
+    partners = ScriptedPartners(inner, spec, 0.5, layout=layout, rules=rules, games_per_slot=2, generator=generator)
+    env = VectorEnv(layout, 4, rules=rules, encoding="none")
+    joints = []
+    for _ in range(rules.horizon):
+        joint = partners.act(None, generator)
+        joint[torch.arange(4), partners.seat] = torch.randint(0, 6, (4,), generator=generator)  # the learner's
+        step_games(env, joint, partners, None)
+        joints.append(joint.clone())
+    played = torch.stack(joints)  # (T, B, A)
+    assert partners.scripted.sum() == 1 and len(partners.games) == 2 and inner.observed == rules.horizon
+    lineups = []
+    for g in partners.games:
+        learner = int(partners.seat[g])
+        lineups.append([_Replay(played[:, g, learner].tolist()) if s == learner else load_agent(spec)
+                        for s in range(3)])
+    results = play_games(layout, lineups, rules=rules, seeds=partners.seeds.tolist())
+    for g, result in zip(partners.games, results, strict=True):
+        assert result.history.actions == played[:, g].tolist()
+    assert len(set(played[:, partners.games].flatten().tolist())) > 2  # the agents did more than stand still
+    others = [g for g in range(4) if g not in partners.games]
+    for g in others:  # the inner partners' slot is untouched
+        seats = [s for s in range(3) if s != int(partners.seat[g])]
+        assert (played[:, g, seats] == 4).all()
+
+
+def test_scripted_mix_draws_its_number_of_slots_uniformly_and_keeps_them_from_the_inner_returns():
+    import numpy as np
+
+    from training.partners import ScriptedPartners
+
+    layout, generator = LAYOUTS["cramped_room"], torch.Generator().manual_seed(0)
+    inner = _Seats(slots=9, games_per_slot=1, n_agents=2, generator=generator)
+    partners = ScriptedPartners(inner, "greedy", 0.5, layout=layout, rules=RulesConfig(), games_per_slot=1,
+                                generator=generator)
+    assert partners.count == 5 and partners.entries == [f"e{k}" for k in range(9)] + ["scripted:greedy"]
+    chosen = torch.zeros(9)
+    for _ in range(180):
+        partners.draw()
+        assert int(partners.scripted.sum()) == 5 and len(partners.seated) == 5  # one partner seat per game
+        chosen += partners.scripted
+        partners.record(np.arange(9.0))
+        assert (inner.recorded[-1] == ~partners.scripted.numpy()).all()  # the inner entries rank their own games
+    assert chosen.min() > 70 and chosen.max() < 130  # each slot about 180 * 5 / 9 = 100 times
+    assert partners.seen and 0 < partners.returns < 8
+    for mix, count in ((0.01, 1), (1.0, 9)):
+        assert ScriptedPartners(inner, "greedy", mix, layout=layout, rules=RulesConfig(), games_per_slot=1,
+                                generator=generator).count == count
+    twin = ScriptedPartners(_Seats(9, 1, 2, torch.Generator().manual_seed(1)), "greedy", 0.5, layout=layout,
+                            rules=RulesConfig(), games_per_slot=1, generator=torch.Generator().manual_seed(1))
+    again = ScriptedPartners(_Seats(9, 1, 2, torch.Generator().manual_seed(1)), "greedy", 0.5, layout=layout,
+                             rules=RulesConfig(), games_per_slot=1, generator=torch.Generator().manual_seed(1))
+    assert twin.scripted.tolist() == again.scripted.tolist() and twin.seeds.tolist() == again.seeds.tolist()
+
+
+@pytest.mark.parametrize(("flags", "message"), [
+    ({"scripted_partners": "greedy"}, "--scripted-partners 'greedy' needs --scripted-mix"),
+    ({"scripted_mix": 0.5}, "--scripted-mix 0.5 needs --scripted-partners"),
+    ({"scripted_partners": "greedy", "scripted_mix": 1.5}, r"--scripted-mix 1.5: must be in \[0, 1\]"),
+    ({"scripted_partners": "greedy", "scripted_mix": -0.1}, r"--scripted-mix -0.1: must be in \[0, 1\]"),
+    ({"scripted_partners": "nonsense", "scripted_mix": 0.5}, "--scripted-partners: unknown agent spec 'nonsense'"),
+])
+def test_bad_scripted_flags_are_refused(sp_run, tmp_path, flags, message):
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=300, hidden=16, run_dir=str(tmp_path / "bad"),
+                                progress=False, **flags)
+    with pytest.raises(ValueError, match=message):
+        train(config)
+    assert not (tmp_path / "bad").exists()
+
+
+def test_scripted_best_response_trains_resumes_and_composes_with_the_warmup(sp_run, tmp_path, monkeypatch):
+    from agents.scripted import GreedyAgent
+    from training.best_response import make_partners
+    from training.partners import RandomWarmup, ScriptedPartners
+
+    calls = []
+    real_act = GreedyAgent.act
+    monkeypatch.setattr(GreedyAgent, "act", lambda self, history: calls.append(1) or real_act(self, history))
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=1,
+                                run_dir=str(tmp_path / "br"), progress=False, checkpoint_every=1, prioritized=True,
+                                scripted_partners="greedy", scripted_mix=0.5)
+    run, _, metrics = train(config)
+    assert len(metrics) == 2 and len(calls) == 2 * 2 * 100  # 2 of 3 slots, 2 games each, 1 partner seat, 100 steps
+    info = json.loads((run / "config.json").read_text())
+    assert info["pool_entries"] == ["team0:final", "team1:final", "team2:final", "scripted:greedy"]
+    assert info["config"]["scripted_partners"] == "greedy" and info["config"]["scripted_mix"] == 0.5
+    saved = torch.load(run / "checkpoint.pt", weights_only=False)["partners"]
+    assert set(saved) == {"inner", "scripted", "scripted_seeds", "scripted_return", "scripted_seen"}
+    assert set(saved["inner"]) == {"entry", "seat", "returns", "seen"} and int(saved["scripted"].sum()) == 2
+    calls.clear()
+    _, _, rows = train(dataclasses.replace(config, total_env_steps=1200))  # continues from the checkpoint
+    assert [int(r["update"]) for r in rows] == [3, 4] and len(calls) == 400
+
+    warm = make_partners(dataclasses.replace(config, warmup_env_steps=100), LAYOUTS["cramped_room"],
+                         torch.Generator().manual_seed(0))
+    assert isinstance(warm, RandomWarmup) and isinstance(warm.inner, ScriptedPartners)  # warm-up outside
+    calls.clear()
+    warm.act(None, torch.Generator())
+    assert not calls  # warming: random partners in every slot
+
+
+def test_distillation_rolls_teachers_out_with_the_method_s_own_partners(monkeypatch):
+    from training import distill
+
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def capture(config, layout, generator):
+        seen.append(config)
+        raise Stop
+
+    teacher = BestResponseConfig(pool_run="pool", predictor="predictor", seat=0, warmup_env_steps=10,
+                                 scripted_partners="greedy", scripted_mix=0.5)
+    monkeypatch.setattr(distill, "load_teacher", lambda run: (teacher, None, {"layout": "cramped_room"}))
+    monkeypatch.setattr(distill, "make_partners", capture)
+    with pytest.raises(Stop):
+        distill.demonstrations([Path("teacher")], episodes=1, seed=0)
+    (own,) = seen
+    assert (own.scripted_partners, own.scripted_mix, own.warmup_env_steps) == ("", 0.0, 0)
+    assert dataclasses.replace(own, scripted_partners="greedy", scripted_mix=0.5, warmup_env_steps=10) == teacher
