@@ -27,6 +27,8 @@ ROOT = Path(__file__).resolve().parents[2]
 FAIR = ROOT / "experiments" / "fair.toml"
 SETTINGS = {"pipeline": 5_000_000, "forced_coordination_3": 3_000_000}
 METHODS = ["sp", "fcp", "mep", "gamma", "ibts"]
+VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
+"""experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
 
 
 @pytest.fixture
@@ -57,7 +59,8 @@ def test_seeds_expand_into_one_whole_pipeline_per_seed(fair):
                                                          "ibts_pool", "predictor", "distill")}
             expected |= {f"teacher/{scope}/seat{s}" for s in range(n_agents)}
             expected |= {f"evaluate/{scope}/{policy}" for policy in METHODS}
-            assert {n for n, node in nodes.items() if node.scope == scope} == expected
+            paper = {n for n, node in nodes.items() if node.scope == scope and node.variant is None}
+            assert paper == expected  # the named variants (tests/training/test_variants.py) come beside these
             for node_id in expected:  # a replicate depends on nothing of another
                 assert nodes[node_id].replicate == seed and nodes[node_id].setting == setting
                 assert all(nodes[dep].scope == scope for dep in nodes[node_id].deps), node_id
@@ -83,7 +86,8 @@ def test_seeds_expand_into_one_whole_pipeline_per_seed(fair):
 
 
 def test_every_stage_of_every_replicate_has_its_own_derived_seed(fair):
-    trained = [node for node in fair.nodes.values() if node.stage != "evaluate"]
+    # the paper's methods; a named variant has its method's seeds (tests/training/test_variants.py)
+    trained = [node for node in fair.nodes.values() if node.stage != "evaluate" and node.variant is None]
     for setting in SETTINGS:  # distinct across stages, seats and replicates (replicate k of each layout alike)
         seeds = [seed_of(node) for node in trained if node.setting == setting]
         assert len(set(seeds)) == len(seeds) == 3 * (9 + get_layout(setting).n_agents)
@@ -112,7 +116,8 @@ def test_the_fair_file_gives_every_method_the_same_budget(fair):
             scope = f"{setting}/seed{seed}"
             by_method = budgets[scope]
             assert {m: b.total for m, b in by_method.items()} == {"sp": None, "fcp": env_steps, "mep": env_steps,
-                                                                 "gamma": env_steps, "ibts": env_steps}
+                                                                 "gamma": env_steps, "ibts": env_steps,
+                                                                 **{v: env_steps for v in VARIANTS}}
             assert {b.pool_env_steps for b in by_method.values()} == {env_steps}
             assert by_method["gamma"].pool == f"mep_pool/{scope}" and by_method["fcp"].pool == f"sp/{scope}"
             # IBTS: the teachers (as their commands say) and the distillation's rollouts make up the stage
@@ -269,7 +274,8 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     _finish(fair, "pipeline/seed1", "ibts", scores["ibts", 1], wall=36.0)
     summary = collect(fair, fair.settings["pipeline"])
     rows = summary["policies"]
-    assert list(rows) == METHODS and summary["seeds"] == [0, 1, 2] and summary["partners"] == partners
+    assert list(rows) == METHODS + VARIANTS and summary["seeds"] == [0, 1, 2] and summary["partners"] == partners
+    assert rows["fcp-warmup"]["seeds_finished"] == []  # the variants' rows come after, empty until they finish
     assert rows["sp"]["seeds_finished"] == [0, 1, 2] and rows["fcp"]["seeds_finished"] == [0, 2]
     assert rows["ibts"]["seeds_finished"] == [1] and rows["mep"]["seeds_finished"] == []
     assert set(rows["fcp"]["per_seed"]) == {"0", "2"}  # never padded

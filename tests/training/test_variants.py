@@ -50,16 +50,35 @@ ibts-warmup = { teacher = { warmup_env_steps = 374_400 } }
 """The warm-up variants of every best response: 40% of each best-response node's budget, per setting."""
 
 
-def with_variants(extra: str = WARMUP, methods: str = '["sp", "fcp", "mep", "gamma", "ibts", ' +
-                  ", ".join(f'"{v}"' for v in VARIANTS) + "]") -> str:
+WITH_VARIANTS = '["sp", "fcp", "mep", "gamma", "ibts", ' + ", ".join(f'"{v}"' for v in VARIANTS) + "]"
+
+
+def paper_only() -> str:
+    """experiments/fair.toml without its named variants: the paper's five methods alone."""
     text = FAIR.read_text()
-    assert text.count(f"methods = {METHODS}") == 2
-    return text.replace(f"methods = {METHODS}", f"methods = {methods}") + extra
+    start, end = text.index("# ---- named variants"), text.index("# ---- the settings where")
+    text = text[:start] + text[end:]
+    text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
+    assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
+    return text.replace(f"methods = {WITH_VARIANTS}", f"methods = {METHODS}")
+
+
+def with_variants(extra: str = WARMUP, methods: str = WITH_VARIANTS) -> str:
+    return paper_only().replace(f"methods = {METHODS}", f"methods = {methods}") + extra
 
 
 @pytest.fixture
 def fair(tmp_path):
-    return load(FAIR, runs=tmp_path)
+    return parse(paper_only(), FAIR, runs=tmp_path)
+
+
+def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, varied):
+    """experiments/fair.toml's variants are the ones these tests describe (WARMUP), node for node."""
+    shipped = load(FAIR, runs=tmp_path)
+    assert list(shipped.nodes) == list(varied.nodes)
+    for node_id, node in shipped.nodes.items():
+        assert (node.command, node.deps, node.flags) == (varied.nodes[node_id].command, varied.nodes[node_id].deps,
+                                                         varied.nodes[node_id].flags), node_id
 
 
 @pytest.fixture
