@@ -238,3 +238,21 @@ def test_the_readme_held_out_tables_are_rendered_from_heldout_json():
     readme = _readme_block((ROOT / "README.md").read_text())
     for name in stored:
         assert _readme_block(table({name: stored[name]})) in readme, name
+
+
+def test_the_readme_fair_tables_are_the_committed_reports():
+    """Each committed fair-comparison table is `training.fair_report`'s render of its JSON, and the README shows it."""
+    import json
+
+    from training.fair_report import render
+
+    reports = sorted((ROOT / "results" / "fair").glob("*.json"))
+    assert reports, "results/fair holds no report"
+    readme = (ROOT / "README.md").read_text()
+    for path in reports:
+        rendered = render(json.loads(path.read_text()))
+        assert rendered == path.with_suffix(".md").read_text(), path.name
+        block = re.search(rf"<!-- fair:{path.stem} -->\n(.*?)<!-- /fair:{path.stem} -->", readme, re.S)
+        if block:  # the README shows the settings it names
+            assert _readme_block(block.group(1)) == _readme_block(rendered), path.name
+    assert "<!-- fair:pipeline -->" in readme
