@@ -139,7 +139,25 @@ class PoolPartners:
         self.returns, self.seen = state["returns"], state["seen"]
 
 
-class RandomWarmup:
+class _Wrapper:
+    """Partners that change some of another `Partners`' episodes: its slots, seats and entries are theirs."""
+
+    inner: Partners
+
+    @property
+    def slots(self) -> int:
+        return self.inner.slots
+
+    @property
+    def seat(self) -> torch.Tensor:
+        return self.inner.seat
+
+    @property
+    def entries(self) -> list[str]:
+        return self.inner.entries
+
+
+class RandomWarmup(_Wrapper):
     """Uniformly random partners for the first `env_steps` of training, then `inner` (`--warmup-env-steps`).
 
     A named extra variant outside the paper (docs/partners.md). A learner that meets competent partners
@@ -157,18 +175,6 @@ class RandomWarmup:
         self.done = 0
         """Env-steps played so far (warm-up or not)."""
         self.warming = env_steps > 0
-
-    @property
-    def slots(self) -> int:
-        return self.inner.slots
-
-    @property
-    def seat(self) -> torch.Tensor:
-        return self.inner.seat
-
-    @property
-    def entries(self) -> list[str]:
-        return self.inner.entries
 
     def draw(self) -> None:
         self.warming = self.done < self.env_steps
@@ -218,7 +224,7 @@ def scripted_slot_count(mix: float, slots: int) -> int:
     return min(slots, max(1, math.floor(mix * slots + 0.5)))
 
 
-class ScriptedPartners:
+class ScriptedPartners(_Wrapper):
     """Scripted agents at every partner seat of a `mix` of the slots, `inner`'s partners in the others.
 
     A named extra variant outside the paper (`--scripted-partners SPEC --scripted-mix F`, docs/partners.md):
@@ -248,14 +254,6 @@ class ScriptedPartners:
         self.returns, self.seen = 0.0, False
         """The learner's running score with the scripted partners (EMA, as the inner entries')."""
         self._start_episode()
-
-    @property
-    def slots(self) -> int:
-        return self.inner.slots
-
-    @property
-    def seat(self) -> torch.Tensor:
-        return self.inner.seat
 
     @property
     def entries(self) -> list[str]:
