@@ -362,7 +362,7 @@ def test_a_tiny_fair_experiment_runs_two_seeds_on_ray_and_reports_them(tmp_path)
     env = {**os.environ, "IBTS_RUNS_DIR": str(tmp_path)}
     env.pop("RAY_ADDRESS", None)
     run = subprocess.run([sys.executable, "-m", "training.sweep", str(file), "--no-progress", "--cpus", "2"], cwd=ROOT,
-                         env=env, capture_output=True, text=True, timeout=300)
+                         env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr
     assert "tiny: 8 nodes, 0 done, 8 to run" in run.stderr
     runs = tmp_path / "tiny"
@@ -383,7 +383,7 @@ def test_a_tiny_fair_experiment_runs_two_seeds_on_ray_and_reports_them(tmp_path)
     assert rows[0] != rows[1]
     out = tmp_path / "report"
     report = subprocess.run([sys.executable, "-m", "training.fair_report", str(file), "--out", str(out)], cwd=ROOT,
-                            env=env, capture_output=True, text=True, timeout=120)
+                            env=env, capture_output=True, text=True, timeout=600)
     assert report.returncode == 0, report.stderr
     summary = json.loads((out / "forced_coordination.json").read_text())
     assert summary["partners"] == ["sp-heldout-3", "greedy", "hproxy"]

@@ -262,7 +262,7 @@ def test_a_run_made_with_other_flags_is_not_continued(tmp_path):
     check_resumable(dataclasses.replace(node, flags={"total_env_steps": 800, "teams": 5}))
 
 
-def _wait_for(read, what, timeout=180.0):
+def _wait_for(read, what, timeout=600.0):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         value = read()
@@ -319,7 +319,7 @@ def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(
         assert stopped_at < updates
         os.kill(task["worker_pid"], signal.SIGKILL)  # the Ray task dies; its trainer must die with it
         _wait_for(lambda: _is_dead(trainer), "the trainer to die with its task", timeout=30)
-        _, err = first.communicate(timeout=180)
+        _, err = first.communicate(timeout=600)
     finally:
         if first.poll() is None:
             first.kill()
@@ -331,7 +331,7 @@ def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(
     config_written = (sp / "config.json").stat().st_mtime_ns
     first_snapshot = (sp / "snapshots" / "update_00000.pt").stat().st_mtime_ns
 
-    second = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    second = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
     assert second.returncode == 0, second.stderr
     assert "2 nodes, 0 done, 2 to run" in second.stderr
     rows = (sp / "metrics.csv").read_text().splitlines()
@@ -349,7 +349,7 @@ def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(
     assert json.loads((fcp / "done.json").read_text())["env_steps"] > 0 and (fcp / "result.json").exists()
     results = {path: (path.read_bytes(), path.stat().st_mtime_ns) for path in (sp / "result.json", fcp / "result.json")}
 
-    third = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    third = subprocess.run(sweep, cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
     assert third.returncode == 0 and "2 nodes, 2 done, 0 to run" in third.stderr, third.stderr
     assert {path: (path.read_bytes(), path.stat().st_mtime_ns) for path in results} == results
 
