@@ -45,6 +45,7 @@ class FakeEndpoint:
                     endpoint.bodies.append(body)
                     endpoint.in_flight += 1
                     endpoint.most_in_flight = max(endpoint.most_in_flight, endpoint.in_flight)
+                counted = True
                 try:
                     status, text, delay = endpoint.script(body, number)
                     time.sleep(delay)
@@ -57,6 +58,9 @@ class FakeEndpoint:
                                                 "message": {"role": "assistant", "content": text}}],
                                    "usage": {"prompt_tokens": 100, "completion_tokens": 1, "total_tokens": 101}}
                     data = json.dumps(payload).encode()
+                    with endpoint.lock:  # no longer in flight once the reply starts: the client may send again
+                        endpoint.in_flight -= 1
+                        counted = False
                     self.send_response(status)
                     self.send_header("Content-Type", "application/json")
                     self.send_header("Content-Length", str(len(data)))
@@ -65,8 +69,9 @@ class FakeEndpoint:
                 except (BrokenPipeError, ConnectionResetError):  # the client gave up (a timeout test)
                     pass
                 finally:
-                    with endpoint.lock:
-                        endpoint.in_flight -= 1
+                    if counted:
+                        with endpoint.lock:
+                            endpoint.in_flight -= 1
 
         self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
