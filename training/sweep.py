@@ -5,7 +5,9 @@
     python -m training.sweep experiments/study.toml --address auto          # on a running Ray cluster
 
 Every node of the graph (`training.experiment`) is one Ray task asking for the node's cores (and a GPU
-where the cluster has one and the stage can use it). The task runs the stage as a subprocess,
+where the cluster has one and the stage can use it). A node starts when its dependencies finished and the
+cluster has a core for it, the best ready node first (`ranked`: replicate by replicate, the longest work
+first). The task runs the stage as a subprocess,
 `nice -n 10 python -m training.<module> ...`, in the node's run directory below the runs root
 (`$IBTS_RUNS_DIR/<experiment>/<node id>`, default `~/.cache/ibts/runs`), logging to `log.txt`. The
 trainer dies with its task (SIGKILL on the worker's death), and the trainers resume bit-identically from
@@ -250,8 +252,8 @@ def _run_stage(node: Node, repo: Path, use_gpu: bool) -> None:
                         + " | ".join(tail))
 
 
-def run_node(node: Node, repo: str, use_gpu: bool, *upstream: Any) -> dict[str, Any]:
-    """One node, as a Ray task (`upstream`: the results of its dependencies, there only to order the tasks).
+def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
+    """One node, as a Ray task (the sweep starts it once its dependencies finished).
 
     Runs the stage unless its finish marker is there already, then writes and returns result.json.
     """
@@ -317,16 +319,41 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     return "\n".join(lines + ([budgets] if budgets else [])) + "\n"
 
 
-def _postfix(experiment: Experiment, pending: dict[str, Any], session: float) -> str:
+def work(node: Node) -> int:
+    """A node's estimated work: its trainer's env-steps, times its teams for a pool; 0 for the short stages."""
+    return (node.budget_env_steps or 0) * int(node.flags.get("teams", 1))
+
+
+def ranked(experiment: Experiment, nodes: list[Node]) -> list[Node]:
+    """The nodes best first, as the sweep starts them when cores are free.
+
+    Replicates (scopes: `pipeline/seed0`, `pipeline/seed1`, a setting without seeds) come in the file's
+    order, so each one's rows complete before the next starts; within one, the node with the most
+    estimated work on its longest chain of dependents goes first (a pool before the best response it
+    feeds, a best response before an evaluation). Ray itself runs ready tasks in no stated order.
+    """
+    dependents: dict[str, list[str]] = {node_id: [] for node_id in experiment.nodes}
+    for node in experiment.nodes.values():
+        for dep in node.deps:
+            dependents[dep].append(node.id)
+    chain: dict[str, int] = {}
+    for node in reversed(experiment.nodes.values()):  # topological order: dependents are done first
+        chain[node.id] = work(node) + max((chain[d] for d in dependents[node.id]), default=0)
+    scopes = {scope: i for i, scope in enumerate(dict.fromkeys(n.scope for n in experiment.nodes.values()))}
+    position = {node_id: i for i, node_id in enumerate(experiment.nodes)}
+    return sorted(nodes, key=lambda n: (scopes[n.scope], -chain[n.id], position[n.id]))
+
+
+def _postfix(experiment: Experiment, running: dict[str, Any], waiting: int, session: float) -> str:
     """The running / waiting counts and the running trainers' env-steps/s, for the progress bar."""
-    running, speed = 0, 0.0
-    for node_id in pending:
+    started, speed = 0, 0.0
+    for node_id in running:
         node = experiment.nodes[node_id]
         task = read_json(node.run_dir / TASK_FILE)
         if task and task.get("started_at", 0) >= session:
-            running += 1
+            started += 1
             speed += last_metrics(node.run_dir).get("env_steps_per_s", 0.0)
-    return f"running {running}, waiting {len(pending) - running}, {speed:,.0f} env-steps/s"
+    return f"running {started}, waiting {waiting + len(running) - started}, {speed:,.0f} env-steps/s"
 
 
 def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> int:
@@ -350,16 +377,17 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
         has_gpu = ray.cluster_resources().get("GPU", 0) > 0
         here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
         task = ray.remote(run_node)
-        refs: dict[str, Any] = {}
-        for node in todo:
+
+        def submit(node: Node) -> Any:
             use_gpu = bool(node.gpus) and has_gpu
             options: dict[str, Any] = {"num_cpus": node.cpus, "num_gpus": node.gpus if use_gpu else 0,
                                        "max_retries": config.retries, "name": node.id}
             if node.zoo is not None:  # the zoo is this checkout's: write it from this machine
                 options["scheduling_strategy"] = here
-            upstream = [refs[dep] for dep in node.deps if dep in refs]
-            refs[node.id] = task.options(**options).remote(node, str(experiment.repo), use_gpu, *upstream)
-        return _watch(experiment, refs, len(nodes), session, config.progress)
+            return task.options(**options).remote(node, str(experiment.repo), use_gpu)
+
+        return _run_queue(experiment, todo, len(nodes), submit, lambda: ray.cluster_resources().get("CPU", 0.0),
+                          session, config.progress)
     except KeyboardInterrupt:
         sys.stderr.write("interrupted: the trainers stop with their tasks; rerun the sweep to resume\n")
         return 130
@@ -367,31 +395,52 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
         ray.shutdown()
 
 
-def _watch(experiment: Experiment, refs: dict[str, Any], total: int, session: float, progress: bool) -> int:
-    """Wait for the tasks, reporting each node as it finishes or fails; the exit status."""
+def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any, cores: Any, session: float,
+               progress: bool) -> int:
+    """Start the best ready nodes (`ranked`) while the cluster has cores for them, report each as it ends.
+
+    A node is ready when its dependencies finished; it is skipped when one of them failed. `submit(node)`
+    starts its task and `cores()` says how many the cluster has. When nothing runs, the best ready node
+    starts even if it asks for more cores than there are (Ray then says why it waits). The exit status.
+    """
     import ray
 
-    order = list(experiment.nodes)
-    pending = dict(refs)
+    waiting = ranked(experiment, todo)
+    unfinished = {node.id for node in todo}
+    running: dict[str, Any] = {}
     failed: list[str] = []
-    bar = tqdm(total=total, initial=total - len(refs), unit="node", desc=experiment.name, disable=not progress,
+    bar = tqdm(total=total, initial=total - len(todo), unit="node", desc=experiment.name, disable=not progress,
                file=sys.stderr)
-    while pending:
-        ready, _ = ray.wait(list(pending.values()), num_returns=len(pending), timeout=1.0)
-        for node_id in sorted((i for i, ref in pending.items() if ref in ready), key=order.index):
-            ref = pending.pop(node_id)
+    while waiting or running:
+        free = cores() - sum(experiment.nodes[node_id].cpus for node_id in running)
+        left = len(waiting)
+        for node in list(waiting):
+            blocked = [dep for dep in node.deps if dep in failed]
+            if blocked:  # `waiting` is ranked, not topological: a dependent seen first is skipped next round
+                waiting.remove(node)
+                failed.append(node.id)
+                tqdm.write(f"skipped  {node.id}: {blocked[0]} failed", file=sys.stderr)
+            elif all(dep not in unfinished for dep in node.deps) and (node.cpus <= free or not running):
+                waiting.remove(node)
+                running[node.id] = submit(node)
+                free -= node.cpus
+        if not running:  # nodes were skipped, and their dependents are skipped in the next round
+            assert len(waiting) < left, f"no node can start: {[n.id for n in waiting]}"
+            continue
+        ready, _ = ray.wait(list(running.values()), num_returns=1, timeout=1.0)
+        for node_id in [i for i, ref in running.items() if ref in ready]:
+            ref = running.pop(node_id)
             try:
                 ray.get(ref)
+                unfinished.discard(node_id)
                 bar.update(1)
                 tqdm.write(f"done     {node_id}", file=sys.stderr)
             except ray.exceptions.RayError as error:
-                deps = [dep for dep in experiment.nodes[node_id].deps if dep in failed]
                 failed.append(node_id)
                 cause = getattr(error, "cause", None) or error
-                reason = f"{deps[0]} failed" if deps else str(cause).strip().splitlines()[-1][:500]
-                tqdm.write(f"{'skipped' if deps else 'failed '}  {node_id}: {reason}", file=sys.stderr)
-        bar.set_postfix_str(_postfix(experiment, pending, session))
-    bar.set_postfix_str(f"{len(refs) - len(failed)} run, {len(failed)} did not finish")
+                tqdm.write(f"failed   {node_id}: {str(cause).strip().splitlines()[-1][:500]}", file=sys.stderr)
+        bar.set_postfix_str(_postfix(experiment, running, len(waiting), session))
+    bar.set_postfix_str(f"{len(todo) - len(failed)} run, {len(failed)} did not finish")
     bar.close()
     if failed:
         sys.stderr.write(f"{len(failed)} node(s) did not finish: {', '.join(failed)}; rerun to resume them\n")

@@ -370,3 +370,66 @@ def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
     assert status(node, {"sp/s"}) == "done"
     (run / "result.json").write_text(json.dumps({"config": {"total_env_steps": 500}}))
     assert status(node, {"sp/s"}).startswith("done with other flags")
+
+
+def test_ready_nodes_are_ranked_by_replicate_then_by_the_work_below_them(tmp_path):
+    from training.sweep import ranked, work
+
+    fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
+    order = ranked(fair, list(fair.nodes.values()))
+    assert sorted(n.id for n in order) == sorted(fair.nodes)
+    scopes = list(dict.fromkeys(n.scope for n in fair.nodes.values()))
+    assert [scopes.index(n.scope) for n in order] == sorted(scopes.index(n.scope) for n in order)
+    place = {n.id: i for i, n in enumerate(order)}
+    assert all(place[dep] < place[n.id] for n in order for dep in n.deps)  # a valid order to run them in
+    seed0 = [n for n in order if n.scope == "pipeline/seed0"]
+    # the three pools (5 teams x 5M env-steps each) first; the evaluations, which nothing waits for, last
+    assert {n.stage for n in seed0[:3]} == {"sp", "mep_pool", "ibts_pool"} and work(seed0[0]) == 25_000_000
+    assert {n.stage for n in seed0[-len([n for n in seed0 if n.stage == "evaluate"]):]} == {"evaluate"}
+    assert place["fcp/pipeline/seed0"] < place["predictor/pipeline/seed0"]  # 5M below FCP, 2.6M below it
+
+
+def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a_failure_blocks(tmp_path, capsys):
+    """The sweep's queue on a real local Ray with fake stages: order, the core limit, failures."""
+    ray = pytest.importorskip("ray")
+    from training.sweep import _run_queue, ranked
+
+    smoke = load(SMOKE, runs=tmp_path)
+    todo = list(smoke.nodes.values())
+    fails = "mep_pool/forced_coordination"
+    blocked = {n.id for n in todo if fails in n.deps}
+    blocked |= {n.id for n in todo if set(n.deps) & blocked}
+    blocked |= {n.id for n in todo if set(n.deps) & blocked}
+
+    @ray.remote(num_cpus=1)
+    def stage(node_id: str) -> str:
+        time.sleep(0.05)
+        if node_id == fails:
+            raise RuntimeError("the pool's trainer exited with 1")
+        return node_id
+
+    started: list[str] = []
+    refs: list[object] = []
+
+    def submit(node):
+        # one core: every task started before has ended (so has every dependency), none is in flight
+        _, in_flight = ray.wait(refs, num_returns=len(refs), timeout=0) if refs else ([], [])
+        assert not in_flight, f"{node.id} started while another task ran on the one core"
+        assert all(dep in started for dep in node.deps), f"{node.id} started before its dependencies"
+        started.append(node.id)
+        refs.append(stage.remote(node.id))
+        return refs[-1]
+
+    ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        code = _run_queue(smoke, todo, len(todo), submit, lambda: 1.0, time.time(), progress=False)
+    finally:
+        ray.shutdown()
+    assert code == 1
+    err = capsys.readouterr().err
+    assert re.search(rf"failed\s+{fails}: .*exited with 1", err)
+    assert blocked and all(f"skipped  {node_id}: " in err for node_id in blocked)
+    assert fails in started and not blocked & set(started)
+    assert set(started) == {n.id for n in todo} - blocked
+    rank = [n.id for n in ranked(smoke, todo) if n.id in started]
+    assert started == rank  # on one core, a ready node never waits behind a worse one
