@@ -5,7 +5,7 @@ A variant is one of the paper's methods with extra flags on its best-response st
 pools (the SP or MEP pool, GAMMA's VAE, the IBTS pool and predictor) are never trained again: the variant's
 nodes read those of its method, in the same setting and replicate, and its stages get the same seeds as the
 method's. A setting with seeds lists a variant in its `methods` beside its method, and may give it flags of
-its own (`[settings.<s>.variants.<name>]`, over the variant's); `training.experiment` builds the nodes,
+its own (`[settings.<s>.variants.<name>]`, over the variant's); `training.wiring` builds the nodes,
 `training.fair_report` reports the variant as a row of its own, after the paper's methods.
 """
 
