@@ -13,6 +13,7 @@ import tyro
 from scipy.stats import sem
 
 from overcooked.layouts import get_layout
+from tests.training.tiny import tiny_toml
 from training.best_response import BestResponseConfig
 from training.distill import DistillConfig
 from training.experiment import ExperimentError, load, parse
@@ -321,37 +322,7 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     assert render(stored) in capsys.readouterr().out
 
 
-TINY = """
-name = "tiny"
-zoo = "{runs}/zoo"
-equal_budgets = true
-
-[defaults]
-threads = 1
-
-[stages.sp]
-preset = "smoke"
-teams = 4
-total_env_steps = 800
-exports = { sp = 0, "sp-heldout-3" = 3 }
-
-[stages.fcp]
-pool_teams = 3
-rollout_steps = 50
-games_per_slot = 1
-hidden = 16
-minibatch = 100
-epochs = 1
-
-[stages.evaluate]
-episodes = 1
-partners = ["greedy", "hproxy"]
-
-[settings.forced_coordination]
-env_steps = 900
-seeds = [0, 1]
-methods = ["sp", "fcp"]
-"""
+TINY = tiny_toml(seeds=(0, 1), partners=("greedy", "hproxy"))
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the trainer's death signal is Linux's")

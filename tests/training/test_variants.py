@@ -9,6 +9,7 @@ import pytest
 import tyro
 
 from overcooked.layouts import get_layout
+from tests.training.tiny import tiny_toml
 from training.best_response import BestResponseConfig
 from training.distill import DistillConfig
 from training.experiment import ExperimentError, load, parse, select
@@ -275,39 +276,12 @@ def test_the_report_shows_a_variant_after_the_methods_with_its_note(varied, fair
         "distill epochs = 3; teacher steer_alpha = 0.25")
 
 
-TINY = """
-name = "tiny"
-zoo = "{runs}/zoo"
-equal_budgets = true
-
-[stages.sp]
-preset = "smoke"
-teams = 4
-total_env_steps = 800
-exports = { sp = 0, "sp-heldout-3" = 3 }
-
-[stages.fcp]
-pool_teams = 3
-rollout_steps = 50
-games_per_slot = 1
-hidden = 16
-minibatch = 100
-epochs = 1
-
-[stages.evaluate]
-episodes = 1
-partners = ["greedy"]
-
+TINY = tiny_toml(methods=("sp", "fcp", "fcp-warmup"), variants="""
 [variants.fcp-warmup]
 method = "fcp"
 description = "half of it with random partners"
 fcp = { warmup_env_steps = 450 }
-
-[settings.forced_coordination]
-env_steps = 900
-seeds = [0]
-methods = ["sp", "fcp", "fcp-warmup"]
-"""
+""")
 
 
 def test_a_tiny_variant_trains_on_its_methods_pool_and_is_evaluated_and_reported(tmp_path):
