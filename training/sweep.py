@@ -1,6 +1,6 @@
 """Run an experiments file as a graph of Ray tasks: `python -m training.sweep experiments/study.toml`.
 
-    python -m training.sweep experiments/study.toml --dry-run               # nodes, dependencies, commands
+    python -m training.sweep experiments/study.toml --dry-run               # nodes, dependencies, commands, time left
     python -m training.sweep experiments/study.toml --only 'fcp/*_3'        # these nodes and what they need
     python -m training.sweep experiments/study.toml --address auto          # on a running Ray cluster
 
@@ -41,6 +41,7 @@ from typing import Annotated, Any
 import tyro
 from tqdm import tqdm
 
+from overcooked.layouts import get_layout
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Node, load, select
 from training.fair_report import budget_problems, budget_table
 
@@ -298,6 +299,51 @@ def finished(node: Node) -> bool:
     return (node.run_dir / RESULT_FILE).exists()
 
 
+def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str]]:
+    """The core-seconds the unfinished `nodes` will take, judged by this experiment's finished nodes.
+
+    Returns the core-seconds and the ids of the nodes with nothing to go by.
+    A trainer's rate is its stage's env-steps x teams x agents per core-second over the finished nodes of
+    the same stage and layout, else of the stage on any layout (the agents scale it); a trainer part way
+    through counts only what it has left. Other stages take the mean wall time of their finished nodes.
+    Wall times are those measured here, under whatever load there was.
+    """
+    rates: dict[tuple[str, str | None], list[float]] = {}
+    walls: dict[tuple[str, str | None], list[float]] = {}
+    for node in experiment.nodes.values():
+        result = read_json(node.run_dir / RESULT_FILE)
+        if not result or not result.get("wall_time_s"):
+            continue
+        core_s = float(result["wall_time_s"]) * node.cpus
+        for key in ((node.stage, node.layout), (node.stage, None)):
+            if work(node):
+                rate = rates.setdefault(key, [0.0, 0.0])
+                rate[0] += work(node) * get_layout(node.layout).n_agents
+                rate[1] += core_s
+            else:
+                walls.setdefault(key, []).append(core_s)
+    total, unknown = 0.0, []
+    for node in nodes:
+        if finished(node):
+            continue
+        keys = ((node.stage, node.layout), (node.stage, None))
+        if work(node):
+            rate = next((rates[key] for key in keys if key in rates), None)
+            if rate is None:
+                unknown.append(node.id)
+                continue
+            done = min(int(last_metrics(node.run_dir).get("env_steps", 0)), node.budget_env_steps or 0)
+            left = (1 - done / (node.budget_env_steps or 1)) * work(node) * get_layout(node.layout).n_agents
+            total += left * rate[1] / rate[0]
+        else:
+            wall = next((walls[key] for key in keys if key in walls), None)
+            if wall is None:
+                unknown.append(node.id)
+                continue
+            total += sum(wall) / len(wall)
+    return total, unknown
+
+
 def describe(experiment: Experiment, nodes: list[Node]) -> str:
     """The graph as text: every node with its status, resources, dependencies and command."""
     done = {n.id for n in nodes if finished(n)}
@@ -315,6 +361,15 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     if changes:
         lines.append(f"note: the work tree has {len(changes)} uncommitted change(s): the {len(writers)} nodes that "
                      "write into the zoo would refuse to run")
+    todo = [node for node in nodes if node.id not in done]
+    if todo:
+        core_s, unknown = estimate(experiment, todo)
+        amount = f"{core_s / 3600:,.1f} core-hours" if core_s >= 3600 else f"{core_s / 60:,.0f} core-minutes"
+        guess = f"{len(todo)} node(s) to run: about {amount}, from the wall times of this experiment's " \
+                f"{sum(finished(n) for n in experiment.nodes.values())} finished nodes"
+        if unknown:
+            guess += f", and {len(unknown)} node(s) whose stage has not finished anywhere yet ({unknown[0]}, ...)"
+        lines.append(guess)
     budgets = budget_table(experiment, {node.scope for node in nodes})
     return "\n".join(lines + ([budgets] if budgets else [])) + "\n"
 

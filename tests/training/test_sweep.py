@@ -433,3 +433,34 @@ def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a
     assert set(started) == {n.id for n in todo} - blocked
     rank = [n.id for n in ranked(smoke, todo) if n.id in started]
     assert started == rank  # on one core, a ready node never waits behind a worse one
+
+
+def test_the_dry_run_estimates_the_work_left_from_the_finished_nodes(tmp_path, capsys, monkeypatch):
+    from tests.training.tiny import tiny_toml
+    from training.sweep import estimate
+
+    file = tmp_path / "tiny.toml"
+    file.write_text(tiny_toml(seeds=(0, 1)))
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path / "runs"))
+    tiny = load(file)
+    nodes = tiny.nodes
+
+    def finish(node_id: str, wall: float) -> None:
+        nodes[node_id].run_dir.mkdir(parents=True)
+        (nodes[node_id].run_dir / "result.json").write_text(json.dumps({"wall_time_s": wall}))
+
+    finish("sp/forced_coordination/seed0", 100.0)
+    finish("fcp/forced_coordination/seed0", 40.0)
+    finish("evaluate/forced_coordination/seed0/fcp", 10.0)
+    left, unknown = estimate(tiny, list(nodes.values()))
+    # seed 1: its pool and FCP at seed 0's rates, its evaluations at seed 0's; seed 0's SP evaluation likewise
+    assert unknown == [] and left == pytest.approx(100 + 40 + 3 * 10)
+    sp1 = nodes["sp/forced_coordination/seed1"]
+    sp1.run_dir.mkdir(parents=True)
+    (sp1.run_dir / "metrics.csv").write_text("update,env_steps\n1,100\n2,200\n")  # a quarter of its 800 per team
+    assert estimate(tiny, list(nodes.values()))[0] == pytest.approx(75 + 40 + 3 * 10)
+    assert main([str(file), "--dry-run"]) == 0
+    assert "5 node(s) to run: about 2 core-minutes, from the wall times of this experiment's 3 finished nodes" \
+        in capsys.readouterr().out  # 75 + 40 + 3 x 10 core-seconds
+    (nodes["fcp/forced_coordination/seed0"].run_dir / "result.json").unlink()
+    assert estimate(tiny, list(nodes.values()))[1] == ["fcp/forced_coordination/seed0", "fcp/forced_coordination/seed1"]
