@@ -255,4 +255,12 @@ def test_the_readme_fair_tables_are_the_committed_reports():
         block = re.search(rf"<!-- fair:{path.stem} -->\n(.*?)<!-- /fair:{path.stem} -->", readme, re.S)
         if block:  # the README shows the settings it names
             assert _readme_block(block.group(1)) == _readme_block(rendered), path.name
+        figure = path.with_suffix(".png")
+        if any(row["seeds_finished"] for row in json.loads(path.read_text())["policies"].values()):
+            # `draw` made it from this JSON (test_fair checks what it plots); the README shows it under its table
+            assert figure.exists(), f"{figure.name}: run the report again"
+            if block:
+                assert f"](results/fair/{figure.name})" in readme[block.end():block.end() + 600], figure.name
+        else:
+            assert not figure.exists(), f"{figure.name}: a figure of a setting with nothing finished"
     assert "<!-- fair:pipeline -->" in readme

@@ -1,6 +1,6 @@
 r"""Fair comparisons: each method's budget, and the tables over seeds: `python -m training.fair_report FILE`.
 
-    python -m training.fair_report experiments/fair.toml --out results/fair   # collect, write JSON + markdown
+    python -m training.fair_report experiments/fair.toml --out results/fair   # collect, write JSON, markdown, PNG
     python -m training.fair_report experiments/fair.toml --out results/fair --render   # print the stored tables
 
 Budgets (`method_budgets`, checked by `budget_problems`, which `training.sweep` runs for a file with
@@ -13,8 +13,8 @@ are the evaluated policies and columns the held-out partners; a cell is the mean
 seeds (`scipy.stats.sem`) of each seed's mean over its games. Beside them: how many seeds finished (a
 row with fewer says so; nothing is padded), the env-steps done by the pool (per team) and the
 best-response stage, and the training wall time of a seed's whole pipeline. `<out>/<setting>.json` holds
-the numbers and `<out>/<setting>.md` the table rendered from that JSON alone (`render`), so the tables can
-be checked against the committed files without the runs.
+the numbers, and `<out>/<setting>.md` and `<out>/<setting>.png` the table and the figure rendered from that
+JSON alone (`render`, `draw`), so they can be checked against the committed files without the runs.
 
 A named variant (`training.variants`) is a method of its own here: its best-response stage must have the
 same budget as the others, and it gets a row, labelled by its name, after the paper's methods, with its
@@ -262,6 +262,56 @@ def render(summary: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+COLOURS = {"sp": "#7f7f7f", "fcp": "#1f77b4", "mep": "#ff7f0e", "gamma": "#2ca02c", "ibts": "#d62728",
+           "ppo_bc": "#9467bd"}
+"""One colour per method; a named variant has its method's colour, hatched."""
+
+
+def draw(summary: dict[str, Any]) -> Any:
+    """The figure of one setting, from its aggregated JSON alone: a matplotlib Figure.
+
+    Groups are the partner columns and the mean over them; in each, one bar per policy (the mean over
+    its finished seeds, ± the standard error where two or more finished) and a dot per seed. None when no
+    policy has a finished seed.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = {policy: row for policy, row in summary["policies"].items() if row["seeds_finished"]}
+    if not rows:
+        return None
+    groups = [*summary["partners"], "mean"]
+    fig, ax = plt.subplots(figsize=(max(8.0, 1.5 * len(groups) + 2), 4.6))
+    width = 0.84 / len(rows)
+    for k, (policy, row) in enumerate(rows.items()):
+        cells = [*(row["partners"][p] for p in summary["partners"]), row["mean_over_partners"]]
+        seeds = [[s["partners"].get(p) for s in row["per_seed"].values()] for p in summary["partners"]]
+        seeds.append([float(np.mean([v for v in s["partners"].values() if v is not None]))
+                      for s in row["per_seed"].values()])
+        xs = np.arange(len(groups)) + (k - (len(rows) - 1) / 2) * width
+        means = [np.nan if c["mean"] is None else c["mean"] for c in cells]
+        errors = [0.0 if c["sem"] is None else c["sem"] for c in cells]
+        variant = policy in summary.get("variants", {})
+        ax.bar(xs, means, width, yerr=errors, capsize=1.5, color=COLOURS.get(row["method"], "#17becf"),
+               hatch="///" if variant else None, edgecolor="white" if variant else None, linewidth=0,
+               label=policy, error_kw={"elinewidth": 0.8})
+        for x, values in zip(xs, seeds, strict=True):
+            finite = [v for v in values if v is not None]
+            ax.plot([x] * len(finite), finite, "k.", markersize=2.5)
+    done = sorted({len(r["seeds_finished"]) for r in rows.values()})
+    shown = f"{done[0]}" if len(done) == 1 else f"{done[0]}–{done[-1]}"
+    ax.set_xticks(range(len(groups)), groups, fontsize=8)
+    ax.set(ylabel="team score per 400 steps", xlim=(-0.5, len(groups) - 0.5),
+           title=f"{summary['setting']}: mean over seeds ± s.e., dots the seeds ({shown} of "
+                 f"{len(summary['seeds'])} seeds finished); hatched: variants outside the paper")
+    ax.title.set_fontsize(9)
+    ax.legend(ncol=min(len(rows), 9), fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
 @dataclass(frozen=True)
 class ReportConfig:
     """The tables of a fair comparison over seeds, from the finished nodes' result.json files."""
@@ -297,8 +347,15 @@ def main(config: ReportConfig) -> int:
         summary = collect(experiment, setting)
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
-        table = render(json.loads(path.read_text()))
+        stored = json.loads(path.read_text())
+        table = render(stored)
         (out / f"{setting.name}.md").write_text(table)
+        fig = draw(stored)
+        if fig is not None:
+            import matplotlib.pyplot as plt
+
+            fig.savefig(out / f"{setting.name}.png", dpi=110, metadata={"Software": None})
+            plt.close(fig)
         sys.stdout.write(table + "\n")
     return 0
 

@@ -18,7 +18,7 @@ from training.best_response import BestResponseConfig
 from training.distill import DistillConfig
 from training.experiment import ExperimentError, load, parse
 from training.fair_eval import EvaluationConfig
-from training.fair_report import ReportConfig, budget_problems, collect, method_budgets, render
+from training.fair_report import ReportConfig, budget_problems, collect, draw, method_budgets, render
 from training.fair_report import main as report_main
 from training.mappo import PRESETS, MappoConfig
 from training.stages import REPLICATE_STRIDE, SEED_OFFSETS, derived_seed, distill_env_steps
@@ -310,13 +310,29 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
                                                              if line.startswith("| ibts |"))
     assert "nothing is padded" in table
 
-    # the command writes the JSON and the markdown, and --render prints the tables from the JSON alone
+    # the figure: a bar per policy with a finished seed in each partner group and the mean, ± s.e., a dot a seed
+    from matplotlib.container import BarContainer
+
+    ax = draw(summary).axes[0]
+    bars = {c.get_label(): c for c in ax.containers if isinstance(c, BarContainer)}
+    assert list(bars) == ["sp", "fcp", "ibts"] and [t.get_text() for t in ax.get_xticklabels()] == [*partners, "mean"]
+    cells = [*(rows["fcp"]["partners"][p] for p in partners), rows["fcp"]["mean_over_partners"]]
+    assert [bar.get_height() for bar in bars["fcp"].patches] == pytest.approx([c["mean"] for c in cells])
+    caps = [segment[:, 1] for segment in bars["fcp"].errorbar.lines[2][0].get_segments()]
+    assert [high - low for low, high in caps] == pytest.approx([2 * c["sem"] for c in cells])
+    dots = [line for line in ax.lines if line.get_marker() == "."]
+    assert sum(len(line.get_ydata()) for line in dots) == (3 + 2 + 1) * (len(partners) + 1)
+    assert draw({**summary, "policies": {p: {**r, "seeds_finished": []} for p, r in rows.items()}}) is None
+
+    # the command writes the JSON, the markdown and the figure; --render prints the tables from the JSON alone
     monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path))
     out = tmp_path / "results"
     assert report_main(ReportConfig(file=str(FAIR), out=str(out))) == 0
     stored = json.loads((out / "pipeline.json").read_text())
     assert stored == json.loads(json.dumps(summary)) and (out / "pipeline.md").read_text() == render(stored)
     assert (out / "forced_coordination_3.md").exists()
+    assert (out / "pipeline.png").read_bytes().startswith(b"\x89PNG")
+    assert not (out / "forced_coordination_3.png").exists()  # nothing finished there: no figure
     capsys.readouterr()
     assert report_main(ReportConfig(file=str(FAIR), out=str(out), render=True)) == 0
     assert render(stored) in capsys.readouterr().out
