@@ -15,7 +15,11 @@ their checkpoints, so a killed task leaves a run that the next sweep continues. 
 writes `result.json` (its flags, the git commit, the budget, the wall time, its scores); the next sweep
 skips it. Nodes that write into the zoo run on the sweep's own machine and refuse a dirty work tree.
 
-Exit status: 0 when every selected node finished, 1 when one failed (its log named), 2 on a bad file.
+One sweep runs an experiment at a time: a second one on the same runs folder exits with status 3 and
+names the first (`<runs>/<experiment>/.sweep.lock`), whose trainers it would otherwise collide with.
+
+Exit status: 0 when every selected node finished, 1 when one failed (its log named), 2 on a bad file, 3
+when another sweep is running the experiment.
 """
 
 from __future__ import annotations
@@ -317,9 +321,9 @@ def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str
         core_s = float(result["wall_time_s"]) * node.cpus
         for key in ((node.stage, node.layout), (node.stage, None)):
             if work(node):
-                rate = rates.setdefault(key, [0.0, 0.0])
-                rate[0] += work(node) * get_layout(node.layout).n_agents
-                rate[1] += core_s
+                seen = rates.setdefault(key, [0.0, 0.0])
+                seen[0] += work(node) * get_layout(node.layout).n_agents
+                seen[1] += core_s
             else:
                 walls.setdefault(key, []).append(core_s)
     total, unknown = 0.0, []
@@ -327,6 +331,8 @@ def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str
         if finished(node):
             continue
         keys = ((node.stage, node.layout), (node.stage, None))
+        rate: list[float] | None
+        wall: list[float] | None
         if work(node):
             rate = next((rates[key] for key in keys if key in rates), None)
             if rate is None:
@@ -349,6 +355,8 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     done = {n.id for n in nodes if finished(n)}
     lines = [f"{experiment.name}: {len(nodes)} nodes, {len(done)} done; runs in {experiment.runs}, zoo "
              f"{experiment.zoo}"]
+    if running_sweep(experiment) is not None:
+        lines.append(f"note: {_other_sweep(experiment)}")
     for node in nodes:
         gpus = f", {node.gpus:g} GPU where there is one" if node.gpus else ""
         lines.append(f"{node.id}  [{status(node, done)}]  {node.cpus:g} CPU{gpus}")
@@ -418,6 +426,57 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
                      f"(runs in {experiment.runs})\n")
     if not todo:
         return 0
+    holder = _hold_experiment(experiment)
+    if holder is None:
+        sys.stderr.write(f"error: {_other_sweep(experiment)}; wait for it or stop it (kill <pid>: its trainers stop "
+                         "with it and resume later), then rerun\n")
+        return 3
+    try:
+        return _execute(experiment, todo, len(nodes), config)
+    finally:
+        os.close(holder)
+
+
+def _hold_experiment(experiment: Experiment) -> int | None:
+    """Lock the experiment's runs folder for this sweep (its file descriptor), or None when another holds it."""
+    experiment.runs.mkdir(parents=True, exist_ok=True)
+    path = experiment.runs / LOCK_FILE
+    fd = os.open(path, os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    # os.open's descriptors are not inherited: Ray's processes and the trainers do not hold this lock
+    who = {"pid": os.getpid(), "host": socket.gethostname(), "started": datetime.now(UTC).isoformat(timespec="seconds"),
+           "command": shlex.join(["python", "-m", "training.sweep", *sys.argv[1:]])}
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, (json.dumps(who) + "\n").encode(), 0)
+    return fd
+
+
+def running_sweep(experiment: Experiment) -> dict[str, Any] | None:
+    """Who holds the experiment's lock (pid, host, start, command), or None when no sweep runs it."""
+    path = experiment.runs / LOCK_FILE
+    if not path.exists():
+        return None
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return read_json(path) or {}
+    finally:
+        os.close(fd)  # also releases a lock it took
+    return None
+
+
+def _other_sweep(experiment: Experiment) -> str:
+    other = running_sweep(experiment) or {}
+    return (f"another sweep is running {experiment.name} (pid {other.get('pid', '?')} on {other.get('host', '?')} "
+            f"since {other.get('started', '?')}: {other.get('command', '?')})")
+
+
+def _execute(experiment: Experiment, todo: list[Node], total: int, config: SweepConfig) -> int:
     import ray
     from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
@@ -441,7 +500,7 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
                 options["scheduling_strategy"] = here
             return task.options(**options).remote(node, str(experiment.repo), use_gpu)
 
-        return _run_queue(experiment, todo, len(nodes), submit, lambda: ray.cluster_resources().get("CPU", 0.0),
+        return _run_queue(experiment, todo, total, submit, lambda: ray.cluster_resources().get("CPU", 0.0),
                           session, config.progress)
     except KeyboardInterrupt:
         sys.stderr.write("interrupted: the trainers stop with their tasks; rerun the sweep to resume\n")

@@ -464,3 +464,31 @@ def test_the_dry_run_estimates_the_work_left_from_the_finished_nodes(tmp_path, c
         in capsys.readouterr().out  # 75 + 40 + 3 x 10 core-seconds
     (nodes["fcp/forced_coordination/seed0"].run_dir / "result.json").unlink()
     assert estimate(tiny, list(nodes.values()))[1] == ["fcp/forced_coordination/seed0", "fcp/forced_coordination/seed1"]
+
+
+def test_a_second_sweep_of_a_running_experiment_is_refused_and_names_the_first(tmp_path, capsys, monkeypatch):
+    from tests.training.tiny import tiny_toml
+    from training.sweep import _hold_experiment, running_sweep
+
+    file = tmp_path / "tiny.toml"
+    file.write_text(tiny_toml())
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path / "runs"))
+    tiny = load(file)
+    assert running_sweep(tiny) is None
+    first = _hold_experiment(tiny)  # as the first sweep holds it, for as long as it runs
+    assert first is not None
+    try:
+        assert _hold_experiment(tiny) is None
+        assert running_sweep(tiny)["pid"] == os.getpid()
+        assert main([str(file)]) == 3  # refused before any Ray starts or any node runs
+        err = capsys.readouterr().err
+        assert f"another sweep is running tiny (pid {os.getpid()} on " in err and "kill <pid>" in err
+        assert not any(node.run_dir.exists() for node in tiny.nodes.values())
+        assert main([str(file), "--dry-run"]) == 0
+        assert f"note: another sweep is running tiny (pid {os.getpid()}" in capsys.readouterr().out
+    finally:
+        os.close(first)
+    assert running_sweep(tiny) is None  # the lock ends with its holder; the file left behind holds nothing
+    second = _hold_experiment(tiny)
+    assert second is not None
+    os.close(second)
