@@ -278,11 +278,14 @@ def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
     if node.marker and not (node.run_dir / node.marker).exists():
         raise NodeError(f"{node.id}: {node.module} exited without writing {node.marker}")
     done = read_json(node.run_dir / "done.json") or {}
+    # the stage's own wall time (a trainer's over all its attempts), also when an earlier task ran it
+    marked = (read_json(node.run_dir / node.marker) or {}) if node.marker else {}
+    wall = done.get("wall_time", marked.get("wall_time_s"))
     result = {"node": node.id, "stage": node.stage, "setting": node.setting, "layout": node.layout,
               "replicate": node.replicate, "command": node.command, "device": "cuda" if use_gpu else "cpu",
               "deps": list(node.deps), "config": node.flags, "git_commit": git_commit(root),
               "budget_env_steps": node.budget_env_steps, "env_steps": env_steps(node, done),
-              "wall_time_s": done.get("wall_time", time.perf_counter() - began),
+              "wall_time_s": time.perf_counter() - began if wall is None else wall,
               "task_seconds": time.perf_counter() - began, "finished_at": datetime.now(UTC).isoformat(),
               "host": socket.gethostname(), "scores": scores(node)}
     path = node.run_dir / RESULT_FILE

@@ -492,3 +492,17 @@ def test_a_second_sweep_of_a_running_experiment_is_refused_and_names_the_first(t
     second = _hold_experiment(tiny)
     assert second is not None
     os.close(second)
+
+
+def test_a_result_records_the_stages_own_wall_time_when_an_earlier_task_ran_it(tmp_path):
+    """A stage that finished before its result.json was written (a killed sweep, a hand run) keeps its time."""
+    from tests.training.tiny import tiny_toml
+
+    tiny = parse(tiny_toml(), tmp_path / "tiny.toml", runs=tmp_path)
+    node = tiny.nodes["evaluate/forced_coordination/seed0/fcp"]
+    node.run_dir.mkdir(parents=True)
+    (node.run_dir / "evaluation.json").write_text(json.dumps({"partners": {"greedy": {"mean": 12.5}},
+                                                              "wall_time_s": 29.0}))
+    result = run_node(node, str(ROOT), False)
+    assert result["wall_time_s"] == 29.0 and result["task_seconds"] < 29.0 and result["scores"] == {"greedy": 12.5}
+    assert json.loads((node.run_dir / "result.json").read_text())["wall_time_s"] == 29.0
