@@ -6,11 +6,18 @@ each sub-task of the soup chain (onions taken and potted, dishes taken, soups ta
 delivered), hand-offs (items put on and taken from counters), INTERACTs that changed nothing, and how
 often the seat stood still (did not change cell or facing). A row `partner team` is the all-partner
 team for reference. The table says which part of the chain a best response leaves to its partner.
+
+`--pool NAME=RUN` adds every team of a self-play pool (`training.mappo`'s run directory) as policies
+`NAME-team<k>`, each team's own actor at every seat: who in a pool's teams cooks, and who only stands by.
+
+    python -m training.diagnose --layout pipeline --partner random --methods --pool sp=RUNS/sp mep=RUNS/mep_pool
 """
 
 from __future__ import annotations
 
+import json
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +31,7 @@ from overcooked.enums import Interaction
 from overcooked.layouts import Layout, get_layout
 from overcooked.rules import RulesConfig
 from overcooked.state import reset
+from training.fair_eval import write_policy
 
 COLUMNS = {
     "onions": (Interaction.ONION_FROM_DISPENSER, Interaction.ONION_FROM_COUNTER),
@@ -49,6 +57,8 @@ class DiagnoseConfig:
     episodes: int = 2
     seed: int = 900
     zoo: str = "agents/zoo"
+    pool: tuple[str, ...] = ()
+    """NAME=RUN ...: every team of each training.mappo run as a policy NAME-team<k> (after --methods)."""
 
 
 def seat_counts(layout: Layout, result: GameResult, rules: RulesConfig) -> np.ndarray:
@@ -65,22 +75,40 @@ def seat_counts(layout: Layout, result: GameResult, rules: RulesConfig) -> np.nd
     return counts
 
 
+def pool_policies(pools: tuple[str, ...], layout: str, folder: Path) -> dict[str, Path]:
+    """{NAME-team<k>: policy directory written below `folder`} of every team of each NAME=RUN pool."""
+    policies = {}
+    for item in pools:
+        name, sep, run = item.partition("=")
+        if not sep or not name or not run:
+            raise ValueError(f"--pool {item!r}: expected NAME=RUN, a name and a training.mappo run directory")
+        info = json.loads((Path(run) / "config.json").read_text()) if (Path(run) / "config.json").exists() else None
+        if info is None or "teams" not in info.get("config", {}):
+            raise ValueError(f"--pool {item!r}: {run} is not a training.mappo run (no config.json with teams)")
+        if (info["config"].get("layout") or info.get("layout")) != layout:
+            raise ValueError(f"--pool {item!r}: the run is on {info['config'].get('layout')}, not {layout}")
+        for team in range(int(info["config"]["teams"])):
+            policies[f"{name}-team{team}"] = write_policy(Path(run), "sp", team, folder / f"{name}-team{team}")
+    return policies
+
+
 def diagnose(config: DiagnoseConfig) -> list[tuple[str, str, float, np.ndarray]]:
     """Rows (who, seats, mean score, (A, columns) mean counts per seat) for the table."""
     layout, rules = get_layout(config.layout), RulesConfig()
     n = layout.n_agents
     seeds = [config.seed + e for e in range(config.episodes)]
     line_ups: list[tuple[str, str, list[str]]] = [("partner team", "all", [config.partner] * n)]
-    for method in config.methods:
-        policy = Path(config.zoo) / config.layout / method
-        if not (policy / "meta.json").exists():
-            continue
-        line_ups.append((method, "self-play", [str(policy)] * n))
-        for seat in range(n):
-            specs = [config.partner] * n
-            specs[seat] = str(policy)
-            line_ups.append((method, f"seat {seat}", specs))
-    games = [[load_agent(spec) for spec in specs] for _, _, specs in line_ups for _ in seeds]
+    policies = {method: Path(config.zoo) / config.layout / method for method in config.methods}
+    with tempfile.TemporaryDirectory(prefix="diagnose-") as folder:
+        policies.update(pool_policies(config.pool, config.layout, Path(folder)))
+        for name, policy in policies.items():
+            if (policy / "meta.json").exists():
+                line_ups.append((name, "self-play", [str(policy)] * n))
+                for seat in range(n):
+                    specs = [config.partner] * n
+                    specs[seat] = str(policy)
+                    line_ups.append((name, f"seat {seat}", specs))
+        games = [[load_agent(spec) for spec in specs] for _, _, specs in line_ups for _ in seeds]
     results = play_games(layout, games, seeds=seeds * len(line_ups))
     rows = []
     for k, (who, seats, _) in enumerate(line_ups):

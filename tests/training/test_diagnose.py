@@ -37,3 +37,37 @@ def test_the_table_lists_the_partner_team_and_each_seat(capsys):
     out = capsys.readouterr().out
     assert "| partner team | all |" in out and "| mep | seat 1 |" in out and "| mep | self-play |" in out
     assert diagnose.main(diagnose.DiagnoseConfig(layout="nowhere")) == 2
+
+
+def test_a_pools_teams_are_diagnosed_seat_by_seat(tmp_path, capsys):
+    """--pool NAME=RUN: each team's own actors at every seat; a team whose seat-1 actor only stays shows it."""
+    import json
+
+    import torch
+
+    from agents.networks import StackedMLP
+    from overcooked.observe import vector_size
+
+    layout = get_layout("forced_coordination")
+    actors = StackedMLP(2 * layout.n_agents, [vector_size(layout), 6])  # teams 0 and 1, seats 0 and 1
+    with torch.no_grad():
+        actors.weights[0].zero_()
+        actors.biases[0].zero_()
+        actors.biases[0][1, 0, int(Action.STAY)] = 50.0  # team 0's seat-1 actor never moves
+    run = tmp_path / "pool"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"config": {"layout": layout.name, "teams": 2, "seed": 0}}))
+    torch.save({"actors": actors.state_dict()}, run / "checkpoint.pt")
+    config = diagnose.DiagnoseConfig(layout=layout.name, partner="random", methods=(), episodes=1,
+                                     pool=(f"toy={run}",))
+    rows = {(who, seats): counts for who, seats, _, counts in diagnose.diagnose(config)}
+    assert {who for who, _ in rows} == {"partner team", "toy-team0", "toy-team1"}
+    assert rows["toy-team0", "seat 1"][1, -1] == RulesConfig().horizon  # still on every step, at its own seat
+    assert rows["toy-team0", "self-play"][1, -1] == RulesConfig().horizon
+    assert rows["toy-team1", "seat 1"][1, -1] < RulesConfig().horizon  # uniform actors move
+    assert rows["toy-team0", "seat 0"][0, -1] < RulesConfig().horizon
+    for bad in (f"toy{run}", f"toy={tmp_path / 'missing'}"):
+        assert diagnose.main(diagnose.DiagnoseConfig(layout=layout.name, methods=(), pool=(bad,))) == 2
+    assert "--pool" in capsys.readouterr().err
+    assert diagnose.main(diagnose.DiagnoseConfig(layout="cramped_room", methods=(), pool=(f"toy={run}",))) == 2
+    assert "not cramped_room" in capsys.readouterr().err
