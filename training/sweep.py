@@ -429,6 +429,7 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
                      f"(runs in {experiment.runs})\n")
     if not todo:
         return 0
+    yield_as_niced()
     holder = _hold_experiment(experiment)
     if holder is None:
         sys.stderr.write(f"error: {_other_sweep(experiment)}; wait for it or stop it (kill <pid>: its trainers stop "
@@ -438,6 +439,26 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
         return _execute(experiment, todo, len(nodes), config)
     finally:
         os.close(holder)
+
+
+def yield_as_niced() -> bool:
+    """Give this sweep's scheduling group its niceness, when the sweep leads a session of its own.
+
+    With Linux's autogroup, processes compete group by group, one group per session, and `nice` only ranks
+    processes within their group. A sweep detached with `setsid nice -n 19 ...` would then take half the
+    cores from an interactive session however nice it is. So a sweep that leads its own session sets its
+    group's niceness (`/proc/self/autogroup`) to its own; inside a shell's session it leaves the group
+    alone, since the group holds the shell too. Returns whether it set it.
+    """
+    path = Path("/proc/self/autogroup")
+    niceness = os.nice(0)
+    if niceness <= 0 or os.getsid(0) != os.getpid() or not path.exists():
+        return False
+    try:
+        path.write_text(f"{niceness}\n")
+    except OSError:  # no autogroup, or not allowed: nice then works as usual
+        return False
+    return True
 
 
 def _hold_experiment(experiment: Experiment) -> int | None:

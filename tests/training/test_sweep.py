@@ -506,3 +506,20 @@ def test_a_result_records_the_stages_own_wall_time_when_an_earlier_task_ran_it(t
     result = run_node(node, str(ROOT), False)
     assert result["wall_time_s"] == 29.0 and result["task_seconds"] < 29.0 and result["scores"] == {"greedy": 12.5}
     assert json.loads((node.run_dir / "result.json").read_text())["wall_time_s"] == 29.0
+
+
+@pytest.mark.skipif(not Path("/proc/self/autogroup").exists(), reason="Linux autogroup only")
+def test_a_detached_sweep_gives_its_scheduling_group_its_niceness():
+    """Under autogroup, `nice` ranks only within a session: a sweep leading its own session renices its group."""
+    code = "from training.sweep import yield_as_niced as y; print(y()); print(open('/proc/self/autogroup').read())"
+    run = [sys.executable, "-c", code]
+    detached = subprocess.run(["nice", "-n", "7", *run], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                              start_new_session=True)
+    assert detached.returncode == 0, detached.stderr
+    niceness = min(19, os.nice(0) + 7)
+    assert detached.stdout.split("\n")[0] == "True" and detached.stdout.rstrip().endswith(f"nice {niceness}")
+    # in the test's own session the group also holds other processes: left alone
+    inside = subprocess.run(["nice", "-n", "7", *run], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert inside.returncode == 0 and inside.stdout.split("\n")[0] == "False", inside.stderr
+    unniced = subprocess.run(run, cwd=ROOT, capture_output=True, text=True, timeout=120, start_new_session=True)
+    assert unniced.stdout.split("\n")[0] == str(os.nice(0) > 0)  # a sweep at nice 0 keeps its group at 0
