@@ -277,6 +277,7 @@ def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
             _run_stage(node, root, use_gpu)
     if node.marker and not (node.run_dir / node.marker).exists():
         raise NodeError(f"{node.id}: {node.module} exited without writing {node.marker}")
+    took = time.perf_counter() - began
     done = read_json(node.run_dir / "done.json") or {}
     # the stage's own wall time (a trainer's over all its attempts), also when an earlier task ran it
     marked = (read_json(node.run_dir / node.marker) or {}) if node.marker else {}
@@ -285,8 +286,8 @@ def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
               "replicate": node.replicate, "command": node.command, "device": "cuda" if use_gpu else "cpu",
               "deps": list(node.deps), "config": node.flags, "git_commit": git_commit(root),
               "budget_env_steps": node.budget_env_steps, "env_steps": env_steps(node, done),
-              "wall_time_s": time.perf_counter() - began if wall is None else wall,
-              "task_seconds": time.perf_counter() - began, "finished_at": datetime.now(UTC).isoformat(),
+              "wall_time_s": took if wall is None else wall, "task_seconds": took,
+              "finished_at": datetime.now(UTC).isoformat(),
               "host": socket.gethostname(), "scores": scores(node)}
     path = node.run_dir / RESULT_FILE
     path.with_suffix(".tmp").write_text(json.dumps(result, indent=1) + "\n")
@@ -315,41 +316,29 @@ def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str
     through counts only what it has left. Other stages take the mean wall time of their finished nodes.
     Wall times are those measured here, under whatever load there was.
     """
-    rates: dict[tuple[str, str | None], list[float]] = {}
-    walls: dict[tuple[str, str | None], list[float]] = {}
+    def units(node: Node) -> float:  # what the rate is per: a trainer's env-steps x teams x agents, else one run
+        return work(node) * get_layout(node.layout).n_agents if work(node) else 1.0
+
+    seen: dict[tuple[str, str | None], list[float]] = {}  # (stage, layout or None): [units, core-seconds]
     for node in experiment.nodes.values():
         result = read_json(node.run_dir / RESULT_FILE)
         if not result or not result.get("wall_time_s"):
             continue
-        core_s = float(result["wall_time_s"]) * node.cpus
         for key in ((node.stage, node.layout), (node.stage, None)):
-            if work(node):
-                seen = rates.setdefault(key, [0.0, 0.0])
-                seen[0] += work(node) * get_layout(node.layout).n_agents
-                seen[1] += core_s
-            else:
-                walls.setdefault(key, []).append(core_s)
-    total, unknown = 0.0, []
+            tally = seen.setdefault(key, [0.0, 0.0])
+            tally[0] += units(node)
+            tally[1] += float(result["wall_time_s"]) * node.cpus
+    total, unknown = 0.0, list[str]()
     for node in nodes:
         if finished(node):
             continue
-        keys = ((node.stage, node.layout), (node.stage, None))
-        rate: list[float] | None
-        wall: list[float] | None
-        if work(node):
-            rate = next((rates[key] for key in keys if key in rates), None)
-            if rate is None:
-                unknown.append(node.id)
-                continue
-            done = min(int(last_metrics(node.run_dir).get("env_steps", 0)), node.budget_env_steps or 0)
-            left = (1 - done / (node.budget_env_steps or 1)) * work(node) * get_layout(node.layout).n_agents
-            total += left * rate[1] / rate[0]
-        else:
-            wall = next((walls[key] for key in keys if key in walls), None)
-            if wall is None:
-                unknown.append(node.id)
-                continue
-            total += sum(wall) / len(wall)
+        found = seen.get((node.stage, node.layout)) or seen.get((node.stage, None))
+        if found is None:
+            unknown.append(node.id)
+            continue
+        done = min(int(last_metrics(node.run_dir).get("env_steps", 0)), node.budget_env_steps or 0)
+        left = 1 - done / node.budget_env_steps if work(node) and node.budget_env_steps else 1.0
+        total += left * units(node) * found[1] / found[0]
     return total, unknown
 
 
@@ -358,8 +347,9 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     done = {n.id for n in nodes if finished(n)}
     lines = [f"{experiment.name}: {len(nodes)} nodes, {len(done)} done; runs in {experiment.runs}, zoo "
              f"{experiment.zoo}"]
-    if running_sweep(experiment) is not None:
-        lines.append(f"note: {_other_sweep(experiment)}")
+    holder = running_sweep(experiment)
+    if holder is not None:
+        lines.append(f"note: {_other_sweep(experiment, holder)}")
     for node in nodes:
         gpus = f", {node.gpus:g} GPU where there is one" if node.gpus else ""
         lines.append(f"{node.id}  [{status(node, done)}]  {node.cpus:g} CPU{gpus}")
@@ -432,7 +422,8 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
     yield_as_niced()
     holder = _hold_experiment(experiment)
     if holder is None:
-        sys.stderr.write(f"error: {_other_sweep(experiment)}; wait for it or stop it (kill <pid>: its trainers stop "
+        other = _other_sweep(experiment, running_sweep(experiment) or {})
+        sys.stderr.write(f"error: {other}; wait for it or stop it (kill <pid>: its trainers stop "
                          "with it and resume later), then rerun\n")
         return 3
     try:
@@ -494,8 +485,8 @@ def running_sweep(experiment: Experiment) -> dict[str, Any] | None:
     return None
 
 
-def _other_sweep(experiment: Experiment) -> str:
-    other = running_sweep(experiment) or {}
+def _other_sweep(experiment: Experiment, other: dict[str, Any]) -> str:
+    """The running sweep in words, from what `running_sweep` read of its lock file."""
     return (f"another sweep is running {experiment.name} (pid {other.get('pid', '?')} on {other.get('host', '?')} "
             f"since {other.get('started', '?')}: {other.get('command', '?')})")
 
