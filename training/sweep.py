@@ -383,7 +383,9 @@ def work(node: Node) -> int:
 def ranked(experiment: Experiment, nodes: list[Node]) -> list[Node]:
     """The nodes best first, as the sweep starts them when cores are free.
 
-    Replicates (scopes: `pipeline/seed0`, `pipeline/seed1`, a setting without seeds) come in the file's
+    The paper's methods come before the named variants (a variant's nodes start only on a core that no
+    ready node of a paper method wants), so the paper's rows of every replicate complete first. Within each,
+    replicates (scopes: `pipeline/seed0`, `pipeline/seed1`, a setting without seeds) come in the file's
     order, so each one's rows complete before the next starts; within one, the node with the most
     estimated work on its longest chain of dependents goes first (a pool before the best response it
     feeds, a best response before an evaluation). Ray itself runs ready tasks in no stated order.
@@ -397,7 +399,7 @@ def ranked(experiment: Experiment, nodes: list[Node]) -> list[Node]:
         chain[node.id] = work(node) + max((chain[d] for d in dependents[node.id]), default=0)
     scopes = {scope: i for i, scope in enumerate(dict.fromkeys(n.scope for n in experiment.nodes.values()))}
     position = {node_id: i for i, node_id in enumerate(experiment.nodes)}
-    return sorted(nodes, key=lambda n: (scopes[n.scope], -chain[n.id], position[n.id]))
+    return sorted(nodes, key=lambda n: (n.variant is not None, scopes[n.scope], -chain[n.id], position[n.id]))
 
 
 def _postfix(experiment: Experiment, running: dict[str, Any], waiting: int, session: float) -> str:

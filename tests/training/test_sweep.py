@@ -372,17 +372,22 @@ def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
     assert status(node, {"sp/s"}).startswith("done with other flags")
 
 
-def test_ready_nodes_are_ranked_by_replicate_then_by_the_work_below_them(tmp_path):
+def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_below_them(tmp_path):
     from training.sweep import ranked, work
 
     fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
     order = ranked(fair, list(fair.nodes.values()))
     assert sorted(n.id for n in order) == sorted(fair.nodes)
+    paper = [n for n in order if n.variant is None]
+    variants = [n for n in order if n.variant is not None]
+    assert paper and variants and order == paper + variants  # every paper node before any variant's
+    assert {n.stage for n in variants} == {"fcp", "mep", "gamma", "teacher", "distill", "evaluate"}
     scopes = list(dict.fromkeys(n.scope for n in fair.nodes.values()))
-    assert [scopes.index(n.scope) for n in order] == sorted(scopes.index(n.scope) for n in order)
+    for group in (paper, variants):  # replicate by replicate, in the file's order, within each
+        assert [scopes.index(n.scope) for n in group] == sorted(scopes.index(n.scope) for n in group)
     place = {n.id: i for i, n in enumerate(order)}
     assert all(place[dep] < place[n.id] for n in order for dep in n.deps)  # a valid order to run them in
-    seed0 = [n for n in order if n.scope == "pipeline/seed0"]
+    seed0 = [n for n in paper if n.scope == "pipeline/seed0"]
     # the three pools (5 teams x 5M env-steps each) first; the evaluations, which nothing waits for, last
     assert {n.stage for n in seed0[:3]} == {"sp", "mep_pool", "ibts_pool"} and work(seed0[0]) == 25_000_000
     assert {n.stage for n in seed0[-len([n for n in seed0 if n.stage == "evaluate"]):]} == {"evaluate"}
