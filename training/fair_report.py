@@ -16,6 +16,11 @@ best-response stage, and the training wall time of a seed's whole pipeline. `<ou
 the numbers, and `<out>/<setting>.md` and `<out>/<setting>.png` the table and the figure rendered from that
 JSON alone (`render`, `draw`), so they can be checked against the committed files without the runs.
 
+Each seed's evaluation (`evaluation.json`) also gives the score at each of the policy's seats. With the
+`greedy` partner, that is issue 16's good-partner target: a best response with greedy cooks at every other
+seat should score at least as much as an all-greedy team, which the report plays itself in the same games
+(the evaluate stage's seeds and episodes, `all_greedy`), and a second table shows it per seat.
+
 A named variant (`training.variants`) is a method of its own here: its best-response stage must have the
 same budget as the others, and it gets a row, labelled by its name, after the paper's methods, with its
 method, flags and description in a note under the table. Its pool is its method's, counted once.
@@ -44,6 +49,10 @@ PIPELINE = {"sp": ("sp",), "fcp": ("sp", "fcp"), "mep": ("mep_pool", "mep"),
             "gamma": ("mep_pool", "gamma_vae", "gamma"), "ibts": ("ibts_pool", "predictor", "teacher", "distill"),
             "ppo_bc": ("ppo_bc",)}
 """Every training stage of one seed of a method, from its pool on (the wall time a row reports)."""
+EVALUATION_FILE = "evaluation.json"
+"""What an evaluate node writes (`training.fair_eval`): every game's score, by partner and seat."""
+GREEDY = "greedy"
+"""The partner of the good-partner target, and the all-greedy team it is measured against."""
 
 
 @dataclass(frozen=True)
@@ -167,6 +176,21 @@ def _summary(values: list[float]) -> dict[str, float | None]:
     return {"mean": float(np.mean(values)) if values else None, "sem": _sem(values), "n": len(values)}
 
 
+def all_greedy(experiment: Experiment, setting: Setting) -> dict[str, Any]:
+    """The all-greedy team's scores in the games the evaluate stage plays (its `seed` + e, e < `episodes`)."""
+    from agents.match import play_games
+    from agents.specs import load_agent
+    from overcooked.layouts import get_layout
+    from training.stages import STAGES, stage_default
+
+    node = next(n for n in experiment.nodes.values() if n.stage == "evaluate" and n.setting == setting.name)
+    seed, episodes = (int(stage_default(STAGES["evaluate"], node.flags, key)) for key in ("seed", "episodes"))
+    layout = get_layout(setting.layout)
+    lineups = [[load_agent(GREEDY) for _ in range(layout.n_agents)] for _ in range(episodes)]
+    scores = [r.score for r in play_games(layout, lineups, seeds=[seed + e for e in range(episodes)])]
+    return {"spec": GREEDY, "seeds": [seed, seed + episodes - 1], "scores": scores, "mean": float(np.mean(scores))}
+
+
 def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
     """The aggregated results of one setting with seeds, from the result.json of its finished nodes."""
     budgets = method_budgets(experiment)
@@ -183,8 +207,11 @@ def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
                        for node_id in _stage_nodes(experiment, stage, scope,
                                                    variant if stage in BR_STAGES[method] else None)}
             budget = budgets[scope][variant or method]
+            games = (_read(experiment.runs / f"evaluate/{scope}/{policy}" / EVALUATION_FILE) or {}).get("partners", {})
             per_seed[str(seed)] = {
                 "partners": {p: result["scores"].get(p) for p in setting.partners},
+                "by_seat": {p: {seat: float(np.mean(values)) for seat, values in games[p]["scores_by_seat"].items()}
+                            for p in setting.partners if p in games},
                 "pool_env_steps": (trained.get(budget.pool) or {}).get("env_steps") if budget.pool else None,
                 "stage_env_steps": sum(int(trained[n].get("env_steps") or 0) for n in budget.stage) or None,
                 "wall_time_s": sum(float(r.get("wall_time_s") or 0.0) for r in trained.values()),
@@ -196,14 +223,19 @@ def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
                  for p in setting.partners}
         overall = [float(np.mean([v for v in s["partners"].values() if v is not None])) for s in finished
                    if any(v is not None for v in s["partners"].values())]
+        seats = sorted({seat for s in finished for by_seat in s["by_seat"].values() for seat in by_seat}, key=int)
+        by_seat = {p: {seat: _summary([s["by_seat"][p][seat] for s in finished if seat in s["by_seat"].get(p, {})])
+                       for seat in seats} for p in setting.partners}
         budget = budgets[scope_id(setting.name, setting.seeds[0])][variant or method]
         rows[policy] = {"method": method, "seeds_finished": [int(s) for s in per_seed], "per_seed": per_seed,
-                        "partners": means, "mean_over_partners": _summary(overall),
+                        "partners": means, "mean_over_partners": _summary(overall), "by_seat": by_seat,
                         "budget": {"pool_per_team": budget.pool_env_steps, "stage": budget.total},
                         "wall_time_s": _summary([s["wall_time_s"] for s in finished])}
     summary = {"experiment": experiment.name, "file": experiment.file.name, "setting": setting.name,
                "layout": setting.layout, "seeds": list(setting.seeds), "partners": list(setting.partners),
                "policies": rows}
+    if GREEDY in setting.partners:
+        summary["all_greedy"] = all_greedy(experiment, setting)
     if setting.variants:  # only where there are any: the JSON of a file without variants stays as it was
         summary["variants"] = {name: {"method": v.method, "description": v.description, "flags": v.flags}
                                for name, v in setting.variants.items()}
@@ -253,6 +285,7 @@ def render(summary: dict[str, Any]) -> str:
               "pipeline from its pool on, on 1 core."]
     if partial:
         lines.append("Rows marked partial hold only the seeds that finished; nothing is padded.")
+    lines += _seat_table(summary)
     variants = summary.get("variants", {})
     if variants:
         lines += ["", "Named variants, outside the paper (each a method of the paper with extra flags on its "
@@ -260,6 +293,44 @@ def render(summary: dict[str, Any]) -> str:
         lines += [f"* {name}: {v['method']} with {describe_flags(v['flags'])}"
                   + (f". {v['description']}" if v["description"] else "") for name, v in variants.items()]
     return "\n".join(lines) + "\n"
+
+
+def _seat_table(summary: dict[str, Any]) -> list[str]:
+    """The good-partner table: each policy's score with greedy at every other seat, by its seat; [] without one.
+
+    A cell is bold where its mean over seeds is at least the all-greedy team's mean in the same games; the
+    count under it is over the best responses (every row but SP's, the paper's methods and the variants apart).
+    """
+    reference = summary.get("all_greedy")
+    rows = {p: r for p, r in summary["policies"].items() if r["by_seat"].get(GREEDY)}
+    if reference is None or not rows:
+        return []
+    seats = sorted({seat for r in rows.values() for seat in r["by_seat"][GREEDY]}, key=int)
+    first, last = reference["seeds"]
+    lines = ["", f"**With greedy cooks at every other seat**, by the policy's seat (mean ± s.e. over seeds): issue "
+             f"16's good-partner target is an all-greedy team's **{reference['mean']:.1f}** in the same games "
+             f"(seeds {first}–{last}); bold cells reach it.", "",
+             "| method | " + " | ".join(f"seat {seat}" for seat in seats) + " |", "|---" * (len(seats) + 1) + "|"]
+    met = {False: [0, 0], True: [0, 0]}  # variant or not: [cells at the target, cells]
+    for policy, row in rows.items():
+        cells = []
+        for seat in seats:
+            cell = row["by_seat"][GREEDY].get(seat)
+            if cell is None or cell["mean"] is None:
+                cells.append("–")
+                continue
+            reached = cell["mean"] >= reference["mean"]
+            cells.append(f"**{_cell(cell)}**" if reached else _cell(cell))
+            if row["method"] != "sp":
+                tally = met[policy in summary.get("variants", {})]
+                tally[0] += reached
+                tally[1] += 1
+        lines.append(f"| {policy} | " + " | ".join(cells) + " |")
+    labels = ((False, "the paper's methods"), (True, "the variants"))
+    counts = [f"{label} {met[v][0]} of {met[v][1]}" for v, label in labels if met[v][1]]
+    if counts:
+        lines += ["", f"(Best response, seat) pairs at the target: {', '.join(counts)}."]
+    return lines
 
 
 COLOURS = {"sp": "#7f7f7f", "fcp": "#1f77b4", "mep": "#ff7f0e", "gamma": "#2ca02c", "ibts": "#d62728",

@@ -252,8 +252,12 @@ def _write(path: Path, payload: dict) -> None:
     (path / "result.json").write_text(json.dumps(payload))
 
 
-def _finish(experiment, scope: str, method: str, scores: dict[str, float], wall: float) -> None:
-    """Fixture results: a replicate's training nodes of one method (env-steps, wall time) and its evaluation."""
+def _finish(experiment, scope: str, method: str, scores: dict[str, float], wall: float,
+            greedy_by_seat: list[list[int]] | None = None) -> None:
+    """Fixture results: a replicate's training nodes of one method (env-steps, wall time) and its evaluation.
+
+    `greedy_by_seat`: the games' scores with greedy partners at each of the policy's seats (evaluation.json).
+    """
     stages = {"sp": ["sp"], "fcp": ["fcp"], "ibts": ["ibts_pool", "predictor", "teacher", "distill"]}[method]
     for node in experiment.nodes.values():
         if node.scope == scope and node.stage in stages:
@@ -261,6 +265,9 @@ def _finish(experiment, scope: str, method: str, scores: dict[str, float], wall:
                     "distill": 128_000}.get(node.stage)
             _write(node.run_dir, {"env_steps": done, "wall_time_s": wall, "git_commit": "abc"})
     _write(experiment.runs / f"evaluate/{scope}/{method}", {"scores": scores, "git_commit": "abc"})
+    if greedy_by_seat is not None:
+        games = {"greedy": {"scores_by_seat": {str(seat): list(g) for seat, g in enumerate(greedy_by_seat)}}}
+        (experiment.runs / f"evaluate/{scope}/{method}/evaluation.json").write_text(json.dumps({"partners": games}))
 
 
 def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, tmp_path, monkeypatch, capsys):
@@ -270,8 +277,10 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
               for method in ("sp", "fcp", "ibts") for seed in (0, 1, 2)}
     for seed in (0, 1, 2):
         _finish(fair, f"pipeline/seed{seed}", "sp", scores["sp", seed], wall=100.0 * (seed + 1))
+    # FCP with greedy: seat 0 above the all-greedy team's 281.0 in the same games, seat 1 below it
+    greedy_games = {0: [[290, 300, 310, 290, 300], [100, 90, 80, 100, 90]], 2: [[300, 280, 300, 300, 290], [150] * 5]}
     for seed in (0, 2):  # FCP's seed 1 has not finished
-        _finish(fair, f"pipeline/seed{seed}", "fcp", scores["fcp", seed], wall=10.0)
+        _finish(fair, f"pipeline/seed{seed}", "fcp", scores["fcp", seed], wall=10.0, greedy_by_seat=greedy_games[seed])
     _finish(fair, "pipeline/seed1", "ibts", scores["ibts", 1], wall=36.0)
     summary = collect(fair, fair.settings["pipeline"])
     rows = summary["policies"]
@@ -300,7 +309,27 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     assert rows["fcp"]["per_seed"]["0"]["wall_time_s"] == pytest.approx(110.0)  # its SP pool and FCP itself
     assert rows["ibts"]["per_seed"]["1"]["wall_time_s"] == pytest.approx(5 * 36.0)  # pool, predictor, 2, distill
 
+    # by seat, and the all-greedy team in the evaluate stage's games (seeds 900-904), played one at a time here
+    seats = {seat: [np.mean(greedy_games[s][seat]) for s in (0, 2)] for seat in (0, 1)}
+    for seat, values in seats.items():
+        cell = rows["fcp"]["by_seat"]["greedy"][str(seat)]
+        assert (cell["mean"], cell["sem"], cell["n"]) == (pytest.approx(np.mean(values)), pytest.approx(sem(values)), 2)
+    assert rows["sp"]["by_seat"] == {p: {} for p in partners}  # its fixture wrote no evaluation.json
+    from agents.match import play_game
+    from agents.specs import load_agent
+
+    layout = get_layout("pipeline")
+    alone = [play_game(layout, [load_agent("greedy"), load_agent("greedy")], seed=900 + e).score for e in range(5)]
+    assert summary["all_greedy"] == {"spec": "greedy", "seeds": [900, 904], "scores": alone, "mean": np.mean(alone)}
+    assert summary["all_greedy"]["mean"] == pytest.approx(281.0)
+
     table = render(summary)
+    target = table[table.index("**With greedy cooks"):]
+    assert "an all-greedy team's **281.0** in the same games (seeds 900–904)" in target
+    assert (f"| fcp | **{np.mean(seats[0]):.1f} ± {sem(seats[0]):.1f}** | {np.mean(seats[1]):.1f} ± "
+            f"{sem(seats[1]):.1f} |") in target
+    assert "| mep |" not in target  # nothing finished: no row
+    assert "pairs at the target: the paper's methods 1 of 2." in target  # FCP's two seats; SP is not counted
     fcp = next(line for line in table.splitlines() if line.startswith("| fcp |"))
     mean, error = rows["fcp"]["partners"][partners[0]]["mean"], rows["fcp"]["partners"][partners[0]]["sem"]
     hours = np.mean([100.0 + 10.0, 300.0 + 10.0]) / 3600
