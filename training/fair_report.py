@@ -2,6 +2,7 @@ r"""Fair comparisons: each method's budget, and the tables over seeds: `python -
 
     python -m training.fair_report experiments/fair.toml --out results/fair   # collect, write JSON, markdown, PNG
     python -m training.fair_report experiments/fair.toml --out results/fair --render   # print the stored tables
+    python -m training.fair_report experiments/fair.toml --out results/fair --readme README.md   # and refill its blocks
 
 Budgets (`method_budgets`, checked by `budget_problems`, which `training.sweep` runs for a file with
 `equal_budgets = true`): a method's best-response stage is its best response (FCP, MEP, GAMMA, PPO_BC),
@@ -29,6 +30,7 @@ method, flags and description in a note under the table. Its pool is its method'
 from __future__ import annotations
 
 import json
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -383,6 +385,24 @@ def draw(summary: dict[str, Any]) -> Any:
     return fig
 
 
+def refill(text: str, tables: dict[str, str]) -> tuple[str, list[str], list[str]]:
+    r"""`text` with each `<!-- fair:<setting> -->` ... `<!-- /fair:<setting> -->` block holding its setting's table.
+
+    Returns the new text, the settings refilled and those of `tables` without a block (the prose around a
+    block is written by hand, so a missing block is reported, never added).
+
+    Examples:
+        >>> refill("a\n<!-- fair:pl -->\nold\n<!-- /fair:pl -->\nb", {"pl": "new\n", "fc": "x\n"})
+        ('a\n<!-- fair:pl -->\nnew\n<!-- /fair:pl -->\nb', ['pl'], ['fc'])
+    """
+    done, missing = [], []
+    for name, table in tables.items():
+        pattern = re.compile(rf"(<!-- fair:{re.escape(name)} -->\n).*?(<!-- /fair:{re.escape(name)} -->)", re.S)
+        text, count = pattern.subn(lambda match, table=table: match.group(1) + table + match.group(2), text)
+        (done if count else missing).append(name)
+    return text, done, missing
+
+
 @dataclass(frozen=True)
 class ReportConfig:
     """The tables of a fair comparison over seeds, from the finished nodes' result.json files."""
@@ -393,6 +413,8 @@ class ReportConfig:
     """Where <setting>.json and <setting>.md go."""
     render: bool = False
     """Collect nothing: print the tables from the JSON files in --out."""
+    readme: str = ""
+    """Also write each setting's table into this file's `<!-- fair:<setting> -->` block (e.g. README.md)."""
 
 
 def main(config: ReportConfig) -> int:
@@ -406,6 +428,11 @@ def main(config: ReportConfig) -> int:
         sys.stderr.write(f"error: {config.file}: no setting has seeds = [...]: nothing to report over seeds\n")
         return 2
     out = Path(config.out)
+    readme = Path(config.readme) if config.readme else None
+    if readme is not None and not readme.is_file():
+        sys.stderr.write(f"error: --readme {readme}: no such file\n")
+        return 2
+    tables: dict[str, str] = {}
     for setting in settings:
         path = out / f"{setting.name}.json"
         if config.render:
@@ -413,13 +440,14 @@ def main(config: ReportConfig) -> int:
             if stored is None:
                 sys.stderr.write(f"error: {path}: missing or not JSON; run the report without --render first\n")
                 return 2
-            sys.stdout.write(render(stored) + "\n")
+            tables[setting.name] = render(stored)
+            sys.stdout.write(tables[setting.name] + "\n")
             continue
         summary = collect(experiment, setting)
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
         stored = json.loads(path.read_text())
-        table = render(stored)
+        table = tables[setting.name] = render(stored)
         (out / f"{setting.name}.md").write_text(table)
         fig = draw(stored)
         if fig is not None:
@@ -428,6 +456,15 @@ def main(config: ReportConfig) -> int:
             fig.savefig(out / f"{setting.name}.png", dpi=110, metadata={"Software": None})
             plt.close(fig)
         sys.stdout.write(table + "\n")
+    if readme is not None:
+        text, done, missing = refill(readme.read_text(), tables)
+        readme.write_text(text)
+        sys.stderr.write(f"{readme}: refilled the blocks of {', '.join(done) or 'no setting'}\n")
+        for name in missing:
+            if not any(row["seeds_finished"] for row in _read(out / f"{name}.json")["policies"].values()):
+                continue  # nothing to show yet
+            sys.stderr.write(f"{readme}: no <!-- fair:{name} --> ... <!-- /fair:{name} --> block; add one where its "
+                             "table should go\n")
     return 0
 
 
