@@ -365,9 +365,12 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     todo = [node for node in nodes if node.id not in done]
     if todo:
         core_s, unknown = estimate(experiment, todo)
-        amount = f"{core_s / 3600:,.1f} core-hours" if core_s >= 3600 else f"{core_s / 60:,.0f} core-minutes"
-        guess = f"{len(todo)} node(s) to run: about {amount}, from the wall times of this experiment's " \
+        guess = f"{len(todo)} node(s) to run: about {_amount(core_s)}, from the wall times of this experiment's " \
                 f"{sum(finished(n) for n in experiment.nodes.values())} finished nodes"
+        variants = [node for node in todo if node.variant is not None]
+        if variants and len(variants) < len(todo):  # they run last (`ranked`): what the paper's rows still need
+            extra, _ = estimate(experiment, variants)
+            guess += f" ({_amount(core_s - extra)} for the paper's methods, then {_amount(extra)} for the variants)"
         if unknown:
             guess += f", and {len(unknown)} node(s) whose stage has not finished anywhere yet ({unknown[0]}, ...)"
         lines.append(guess)
@@ -378,6 +381,14 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
 def work(node: Node) -> int:
     """A node's estimated work: its trainer's env-steps, times its teams for a pool; 0 for the short stages."""
     return (node.budget_env_steps or 0) * int(node.flags.get("teams", 1))
+
+
+def _amount(core_s: float) -> str:
+    """Core-seconds as the dry run says them: `12.3 core-hours`, or `25 core-minutes` under an hour."""
+    if core_s >= 3600:
+        return f"{core_s / 3600:,.1f} core-hours"
+    minutes = round(core_s / 60)
+    return f"{minutes:,} core-minute{'' if minutes == 1 else 's'}"
 
 
 def ranked(experiment: Experiment, nodes: list[Node]) -> list[Node]:

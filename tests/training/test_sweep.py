@@ -471,6 +471,27 @@ def test_the_dry_run_estimates_the_work_left_from_the_finished_nodes(tmp_path, c
     assert estimate(tiny, list(nodes.values()))[1] == ["fcp/forced_coordination/seed0", "fcp/forced_coordination/seed1"]
 
 
+def test_the_dry_run_says_what_the_paper_methods_need_before_the_variants(tmp_path, capsys, monkeypatch):
+    from tests.training.tiny import tiny_toml
+
+    file = tmp_path / "tiny.toml"
+    file.write_text(tiny_toml(methods=("sp", "fcp", "fcp-warmup"), variants="""
+[variants.fcp-warmup]
+method = "fcp"
+fcp = { warmup_env_steps = 450 }
+"""))
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path / "runs"))
+    tiny = load(file)
+    for node_id, wall in (("sp/forced_coordination/seed0", 600.0), ("fcp/forced_coordination/seed0", 300.0),
+                          ("evaluate/forced_coordination/seed0/fcp", 60.0)):
+        tiny.nodes[node_id].run_dir.mkdir(parents=True)
+        (tiny.nodes[node_id].run_dir / "result.json").write_text(json.dumps({"wall_time_s": wall}))
+    assert main([str(file), "--dry-run"]) == 0
+    # left: SP's evaluation (60 s), then the variant's FCP at FCP's rate (300 s) and its evaluation (60 s)
+    assert "3 node(s) to run: about 7 core-minutes, from the wall times of this experiment's 3 finished nodes " \
+           "(1 core-minute for the paper's methods, then 6 core-minutes for the variants)" in capsys.readouterr().out
+
+
 def test_a_second_sweep_of_a_running_experiment_is_refused_and_names_the_first(tmp_path, capsys, monkeypatch):
     from tests.training.tiny import tiny_toml
     from training.sweep import _hold_experiment, running_sweep
