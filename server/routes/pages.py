@@ -29,3 +29,9 @@ def study_page() -> FileResponse:
 @router.get("/admin")
 def admin_page() -> FileResponse:
     return FileResponse(WEB / "admin.html")
+
+
+@router.get("/favicon.ico")
+def favicon() -> FileResponse:
+    """The icon the pages link (`/static/favicon.svg`), for clients that ask the root for one anyway."""
+    return FileResponse(WEB / "favicon.svg", media_type="image/svg+xml")

@@ -92,6 +92,12 @@ def test_pages_and_demo(tmp_path):
     with TestClient(create_app(settings)) as client:
         assert "<canvas" in client.get("/play").text and "Start a practice game" in client.get("/").text
         assert client.get("/static/js/net.js").status_code == 200
+        for page in ("/", "/play", "/study", "/admin"):  # every page links the icon, so no browser gets a 404
+            assert '<link rel="icon" href="/static/favicon.svg"' in client.get(page).text, page
+        for icon in ("/static/favicon.svg", "/favicon.ico"):
+            reply = client.get(icon)
+            assert reply.status_code == 200 and reply.headers["content-type"].startswith("image/svg+xml")
+            assert reply.text.startswith("<svg")
         names = {layout["name"] for layout in client.get("/api/demo/layouts").json()}
         assert "forced_coordination_3" in names and "pipeline_4" not in names
         game = client.post("/api/demo", json={"layout": "cramped_room_3"}).json()
