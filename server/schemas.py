@@ -216,7 +216,7 @@ class TeamEnded(BaseModel):
 
 
 class GameLine(BaseModel):
-    """A game as the monitor shows it; `t` is None, the lists empty, when it has no live room."""
+    """A game as the monitor shows it; without a live room (`live` false), `t` is its stored steps, the lists empty."""
 
     game_id: int
     layout: str
@@ -224,7 +224,8 @@ class GameLine(BaseModel):
     status: GameStatus
     score: int
     points: int
-    t: int | None
+    t: int
+    live: bool = True
     waiting_for: list[int]
     paused: bool
     connected: list[int]

@@ -114,6 +114,7 @@ def monitor(flow: StudyFlow, run_id: int, rooms: dict[int, GameRoom]) -> Monitor
         excluded = {e.participant_id: e.reason for e in q.exclusions_of(db=db, participant_ids=[p.id for p in people])}
         assignments = q.assignments_of(db=db, study_run_id=run_id)
         games = q.games_by_id(db=db, game_ids=[a.game_id for a in assignments if a.game_id])
+        stored = q.step_counts(db=db, game_ids=[game_id for game_id in games if game_id not in rooms])
         now = crud.now()
         participants = []
         for p in people:
@@ -128,7 +129,7 @@ def monitor(flow: StudyFlow, run_id: int, rooms: dict[int, GameRoom]) -> Monitor
                      and a.position == phase.game))]
                 if mine:
                     current = _game_line(mine[-1].game_id or 0, mine[-1].layout, mine[-1].partner_label,
-                                         games, rooms)
+                                         games, rooms, stored)
             participants.append(MonitorParticipant(
                 id=p.id, code=p.code, external_id=p.external_id, condition=p.condition, team_id=p.team_id,
                 phase=phase.name, phase_index=p.phase_index, n_phases=len(sequence), status=p.status,
@@ -144,8 +145,8 @@ def monitor(flow: StudyFlow, run_id: int, rooms: dict[int, GameRoom]) -> Monitor
                 shown_names=team.shown_names, status=team.status, replaced_seats=team.replaced_seats,
                 games_done=sum(1 for a in mine if a.game_id and games[a.game_id].status == GameStatus.FINISHED),
                 n_games=len(mine),
-                game=_game_line(running[0].game_id or 0, running[0].layout, running[0].partner_label, games, rooms)
-                if running else None))
+                game=_game_line(running[0].game_id or 0, running[0].layout, running[0].partner_label, games, rooms,
+                                stored) if running else None))
         actions = q.admin_actions_of(db=db, study_run_id=run_id)
         notes = [NoteRow(target=a.target, text=a.detail.get("text", ""), at=_aware(a.at).isoformat())
                  for a in actions if a.action == "note"]
@@ -166,18 +167,20 @@ LOG_ROWS = 50
 
 
 def _game_line(game_id: int, layout: str, partner: str, games: dict[int, Game],
-               rooms: dict[int, GameRoom]) -> GameLine:
+               rooms: dict[int, GameRoom], stored: dict[int, int]) -> GameLine:
     """A game as the monitor shows it: step, score, whom it waits for (only while it runs), each seat's liveness.
 
     `seats` is `server.rooms.describe`'s: per seat its kind, connected, absent and `last_seen_s` (seconds since the
-    last frame from its socket; None before the first).
+    last frame from its socket; None before the first). A game without a live room (none was loaded since the
+    server started; the first socket rebuilds it) has `live` false and its stored steps (`stored`) as `t`.
     """
     game = games[game_id]
     room = rooms.get(game_id)
     if room is None:
         return GameLine(game_id=game_id, layout=layout, partner=partner, status=game.status, score=game.score,
-                        points=game.deliveries * RulesConfig(**game.rules).delivery_reward, t=None, waiting_for=[],
-                        paused=False, connected=[], seat_kinds=[], seats=[])
+                        points=game.deliveries * RulesConfig(**game.rules).delivery_reward,
+                        t=stored.get(game_id, 0), live=False, waiting_for=[], paused=False, connected=[],
+                        seat_kinds=[], seats=[])
     live = describe(room)
     is_running = game.status == GameStatus.RUNNING and not room.is_over
     return GameLine(game_id=game_id, layout=layout, partner=partner, status=game.status, score=room.score,

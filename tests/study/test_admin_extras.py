@@ -148,3 +148,32 @@ def test_the_summary_gives_the_points_participants_saw_beside_the_score(client):
     (row,) = client.get(f"/api/admin/runs/{run}/summary", headers=AUTH).json()
     assert row["games_done"] == 1 and row["units"] == 1 and row["layout"] == "forced_coordination"
     assert row["mean_points"] == 0.0 and row["sem_points"] is None and isinstance(row["mean_score"], float)
+
+
+def test_after_a_restart_the_monitor_shows_a_running_games_stored_steps_until_it_is_loaded_again(tmp_path):
+    config = tmp_path / "study.toml"
+    config.write_text(DEMO_CONFIG.read_text().replace("horizon = 60", "horizon = 6"))
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, study_config=config)
+    migrate(settings)
+
+    def line(client, run, code):
+        people = client.get(f"/api/admin/runs/{run}/monitor", headers=AUTH).json()["participants"]
+        return next(p for p in people if p["code"] == code)["game"]
+
+    with TestClient(create_app(settings)) as client:
+        run = client.app.state.study_run_id
+        code, _, game = to_first_game(client, run)
+        with client.websocket_connect("/ws") as ws:
+            hello(ws, game["token"])
+            for t in range(2):
+                ws.send_text(json.dumps({"type": "action", "t": t, "action": 4}))
+                while ws.receive_json()["type"] != "state":
+                    pass
+        assert (line(client, run, code)["t"], line(client, run, code)["live"]) == (2, True)
+    with TestClient(create_app(settings)) as client:  # a new process: no room in memory yet
+        shown = line(client, run, code)
+        assert (shown["status"], shown["t"], shown["live"], shown["seats"]) == ("running", 2, False, [])
+        with client.websocket_connect("/ws") as ws:  # the participant reconnects: the room is rebuilt
+            hello(ws, game["token"])
+            shown = line(client, run, code)
+            assert (shown["t"], shown["live"], shown["waiting_for"]) == (2, True, [0])

@@ -102,6 +102,7 @@ function gameLines(game) {
   if (!game) return ["–"];
   const head = `${game.layout} · ${game.partner} · step ${game.t ?? "?"} · points ${game.points ?? game.score}`;
   if (game.status !== "running") return [`${head} · ${game.status}`];
+  if (game.live === false) return [`${head} · not loaded: it goes on when a participant reconnects`];
   const kinds = game.seat_kinds ?? [];
   const waiting = game.waiting_for?.length ? ` · waiting for ${game.waiting_for.map((s) => seatLabel(s, kinds[s])).join(", ")}` : "";
   const seats = (game.seats ?? []).filter((s) => s.kind === "human").map(liveness);
