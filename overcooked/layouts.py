@@ -280,9 +280,20 @@ LAYOUTS: dict[str, Layout] = {name: _shipped(name, text, grid) for name, text, g
 """The shipped layouts by name; these names are used by the CLIs, the REST API and study configs."""
 
 
+class UnknownLayout(KeyError):
+    """A layout name that is not shipped; its message lists the known ones.
+
+    A `KeyError` (so `except KeyError` still catches it) that prints as its message, without the quotes
+    `str(KeyError(...))` adds, so a CLI's `error: {error}` reads cleanly.
+    """
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
 def get_layout(name: str) -> Layout:
-    """Return a shipped layout, or raise `KeyError` listing the known names."""
+    """Return a shipped layout, or raise `UnknownLayout` (a `KeyError`) listing the known names."""
     try:
         return LAYOUTS[name]
     except KeyError:
-        raise KeyError(f"unknown layout {name!r}; known: {', '.join(sorted(LAYOUTS))}") from None
+        raise UnknownLayout(f"unknown layout {name!r}; known: {', '.join(sorted(LAYOUTS))}") from None

@@ -85,3 +85,12 @@ def test_layout_file_is_read_without_eval(tmp_path):
     with pytest.raises(LayoutError, match="not a dict literal"):
         load_layout_file(evil)
     assert not marker.exists()
+
+
+def test_an_unknown_layout_is_a_key_error_whose_message_lists_the_known_ones():
+    from overcooked.layouts import get_layout
+
+    with pytest.raises(KeyError) as caught:
+        get_layout("kitchen_9")
+    # the CLIs print f"error: {error}": the message itself, without the quotes str(KeyError(...)) adds
+    assert str(caught.value) == f"unknown layout 'kitchen_9'; known: {', '.join(sorted(LAYOUTS))}"
