@@ -84,6 +84,9 @@ class BestResponseConfig(PPOSettings):
     """alpha: weight of the steering reward."""
     steer_delta: int = 10
     """Delta: look-ahead of the steering reward [steps]."""
+    steer_clamp: bool = True
+    """r_steer = max(Q(h_t+Delta) - Q(h_t), 0) (the paper); --no-steer-clamp: the signed difference, which a
+    belief swinging up and down does not pay (a named variant outside the paper, docs/partners.md)."""
     gamma_vae: str = ""
     """A GAMMA VAE directory (training.gamma) whose decoder plays the partners of --method gamma."""
     gamma_pool_mix: float = 0.0
@@ -274,7 +277,7 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
     with torch.no_grad():
         rollout.next_values = pop.value_norm.denormalize(pop.critics(_global(env, partners.seat, a, steering))[..., 0])
     if steering:  # rewards are r_env + alpha * r_steer
-        steer = steering.rewards(env.rules.horizon)
+        steer = steering.rewards(env.rules.horizon, config.steer_clamp)
         steering.last_mean = float(steer.mean())
         rollout.rewards += config.steer_alpha * steer[:, None]
     return rollout

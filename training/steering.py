@@ -26,8 +26,12 @@ from overcooked.state import State
 
 
 def steering_rewards(q_after: torch.Tensor, q_before_first: torch.Tensor, episode_step: torch.Tensor,
-                     delta: int, horizon: int) -> torch.Tensor:
+                     delta: int, horizon: int, clamp: bool = True) -> torch.Tensor:
     """r_steer of every step of a rollout (before the factor alpha).
+
+    With `clamp` (the paper) a step earns the rise of Q only, so a belief that swings up and down pays on
+    every rise; without it (a named variant outside the paper) it earns the signed difference, whose sum over
+    an episode's steps telescopes to about delta times Q's net change.
 
     Args:
         q_after: (T, B) Q(h_{t+1}), the quality of the window once step t is pushed.
@@ -37,7 +41,8 @@ def steering_rewards(q_after: torch.Tensor, q_before_first: torch.Tensor, episod
         horizon: episode length.
 
     Returns:
-        (T, B) max(Q(h_{t+delta}) - Q(h_t), 0), zero where either window is invalid.
+        (T, B) max(Q(h_{t+delta}) - Q(h_t), 0), or the difference itself without `clamp`, zero where either
+        window is invalid.
     """
     t_len = q_after.shape[0]
     q_before = torch.cat([q_before_first[None], q_after[:-1]])  # Q(h_t)
@@ -46,7 +51,8 @@ def steering_rewards(q_after: torch.Tensor, q_before_first: torch.Tensor, episod
         ahead[: t_len - delta + 1] = q_after[delta - 1 :]  # Q(h_{t+delta}) = q_after[t + delta - 1]
     inside = (torch.arange(t_len) <= t_len - delta)[:, None]
     valid = inside & (episode_step >= delta) & (episode_step + delta <= horizon)
-    return torch.where(valid, (ahead - q_before).clamp(min=0), torch.zeros_like(q_after))
+    rise = ahead - q_before
+    return torch.where(valid, rise.clamp(min=0) if clamp else rise, torch.zeros_like(q_after))
 
 
 class Steering:
@@ -104,7 +110,7 @@ class Steering:
         self.online.sync()
         self.context, self.q = state["context"], state["q"]
 
-    def rewards(self, horizon: int) -> torch.Tensor:
-        """(T, B) r_steer of the rollout since `begin`."""
+    def rewards(self, horizon: int, clamp: bool = True) -> torch.Tensor:
+        """(T, B) r_steer of the rollout since `begin` (`steering_rewards`)."""
         return steering_rewards(torch.stack(self.q_after), self.q_first, torch.stack(self.episode_step),
-                                self.delta, horizon)
+                                self.delta, horizon, clamp)

@@ -49,6 +49,22 @@ def test_steering_reward_on_a_hand_made_quality_sequence():
     assert late[:, 0].tolist() == pytest.approx([0.2 - 0.0, 0.5 - 0.1, 0.4 - 0.2, 0])
 
 
+def test_the_unclamped_steering_reward_pays_a_swinging_belief_nothing():
+    """--no-steer-clamp: the signed rise of Q, with the same valid windows; up-and-down sums to the net change."""
+    swing = torch.tensor([0.0, 1.0] * 10)[:, None]  # Q jumps between a bad and a good team every step
+    step = torch.arange(20)[:, None]
+    clamped = steering_rewards(swing, torch.tensor([1.0]), step, delta=1, horizon=20)
+    signed = steering_rewards(swing, torch.tensor([1.0]), step, delta=1, horizon=20, clamp=False)
+    # valid steps t = 1..19 (t = 0 has an empty window): each earns Q(h_{t+1}) - Q(h_t) = q_after[t] - q_after[t-1]
+    assert clamped[1:, 0].sum() == pytest.approx(10.0)  # the paper's reward pays every rise of the swing
+    assert signed[1:, 0].tolist() == pytest.approx([(swing[t] - swing[t - 1]).item() for t in range(1, 20)])
+    assert signed.sum() == pytest.approx((swing[19] - swing[0]).item())  # telescopes: the net change alone
+    q_after = torch.tensor([[0.1, 0.9], [0.2, 0.8], [0.5, 0.7], [0.4, 0.6], [0.9, 0.5], [1.0, 0.4]])
+    falls = steering_rewards(q_after, torch.tensor([0.0, 1.0]), torch.arange(6)[:, None].expand(6, 2), delta=2,
+                             horizon=6, clamp=False)
+    assert falls[:, 1].tolist() == pytest.approx([0, 0, 0.6 - 0.8, 0.5 - 0.7, 0.4 - 0.6, 0])  # negative now
+
+
 @pytest.fixture(scope="module")
 def ibts_runs(tmp_path_factory):
     """A smoke pool -> predictor -> two seat teachers on cramped_room."""
@@ -80,6 +96,17 @@ def test_teachers_train_on_their_seat_with_the_context_and_resume(ibts_runs):
         train(dataclasses.replace(config, seat=-1, run_dir=str(root / "bad")))
     with pytest.raises(ValueError, match="seats 0..1"):
         train(dataclasses.replace(config, seat=2, run_dir=str(root / "bad")))
+
+
+def test_a_teacher_without_the_clamp_logs_the_signed_steering_reward(ibts_runs):
+    """--no-steer-clamp reaches the reward: the same teacher's first update logs a smaller mean r_steer."""
+    root, _, _, teachers = ibts_runs
+    config, _, _, metrics = teachers[0]
+    signed = dataclasses.replace(config, steer_clamp=False, total_env_steps=300, run_dir=str(root / "signed"))
+    _, _, rows = train(signed)
+    # the same seed, weights and first rollout: the clamped mean is the signed one plus the falls it drops
+    assert rows[0]["steer_reward"] < metrics[0]["steer_reward"]
+    assert json.loads((root / "signed" / "config.json").read_text())["config"]["steer_clamp"] is False
 
 
 @pytest.fixture(scope="module")
