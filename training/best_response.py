@@ -98,6 +98,10 @@ class BestResponseConfig(PPOSettings):
     warmup_env_steps: int = 0
     """Play the first this many env-steps of the budget with uniformly random partners, then the method's own
     (a named extra variant outside the paper, `training.partners.RandomWarmup`; docs/partners.md). 0: the paper's."""
+    steer_in_warmup: bool = True
+    """A teacher's steering reward counts while the warm-up's random partners play; --no-steer-in-warmup: only
+    with the pool, whose teams the predictor knows (docs/partners.md: on pipeline it keeps the learner from
+    learning the task with random partners)."""
     scripted_partners: str = ""
     """An agent spec (agents.specs: greedy, persona:agreeable, ...) that plays every partner seat of a
     --scripted-mix of the slots (a named extra variant outside the paper, `training.partners.ScriptedPartners`;
@@ -251,7 +255,9 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
                             global_vector_size(layout) + a + context)
     if steering:
         steering.begin()
+    warming = torch.zeros(config.rollout_steps, dtype=torch.bool)  # the step's partners are the warm-up's
     for t in range(config.rollout_steps):
+        warming[t] = isinstance(partners, RandomWarmup) and partners.warming
         obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
         glob = _global(env, partners.seat, a, steering)
         learner_obs = learner_inputs(obs, partners.seat, steering)[None]  # (1, B, F [+ C])
@@ -278,6 +284,8 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
         rollout.next_values = pop.value_norm.denormalize(pop.critics(_global(env, partners.seat, a, steering))[..., 0])
     if steering:  # rewards are r_env + alpha * r_steer
         steer = steering.rewards(env.rules.horizon, config.steer_clamp)
+        if not config.steer_in_warmup:
+            steer = steer * ~warming[:, None]
         steering.last_mean = float(steer.mean())
         rollout.rewards += config.steer_alpha * steer[:, None]
     return rollout

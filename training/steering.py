@@ -39,6 +39,7 @@ def steering_rewards(q_after: torch.Tensor, q_before_first: torch.Tensor, episod
         episode_step: (T, B) the step's index within its episode (the state's t before stepping).
         delta: look-ahead in steps.
         horizon: episode length.
+        clamp: keep the positive part only (the paper); False for the signed difference.
 
     Returns:
         (T, B) max(Q(h_{t+delta}) - Q(h_t), 0), or the difference itself without `clamp`, zero where either

@@ -109,6 +109,17 @@ def test_a_teacher_without_the_clamp_logs_the_signed_steering_reward(ibts_runs):
     assert json.loads((root / "signed" / "config.json").read_text())["config"]["steer_clamp"] is False
 
 
+def test_no_steering_reward_while_the_warmups_random_partners_play_when_asked(ibts_runs):
+    """--no-steer-in-warmup: r_steer is 0 in the warm-up's rollouts, then the paper's once the pool plays."""
+    root, _, _, teachers = ibts_runs
+    # 9 updates of 50 steps: the first 400-step episode is the warm-up's (it switches at the next episode)
+    config = dataclasses.replace(teachers[0][0], total_env_steps=2700, warmup_env_steps=300)
+    _, _, rows = train(dataclasses.replace(config, steer_in_warmup=False, run_dir=str(root / "quiet")))
+    assert [r["steer_reward"] for r in rows[:8]] == [0.0] * 8 and rows[8]["steer_reward"] > 0
+    _, _, kept = train(dataclasses.replace(config, run_dir=str(root / "steered")))
+    assert all(r["steer_reward"] > 0 for r in kept[:8])  # the default: the warm-up's rollouts are steered too
+
+
 @pytest.fixture(scope="module")
 def bundle(ibts_runs):
     root, _, _, teachers = ibts_runs
