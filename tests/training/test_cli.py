@@ -27,6 +27,25 @@ def test_plot_writes_a_png(tmp_path):
     assert plot_main([str(tmp_path / "missing")]) == 2
 
 
+def test_plot_writes_the_runs_metrics_as_one_table(tmp_path, capsys):
+    runs = [tmp_path / "a", tmp_path / "b"]
+    for k, run in enumerate(runs):
+        run.mkdir()
+        log = MetricsLog(run / "metrics.csv", keep_updates=None)
+        for update in range(1, 6 - 2 * k):  # a: updates 1-5, b: 1-3
+            log.append({"update": update, "env_steps": update * 100, "score": update * 10.0 + k, "deliveries": 0,
+                        "steer_reward": 0.5})
+    out, md = tmp_path / "curves.png", tmp_path / "curves.md"
+    args = [str(runs[0]), str(runs[1]), "--out", str(out), "--table", str(md), "--every", "2"]
+    assert plot_main([*args, "--column", "score", "--column", "steer_reward", "--label", "A", "--label", "B"]) == 0
+    assert md.read_text().splitlines() == [
+        "| update | env-steps | A: score / steer_reward | B: score / steer_reward |", "|---|---|---|---|",
+        "| 2 | 200 | 20 / 0.5 | 21 / 0.5 |", "| 3 | 300 | 30 / 0.5 | 31 / 0.5 |", "| 4 | 400 | 40 / 0.5 | – |",
+        "| 5 | 500 | 50 / 0.5 | – |"]
+    assert plot_main([*args, "--label", "A"]) == 2 and "--label" in capsys.readouterr().err
+    assert plot_main([*args, "--column", "nope"]) == 2 and "no column 'nope'" in capsys.readouterr().err
+
+
 def test_heldout_table_lists_every_partner_and_the_pooled_mean():
     from training.heldout import table
 
