@@ -2,7 +2,7 @@
 
 The PNG draws score and deliveries per env-step; `--table` also writes the runs' metrics every `--every`
 updates as one markdown table (`--column` picks the metrics.csv columns, e.g. `steer_reward`), with
-`--label` naming each run.
+`--label` naming each run in both (default: its path).
 """
 
 from __future__ import annotations
@@ -19,14 +19,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 from training.tracking import read_metrics  # noqa: E402
 
 
-def plot(runs: list[Path], out: Path) -> Path:
-    """Draw score and deliveries against env-steps for each run's metrics.csv into one PNG."""
+def plot(runs: list[Path], out: Path, labels: list[str] | None = None) -> Path:
+    """Draw score and deliveries against env-steps for each run's metrics.csv into one PNG (legend: `labels`)."""
     fig, (score_ax, deliveries_ax) = plt.subplots(1, 2, figsize=(11, 4))
-    for run in runs:
+    for run, label in zip(runs, labels or [str(run) for run in runs], strict=True):
         rows = read_metrics(run / "metrics.csv")
         steps = [r["env_steps"] for r in rows]
-        score_ax.plot(steps, [r["score"] for r in rows], label=str(run))
-        deliveries_ax.plot(steps, [r["deliveries"] for r in rows], label=str(run))
+        score_ax.plot(steps, [r["score"] for r in rows], label=label)
+        deliveries_ax.plot(steps, [r["deliveries"] for r in rows], label=label)
     score_ax.set(xlabel="env-steps per team", ylabel="team score per episode", title="score")
     deliveries_ax.set(xlabel="env-steps per team", ylabel="soups per episode", title="deliveries")
     deliveries_ax.legend(fontsize=7)
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--column", action="append", help="metrics.csv columns of the table (default: score)")
     parser.add_argument("--label", action="append", help="a name per run for the table (default: its folder)")
     args = parser.parse_args(argv)
-    labels = args.label or [run.name for run in args.runs]
+    labels = args.label or [str(run) for run in args.runs]
     if len(labels) != len(args.runs) or args.every < 1:
         print(f"error: {len(args.runs)} runs but {len(labels)} --label(s), or --every {args.every} < 1",
               file=sys.stderr)
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         args.table.write_text(text)
         print(args.table)
-    print(plot(args.runs, args.out))
+    print(plot(args.runs, args.out, labels))
     return 0
 
 
