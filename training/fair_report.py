@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import re
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -395,12 +396,18 @@ def refill(text: str, tables: dict[str, str]) -> tuple[str, list[str], list[str]
         >>> refill("a\n<!-- fair:pl -->\nold\n<!-- /fair:pl -->\nb", {"pl": "new\n", "fc": "x\n"})
         ('a\n<!-- fair:pl -->\nnew\n<!-- /fair:pl -->\nb', ['pl'], ['fc'])
     """
-    done, missing = [], []
+    done: list[str] = []
+    missing: list[str] = []
     for name, table in tables.items():
         pattern = re.compile(rf"(<!-- fair:{re.escape(name)} -->\n).*?(<!-- /fair:{re.escape(name)} -->)", re.S)
-        text, count = pattern.subn(lambda match, table=table: match.group(1) + table + match.group(2), text)
+        text, count = pattern.subn(_between(table), text)
         (done if count else missing).append(name)
     return text, done, missing
+
+
+def _between(table: str) -> Callable[[re.Match[str]], str]:
+    """The replacement of one block match: its opening line, `table`, its closing line."""
+    return lambda match: match.group(1) + table + match.group(2)
 
 
 @dataclass(frozen=True)
@@ -461,7 +468,8 @@ def main(config: ReportConfig) -> int:
         readme.write_text(text)
         sys.stderr.write(f"{readme}: refilled the blocks of {', '.join(done) or 'no setting'}\n")
         for name in missing:
-            if not any(row["seeds_finished"] for row in _read(out / f"{name}.json")["policies"].values()):
+            stored = _read(out / f"{name}.json") or {"policies": {}}
+            if not any(row["seeds_finished"] for row in stored["policies"].values()):
                 continue  # nothing to show yet
             sys.stderr.write(f"{readme}: no <!-- fair:{name} --> ... <!-- /fair:{name} --> block; add one where its "
                              "table should go\n")
