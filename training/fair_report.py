@@ -181,17 +181,14 @@ def _summary(values: list[float]) -> dict[str, float | None]:
 
 def all_greedy(experiment: Experiment, setting: Setting) -> dict[str, Any]:
     """The all-greedy team's scores in the games the evaluate stage plays (its `seed` + e, e < `episodes`)."""
-    from agents.match import play_games
-    from agents.specs import load_agent
     from overcooked.layouts import get_layout
+    from training.evaluate import evaluate
     from training.stages import STAGES, stage_default
 
     node = next(n for n in experiment.nodes.values() if n.stage == "evaluate" and n.setting == setting.name)
     seed, episodes = (int(stage_default(STAGES["evaluate"], node.flags, key)) for key in ("seed", "episodes"))
-    layout = get_layout(setting.layout)
-    lineups = [[load_agent(GREEDY) for _ in range(layout.n_agents)] for _ in range(episodes)]
-    scores = [r.score for r in play_games(layout, lineups, seeds=[seed + e for e in range(episodes)])]
-    return {"spec": GREEDY, "seeds": [seed, seed + episodes - 1], "scores": scores, "mean": float(np.mean(scores))}
+    played = evaluate(setting.layout, [GREEDY] * get_layout(setting.layout).n_agents, episodes, seed)
+    return {"spec": GREEDY, "seeds": [seed, seed + episodes - 1], "scores": played.scores, "mean": played.score_mean}
 
 
 def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:

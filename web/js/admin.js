@@ -100,7 +100,7 @@ function liveness(seat) {
 /** The monitor's lines for a game: only a running game waits for anyone; each human seat's liveness below. */
 function gameLines(game) {
   if (!game) return ["–"];
-  const head = `${game.layout} · ${game.partner} · step ${game.t ?? "?"} · points ${game.points ?? game.score}`;
+  const head = `${game.layout} · ${game.partner} · step ${game.t} · points ${game.points ?? game.score}`;
   if (game.status !== "running") return [`${head} · ${game.status}`];
   if (game.live === false) return [`${head} · not loaded: it goes on when a participant reconnects`];
   const kinds = game.seat_kinds ?? [];
