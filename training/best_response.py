@@ -120,6 +120,28 @@ def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agent
 _LABEL_ORDER = {"initial": 0, "middle": 1, "final": 2}
 
 
+def fcp_middle(snapshots: list[dict[str, Any]], team: int) -> int:
+    """The index of a team's middle FCP partner among a run's snapshots, which are in update order.
+
+    It is the snapshot between the first and the last whose score is closest to half the final score (the
+    first such), or the last when there are only two.
+
+    Examples:
+        >>> snaps = [{"score": 0.0, "update": 0}, {"score": 40.0, "update": 10}, {"score": 90.0, "update": 20},
+        ...          {"score": 100.0, "update": 30}]
+        >>> fcp_middle(snaps, team=0)
+        1
+    """
+    def score(snap: dict[str, Any]) -> float:
+        by_team = snap.get("team_scores")  # older runs logged the population mean only
+        return by_team[team] if by_team else snap["score"]
+
+    if len(snapshots) < 3:
+        return len(snapshots) - 1
+    half = score(snapshots[-1]) / 2
+    return min(range(1, len(snapshots) - 1), key=lambda i: abs(score(snapshots[i]) - half))
+
+
 def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
     """The partner pool of a population run."""
     if method == "mep":
@@ -134,11 +156,7 @@ def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
         _check_teams(run, loaded[0]["actors"], teams, n_agents)
         sources = []
         for team in range(teams):
-            def score(snap: dict, team: int = team) -> float:
-                by_team = snap.get("team_scores")  # older runs logged the population mean only
-                return by_team[team] if by_team else snap["score"]
-
-            middle = min(loaded[1:-1] or loaded[-1:], key=lambda s: abs(score(s) - score(loaded[-1]) / 2))
+            middle = loaded[fcp_middle(loaded, team)]
             sources += [(loaded[0]["actors"], "initial", team), (middle["actors"], f"middle@{middle['update']}", team),
                         (loaded[-1]["actors"], "final", team)]
     elif method == "bc":

@@ -123,9 +123,12 @@ def parse(text: str, file: Path, runs: Path | None = None, repo: Path = REPO) ->
     equal = data.get("equal_budgets", False)
     if not isinstance(equal, bool):
         raise ExperimentError(f"{file}: equal_budgets = {equal!r}, expected true or false")
+    archive = data.get("archive")
+    if archive is not None and (not isinstance(archive, str) or not archive.strip()):
+        raise ExperimentError(f"{file}: archive = {archive!r}, expected a folder (relative to the repository)")
     return Experiment(name=name, file=file, runs=folder, zoo=builder.zoo, repo=repo,
                       nodes=_ordered(builder.nodes, builder.afters, file), settings=builder.settings,
-                      equal_budgets=equal)
+                      equal_budgets=equal, archive=None if archive is None else repo / Path(archive).expanduser())
 
 
 def load(path: str | Path, runs: Path | None = None) -> Experiment:

@@ -97,6 +97,8 @@ class Experiment:
     settings: dict[str, Setting] = field(default_factory=dict)
     equal_budgets: bool = False
     """The file says its methods get equal budgets (`equal_budgets = true`): the sweep checks that they do."""
+    archive: Path | None = None
+    """Where finished nodes are packed (`archive = "..."`, `training.archive`); None: they are not."""
 
 
 def scope_id(setting: str, replicate: int | None) -> str:

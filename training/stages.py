@@ -91,7 +91,7 @@ ONLY_FOR = {"preset": {"sp", "mep_pool", "ibts_pool", "pool"}, "exports": {"sp"}
              "runs": {"ablation"}, "partners": {"evaluate"}}
 """Sweep keys that mean something for some stages only."""
 SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds", "variants"}
-TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets", "variants"}
+TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets", "variants", "archive"}
 NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 """What the names of experiments, settings, pools, policies and variants may hold (they become paths)."""
 REPLICATE_STRIDE = 1000

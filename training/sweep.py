@@ -46,6 +46,7 @@ import tyro
 from tqdm import tqdm
 
 from overcooked.layouts import get_layout
+from training import archive as archives
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Node, load, select
 from training.fair_report import budget_problems, budget_table
 
@@ -110,11 +111,15 @@ def is_current(node: Node, result: dict[str, Any]) -> bool:
     return result.get("config") == node.flags
 
 
-def status(node: Node, finished: set[str]) -> str:
+def status(node: Node, finished: set[str], archive: Path | None = None) -> str:
     """A node's state in words, for `--dry-run`."""
     result = read_json(node.run_dir / RESULT_FILE)
     if result is not None:
         return "done" if is_current(node, result) else "done with other flags (delete its result.json to redo it)"
+    packed = archives.archived_result(archive, node) if archive is not None else None
+    if packed is not None:
+        return "archived: the sweep unpacks it" if is_current(node, packed) else \
+            "archived with other flags (delete the archive to train it anew)"
     if node.marker and (node.run_dir / node.marker).exists():
         return "finished, result.json to write"
     row = last_metrics(node.run_dir)
@@ -124,19 +129,21 @@ def status(node: Node, finished: set[str]) -> str:
     return f"waiting for {', '.join(waiting)}" if waiting else "ready"
 
 
-def git_commit(repo: Path) -> str:
-    """The work tree's commit, with `-dirty` when it has changes ("unknown" outside git)."""
+def git_commit(repo: Path, archive: Path | None = None) -> str:
+    """The work tree's commit, `-dirty` when it has changes besides the `archive` ("unknown" outside git)."""
     try:
         head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True,
                               check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
-    return head + ("-dirty" if dirty_paths(repo) else "")
+    return head + ("-dirty" if dirty_paths(repo, archive) else "")
 
 
-def dirty_paths(repo: Path, exclude: Path | None = None) -> list[str]:
-    """`git status --porcelain` lines of the work tree, without the `exclude` folder (the zoo being written)."""
-    pathspec = ["--", "."] + ([f":(exclude){exclude.relative_to(repo)}"] if exclude is not None else [])
+def dirty_paths(repo: Path, *exclude: Path | None) -> list[str]:
+    """`git status --porcelain` lines of the work tree, less the `exclude` folders in it (zoo, archive)."""
+    repo = repo.resolve()
+    inside = [path.resolve() for path in exclude if path is not None and path.resolve().is_relative_to(repo)]
+    pathspec = ["--", ".", *(f":(exclude){path.relative_to(repo)}" for path in inside)]
     try:
         out = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", *pathspec], capture_output=True,
                              text=True, check=True).stdout
@@ -145,11 +152,14 @@ def dirty_paths(repo: Path, exclude: Path | None = None) -> list[str]:
     return [line for line in out.splitlines() if line.strip()]
 
 
-def check_clean(node: Node, repo: Path) -> None:
-    """Refuse to write into a zoo inside the work tree while the tree has uncommitted changes (the zoo aside)."""
+def check_clean(node: Node, repo: Path, archive: Path | None = None) -> None:
+    """Refuse to write into a zoo inside the work tree while the tree has changes.
+
+    The zoo itself and the archive of finished nodes, which the sweep writes, do not count.
+    """
     if node.zoo is None or not node.zoo.resolve().is_relative_to(repo.resolve()):
         return
-    changes = dirty_paths(repo.resolve(), node.zoo.resolve())
+    changes = dirty_paths(repo.resolve(), node.zoo, archive)
     if changes:
         shown = "; ".join(changes[:5]) + (f"; ... {len(changes) - 5} more" if len(changes) > 5 else "")
         raise NodeError(f"{node.id}: refusing to write into {node.zoo} from a dirty work tree; commit the changes "
@@ -257,7 +267,7 @@ def _run_stage(node: Node, repo: Path, use_gpu: bool) -> None:
                         + " | ".join(tail))
 
 
-def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
+def run_node(node: Node, repo: str, use_gpu: bool, archive: str | None = None) -> dict[str, Any]:
     """One node, as a Ray task (the sweep starts it once its dependencies finished).
 
     Runs the stage unless its finish marker is there already, then writes and returns result.json.
@@ -265,7 +275,7 @@ def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
     root = Path(repo)
     began = time.perf_counter()
     node.run_dir.mkdir(parents=True, exist_ok=True)
-    check_clean(node, root)
+    check_clean(node, root, Path(archive) if archive else None)
     check_resumable(node)  # also for a finished run adopted into the node's folder
     if not (node.marker and (node.run_dir / node.marker).exists()):
         if node.lock is not None:
@@ -284,7 +294,8 @@ def run_node(node: Node, repo: str, use_gpu: bool) -> dict[str, Any]:
     wall = done.get("wall_time", marked.get("wall_time_s"))
     result = {"node": node.id, "stage": node.stage, "setting": node.setting, "layout": node.layout,
               "replicate": node.replicate, "command": node.command, "device": "cuda" if use_gpu else "cpu",
-              "deps": list(node.deps), "config": node.flags, "git_commit": git_commit(root),
+              "deps": list(node.deps), "config": node.flags,
+              "git_commit": git_commit(root, Path(archive) if archive else None),
               "budget_env_steps": node.budget_env_steps, "env_steps": env_steps(node, done),
               "wall_time_s": took if wall is None else wall, "task_seconds": took,
               "finished_at": datetime.now(UTC).isoformat(),
@@ -345,14 +356,17 @@ def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str
 def describe(experiment: Experiment, nodes: list[Node]) -> str:
     """The graph as text: every node with its status, resources, dependencies and command."""
     done = {n.id for n in nodes if finished(n)}
-    lines = [f"{experiment.name}: {len(nodes)} nodes, {len(done)} done; runs in {experiment.runs}, zoo "
-             f"{experiment.zoo}"]
+    packed = {n.id for n in nodes if n.id not in done and experiment.archive is not None
+              and is_current(n, archives.archived_result(experiment.archive, n) or {"config": None})}
+    lines = [f"{experiment.name}: {len(nodes)} nodes, {len(done)} done"
+             + (f", {len(packed)} more in the archive {experiment.archive}" if packed else "")
+             + f"; runs in {experiment.runs}, zoo {experiment.zoo}"]
     holder = running_sweep(experiment)
     if holder is not None:
         lines.append(f"note: {_other_sweep(experiment, holder)}")
     for node in nodes:
         gpus = f", {node.gpus:g} GPU where there is one" if node.gpus else ""
-        lines.append(f"{node.id}  [{status(node, done)}]  {node.cpus:g} CPU{gpus}")
+        lines.append(f"{node.id}  [{status(node, done | packed, experiment.archive)}]  {node.cpus:g} CPU{gpus}")
         if node.deps:
             lines.append(f"    after: {', '.join(node.deps)}")
         lines.append(f"    $ {shlex.join(node.command)}")
@@ -362,7 +376,7 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
     if changes:
         lines.append(f"note: the work tree has {len(changes)} uncommitted change(s): the {len(writers)} nodes that "
                      "write into the zoo would refuse to run")
-    todo = [node for node in nodes if node.id not in done]
+    todo = [node for node in nodes if node.id not in done | packed]
     if todo:
         core_s, unknown = estimate(experiment, todo)
         guess = f"{len(todo)} node(s) to run: about {_amount(core_s)}, from the wall times of this experiment's " \
@@ -426,13 +440,10 @@ def _postfix(experiment: Experiment, running: dict[str, Any], waiting: int, sess
 
 
 def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> int:
-    """Run the unfinished nodes on Ray; 0 when all finished, 1 when any failed, 130 when interrupted."""
-    todo = [node for node in nodes if not finished(node)]
-    sys.stderr.write(f"{experiment.name}: {len(nodes)} nodes, {len(nodes) - len(todo)} done, {len(todo)} to run "
-                     f"(runs in {experiment.runs})\n")
-    if not todo:
-        return 0
-    yield_as_niced()
+    """Run the unfinished nodes on Ray; 0 when all finished, 1 when any failed, 130 when interrupted.
+
+    With an archive, the archived nodes are unpacked first and every finished node is packed (`sync`).
+    """
     holder = _hold_experiment(experiment)
     if holder is None:
         other = _other_sweep(experiment, running_sweep(experiment) or {})
@@ -440,9 +451,43 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
                          "with it and resume later), then rerun\n")
         return 3
     try:
+        if experiment.archive is not None:
+            sync(experiment, nodes)
+        todo = [node for node in nodes if not finished(node)]
+        sys.stderr.write(f"{experiment.name}: {len(nodes)} nodes, {len(nodes) - len(todo)} done, {len(todo)} to "
+                         f"run (runs in {experiment.runs})\n")
+        if not todo:
+            return 0
+        yield_as_niced()
         return _execute(experiment, todo, len(nodes), config)
     finally:
         os.close(holder)
+
+
+def sync(experiment: Experiment, nodes: list[Node]) -> None:
+    """Unpack the archived nodes this runs root lacks, then pack the finished nodes the archive lacks.
+
+    An unreadable archive is named and left alone: its node trains as if it had none.
+    """
+    assert experiment.archive is not None
+    for node in nodes:
+        try:
+            said = archives.unpack(experiment, experiment.archive, node)
+        except archives.ArchiveError as error:
+            said = f"warning: {error}; {node.id} trains anew, and is packed once that file is moved away"
+        if said:
+            sys.stderr.write(said + "\n")
+    for node in nodes:
+        _pack(experiment, node)
+
+
+def _pack(experiment: Experiment, node: Node) -> None:
+    """Pack a finished node into the experiment's archive (if it has one), saying so."""
+    if experiment.archive is None:
+        return
+    written = archives.pack(experiment, experiment.archive, node, git_commit(experiment.repo, experiment.archive))
+    if written is not None:
+        tqdm.write(f"packed   {node.id} into {written} ({written.stat().st_size / 1e6:.1f} MB)", file=sys.stderr)
 
 
 def yield_as_niced() -> bool:
@@ -526,10 +571,11 @@ def _execute(experiment: Experiment, todo: list[Node], total: int, config: Sweep
                                        "max_retries": config.retries, "name": node.id}
             if node.zoo is not None:  # the zoo is this checkout's: write it from this machine
                 options["scheduling_strategy"] = here
-            return task.options(**options).remote(node, str(experiment.repo), use_gpu)
+            archive = str(experiment.archive) if experiment.archive is not None else None
+            return task.options(**options).remote(node, str(experiment.repo), use_gpu, archive)
 
         return _run_queue(experiment, todo, total, submit, lambda: ray.cluster_resources().get("CPU", 0.0),
-                          session, config.progress)
+                          session, config.progress, lambda node: _pack(experiment, node))
     except KeyboardInterrupt:
         sys.stderr.write("interrupted: the trainers stop with their tasks; rerun the sweep to resume\n")
         return 130
@@ -538,12 +584,13 @@ def _execute(experiment: Experiment, todo: list[Node], total: int, config: Sweep
 
 
 def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any, cores: Any, session: float,
-               progress: bool) -> int:
+               progress: bool, on_done: Any = None) -> int:
     """Start the best ready nodes (`ranked`) while the cluster has cores for them, report each as it ends.
 
     A node is ready when its dependencies finished; it is skipped when one of them failed. `submit(node)`
-    starts its task and `cores()` says how many the cluster has. When nothing runs, the best ready node
-    starts even if it asks for more cores than there are (Ray then says why it waits). The exit status.
+    starts its task, `cores()` says how many the cluster has and `on_done(node)` follows each success. When
+    nothing runs, the best ready node starts even if it asks for more cores than there are (Ray then says why
+    it waits). The exit status.
     """
     import ray
 
@@ -577,6 +624,8 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
                 unfinished.discard(node_id)
                 bar.update(1)
                 tqdm.write(f"done     {node_id}", file=sys.stderr)
+                if on_done is not None:
+                    on_done(experiment.nodes[node_id])
             except ray.exceptions.RayError as error:
                 failed.append(node_id)
                 cause = getattr(error, "cause", None) or error

@@ -1,0 +1,193 @@
+"""Finished nodes packed into the checkout, so that a sweep's work outlives the machine it ran on.
+
+An experiments file with `archive = "results/fair/runs"` has the sweep pack every node it finishes into
+`<archive>/<node id>.tar.xz`, from which a sweep on a fresh machine (a new runs root) unpacks it again before
+it starts anything: the node then counts as finished, and what depends on it trains from it. Committing the
+archive is what carries the work from one machine to the next; the runs root carries it only while the
+machine is kept (docs/experiments.md, "Archived nodes").
+
+A packed node is its run directory as it finished, less what is only this machine's (`.sweep.lock`,
+`task.json`) and less the snapshots no dependent reads: a pool keeps its snapshots only when an FCP node
+trains on it, and then only those FCP takes (the first, the last and every team's middle one,
+`training.best_response.fcp_middle`). Nodes that write into a zoo are not packed; the zoo is their artefact.
+The packed run keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked
+under another runs root, the JSON files have the old root replaced by the new one.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import io
+import json
+import os
+import shutil
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from training.best_response import fcp_middle
+from training.nodes import RESULT_FILE, Experiment, Node
+
+SUFFIX = ".tar.xz"
+MANIFEST = ".archive.json"
+"""The member that says which node, runs folder and commit the archive was packed from."""
+LOCAL_FILES = frozenset({".sweep.lock", "task.json"})
+"""A run directory's files that belong to the machine it ran on (the sweep's lock and its task's pids)."""
+
+
+class ArchiveError(RuntimeError):
+    """An archive could not be read or does not belong to its node; the message names the file."""
+
+
+def path_of(archive: Path, node: Node) -> Path:
+    """Where a node's archive lives: `<archive>/<node id>.tar.xz`."""
+    return archive / f"{node.id}{SUFFIX}"
+
+
+def _dependents(experiment: Experiment, node: Node) -> list[Node]:
+    return [other for other in experiment.nodes.values() if node.id in other.deps]
+
+
+def kept_snapshots(experiment: Experiment, node: Node) -> set[str]:
+    """The names of the snapshots a node's dependents read: FCP's picks when an FCP node trains on the run."""
+    folder = node.run_dir / "snapshots"
+    if not folder.is_dir() or not any(d.stage == "fcp" for d in _dependents(experiment, node)):
+        return set()
+    paths = sorted(folder.glob("update_*.pt"))
+    loaded = [torch.load(p, weights_only=False) for p in paths]
+    teams = int(node.flags.get("teams", 1))
+    picks = {0, len(paths) - 1} | {fcp_middle(loaded, team) for team in range(teams)}
+    return {paths[i].name for i in picks}
+
+
+def members(experiment: Experiment, node: Node) -> list[Path]:
+    """The files of a finished node's run directory that its archive holds, relative to the directory."""
+    snapshots = kept_snapshots(experiment, node)
+    kept = []
+    for path in sorted(node.run_dir.rglob("*")):
+        relative = path.relative_to(node.run_dir)
+        if not path.is_file() or relative.name in LOCAL_FILES and len(relative.parts) == 1:
+            continue
+        if relative.parts[0] == "snapshots" and relative.name not in snapshots:
+            continue
+        kept.append(relative)
+    return kept
+
+
+def packable(node: Node) -> bool:
+    """Whether a node is packed when it finishes: every node except those writing into a zoo."""
+    return node.zoo_target is None and node.copy_from is None
+
+
+def pack(experiment: Experiment, archive: Path, node: Node, commit: str) -> Path | None:
+    """Write a finished node's archive unless it has one; returns the archive written, else None."""
+    target = path_of(archive, node)
+    if target.exists() or not packable(node) or not (node.run_dir / RESULT_FILE).exists():
+        return None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    manifest = {"node": node.id, "runs": str(experiment.runs), "git_commit": commit,
+                "packed_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    partial = target.with_name(target.name + ".tmp")
+    with tarfile.open(partial, "w:xz") as tar:
+        for relative in members(experiment, node):
+            tar.add(node.run_dir / relative, arcname=str(relative), recursive=False)
+        data = (json.dumps(manifest, indent=1) + "\n").encode()
+        info = tarfile.TarInfo(MANIFEST)
+        info.size, info.mtime = len(data), int(time.time())
+        tar.addfile(info, io.BytesIO(data))
+    partial.replace(target)
+    return target
+
+
+def read_member(path: Path, name: str) -> dict[str, Any]:
+    """A JSON member of an archive (its manifest, or the node's result.json)."""
+    try:
+        with tarfile.open(path, "r:xz") as tar:
+            member = tar.extractfile(name)
+            if member is None:
+                raise KeyError(name)
+            return json.loads(member.read())
+    except (OSError, tarfile.TarError, EOFError, KeyError, ValueError) as error:
+        raise ArchiveError(f"{path}: not a node archive with a readable {name} ({error})") from None
+
+
+def archived_result(archive: Path, node: Node) -> dict[str, Any] | None:
+    """The result.json in a node's archive, or None when the node has no archive (or an unreadable one)."""
+    path = path_of(archive, node)
+    if not path.exists():
+        return None
+    try:
+        return read_member(path, RESULT_FILE)
+    except ArchiveError:
+        return None
+
+
+def unpack(experiment: Experiment, archive: Path, node: Node) -> str | None:
+    """Restore a node from its archive when its run directory has not finished; returns what was done, in words.
+
+    Returns None when there is nothing to do (no archive, or the node finished here). An archive whose
+    result was made with other flags than the file now gives the node is left alone, and so is a node
+    whose run directory a trainer holds. A run directory part way through is moved aside, not deleted.
+
+    Raises:
+        ArchiveError: the archive is unreadable or names another node.
+    """
+    path = path_of(archive, node)
+    if not path.exists() or (node.run_dir / RESULT_FILE).exists():
+        return None
+    manifest = read_member(path, MANIFEST)
+    if manifest.get("node") != node.id:
+        raise ArchiveError(f"{path}: packed from node {manifest.get('node')!r}, not {node.id!r}")
+    result = read_member(path, RESULT_FILE)
+    if result.get("config") != node.flags:
+        return f"not unpacked {node.id}: {path} was made with other flags (delete it to train the node anew)"
+    if _held(node.run_dir / ".sweep.lock"):
+        return f"not unpacked {node.id}: a trainer is running in {node.run_dir}"
+    node.run_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=node.run_dir.name + ".unpacking-", dir=node.run_dir.parent))
+    try:
+        with tarfile.open(path, "r:xz") as tar:
+            tar.extractall(staging, filter="data")
+    except (OSError, tarfile.TarError, EOFError) as error:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise ArchiveError(f"{path}: cannot unpack it ({error})") from None
+    (staging / MANIFEST).unlink()
+    old_runs = manifest.get("runs")
+    if old_runs and old_runs != str(experiment.runs):
+        _move_root(staging, old_runs, str(experiment.runs))
+    said = f"unpacked {node.id} from {path}"
+    if node.run_dir.exists():
+        aside = node.run_dir.with_name(f"{node.run_dir.name}.partial-{time.strftime('%Y%m%dT%H%M%S')}")
+        node.run_dir.rename(aside)
+        said += f" (the unfinished run that was there is now {aside})"
+    staging.rename(node.run_dir)
+    return said
+
+
+def _held(lock: Path) -> bool:
+    """Whether a process (a trainer, which inherits its task's lock) holds a run directory's lock file."""
+    if not lock.exists():
+        return False
+    fd = os.open(lock, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+    return False
+
+
+def _move_root(folder: Path, old: str, new: str) -> None:
+    """Replace the runs folder a packed run's JSON files name (its own and its dependencies' paths)."""
+    for path in folder.rglob("*.json"):
+        text = path.read_text()
+        moved = text
+        for end in ("/", '"'):  # the folder itself, or a path below it
+            moved = moved.replace(json.dumps(old)[1:-1] + end, json.dumps(new)[1:-1] + end)
+        if moved != text:
+            path.write_text(moved)
