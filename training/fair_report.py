@@ -419,6 +419,25 @@ class ReportConfig:
     """Collect nothing: print the tables from the JSON files in --out."""
     readme: str = ""
     """Also write each setting's table into this file's `<!-- fair:<setting> -->` block (e.g. README.md)."""
+    replace: bool = False
+    """Write a setting's JSON even when it drops finished seeds that the stored one holds (see `lost`)."""
+
+
+def lost(stored: dict[str, Any] | None, summary: dict[str, Any]) -> list[str]:
+    """The finished (policy, seed) pairs of a stored summary that a new one lacks, as `fcp seed 2`.
+
+    The runs behind a committed summary may be gone (a fresh machine, a runs root not archived): collecting
+    again would then drop rows that no other file holds, so the report keeps such a summary unless told.
+
+    Examples:
+        >>> old = {"policies": {"sp": {"per_seed": {"0": {}, "1": {}}}, "fcp": {"per_seed": {"0": {}}}}}
+        >>> lost(old, {"policies": {"sp": {"per_seed": {"0": {}}}, "fcp": {"per_seed": {"0": {}, "1": {}}}}})
+        ['sp seed 1']
+    """
+    if not stored:
+        return []
+    return [f"{policy} seed {seed}" for policy, row in stored.get("policies", {}).items()
+            for seed in row.get("per_seed", {}) if seed not in summary["policies"].get(policy, {}).get("per_seed", {})]
 
 
 def main(config: ReportConfig) -> int:
@@ -448,6 +467,13 @@ def main(config: ReportConfig) -> int:
             sys.stdout.write(tables[setting.name] + "\n")
             continue
         summary = collect(experiment, setting)
+        dropped = lost(_read(path), summary)
+        if dropped and not config.replace:
+            shown = ", ".join(dropped[:4]) + (f" and {len(dropped) - 4} more" if len(dropped) > 4 else "")
+            sys.stderr.write(f"kept {path}: the runs in {experiment.runs} lack {len(dropped)} of its finished "
+                             f"seeds ({shown}); unpack them, or pass --replace to drop them\n")
+            tables[setting.name] = render(json.loads(path.read_text()))
+            continue
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
         stored = json.loads(path.read_text())
