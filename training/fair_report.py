@@ -191,17 +191,24 @@ def all_greedy(experiment: Experiment, setting: Setting) -> dict[str, Any]:
     return {"spec": GREEDY, "seeds": [seed, seed + episodes - 1], "scores": played.scores, "mean": played.score_mean}
 
 
-def collect(experiment: Experiment, setting: Setting) -> dict[str, Any]:
-    """The aggregated results of one setting with seeds, from the result.json of its finished nodes."""
+def collect(experiment: Experiment, setting: Setting, stored: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The aggregated results of one setting with seeds, from the result.json of its finished nodes.
+
+    A seed of a policy that has not finished in the runs root but is in `stored` (the setting's JSON as
+    committed) is carried over from it, marked `"stored": true`: runs lost with a machine lose no result.
+    """
     budgets = method_budgets(experiment)
     rows: dict[str, Any] = {}
     for policy, method in setting.policies.items():
         variant = policy if policy in setting.variants else None
         per_seed: dict[str, Any] = {}
+        kept = ((stored or {}).get("policies", {}).get(policy) or {}).get("per_seed", {})
         for seed in setting.seeds:
             scope = scope_id(setting.name, seed)
             result = _read(experiment.runs / f"evaluate/{scope}/{policy}" / RESULT_FILE)
             if result is None:
+                if str(seed) in kept:
+                    per_seed[str(seed)] = {**kept[str(seed)], "stored": True}
                 continue
             trained = {node_id: _read(experiment.runs / node_id / RESULT_FILE) or {} for stage in PIPELINE[method]
                        for node_id in _stage_nodes(experiment, stage, scope,
@@ -419,25 +426,14 @@ class ReportConfig:
     """Collect nothing: print the tables from the JSON files in --out."""
     readme: str = ""
     """Also write each setting's table into this file's `<!-- fair:<setting> -->` block (e.g. README.md)."""
-    replace: bool = False
-    """Write a setting's JSON even when it drops finished seeds that the stored one holds (see `lost`)."""
+    fresh: bool = False
+    """Collect from the runs alone: drop the seeds the stored JSON holds whose runs are gone."""
 
 
-def lost(stored: dict[str, Any] | None, summary: dict[str, Any]) -> list[str]:
-    """The finished (policy, seed) pairs of a stored summary that a new one lacks, as `fcp seed 2`.
-
-    The runs behind a committed summary may be gone (a fresh machine, a runs root not archived): collecting
-    again would then drop rows that no other file holds, so the report keeps such a summary unless told.
-
-    Examples:
-        >>> old = {"policies": {"sp": {"per_seed": {"0": {}, "1": {}}}, "fcp": {"per_seed": {"0": {}}}}}
-        >>> lost(old, {"policies": {"sp": {"per_seed": {"0": {}}}, "fcp": {"per_seed": {"0": {}, "1": {}}}}})
-        ['sp seed 1']
-    """
-    if not stored:
-        return []
-    return [f"{policy} seed {seed}" for policy, row in stored.get("policies", {}).items()
-            for seed in row.get("per_seed", {}) if seed not in summary["policies"].get(policy, {}).get("per_seed", {})]
+def carried(summary: dict[str, Any]) -> list[str]:
+    """The (policy, seed) pairs a summary carried over from the stored JSON, as `fcp seed 2`."""
+    return [f"{policy} seed {seed}" for policy, row in summary["policies"].items()
+            for seed, entry in row["per_seed"].items() if entry.get("stored")]
 
 
 def main(config: ReportConfig) -> int:
@@ -466,14 +462,12 @@ def main(config: ReportConfig) -> int:
             tables[setting.name] = render(stored)
             sys.stdout.write(tables[setting.name] + "\n")
             continue
-        summary = collect(experiment, setting)
-        dropped = lost(_read(path), summary)
-        if dropped and not config.replace:
-            shown = ", ".join(dropped[:4]) + (f" and {len(dropped) - 4} more" if len(dropped) > 4 else "")
-            sys.stderr.write(f"kept {path}: the runs in {experiment.runs} lack {len(dropped)} of its finished "
-                             f"seeds ({shown}); unpack them, or pass --replace to drop them\n")
-            tables[setting.name] = render(json.loads(path.read_text()))
-            continue
+        summary = collect(experiment, setting, None if config.fresh else _read(path))
+        old = carried(summary)
+        if old:
+            shown = ", ".join(old[:4]) + (f" and {len(old) - 4} more" if len(old) > 4 else "")
+            sys.stderr.write(f"{path}: {len(old)} finished seed(s) whose runs {experiment.runs} lacks are kept as "
+                             f"stored ({shown}); --fresh drops them\n")
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
         stored = json.loads(path.read_text())

@@ -381,18 +381,22 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     assert report_main(ReportConfig(file=str(FAIR), out=str(out), readme=str(tmp_path / "missing.md"))) == 2
     assert "--readme" in capsys.readouterr().err and not (tmp_path / "missing.md").exists()
 
-    # runs lost (a fresh machine): the stored JSON is kept and its table refilled, unless --replace
+    # runs lost (a fresh machine): the seeds the stored JSON holds are carried over, unless --fresh
     import shutil
 
     shutil.rmtree(fair.runs / "evaluate" / "pipeline" / "seed2")
-    before = (out / "pipeline.json").read_bytes()
     readme.write_text("<!-- fair:pipeline -->\nold\n<!-- /fair:pipeline -->\n")
     assert report_main(ReportConfig(file=str(FAIR), out=str(out), readme=str(readme))) == 0
     err = capsys.readouterr().err
-    assert f"kept {out / 'pipeline.json'}: the runs in {fair.runs} lack 2 of its finished seeds (sp seed 2, fcp " \
-           "seed 2); unpack them, or pass --replace" in err
-    assert (out / "pipeline.json").read_bytes() == before and render(stored) in readme.read_text()
-    assert report_main(ReportConfig(file=str(FAIR), out=str(out), replace=True)) == 0
+    assert f"{out / 'pipeline.json'}: 2 finished seed(s) whose runs {fair.runs} lacks are kept as stored (sp seed 2, " \
+           "fcp seed 2); --fresh drops them" in err
+    kept = json.loads((out / "pipeline.json").read_text())
+    for policy in ("sp", "fcp"):
+        assert kept["policies"][policy]["per_seed"]["2"] == {**stored["policies"][policy]["per_seed"]["2"],
+                                                             "stored": True}
+        assert "stored" not in kept["policies"][policy]["per_seed"]["0"]
+    assert render(kept) == render(stored) and render(stored) in readme.read_text()
+    assert report_main(ReportConfig(file=str(FAIR), out=str(out), fresh=True)) == 0
     assert json.loads((out / "pipeline.json").read_text())["policies"]["sp"]["seeds_finished"] == [0, 1]
 
 
