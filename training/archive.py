@@ -145,7 +145,7 @@ def unpack(experiment: Experiment, archive: Path, node: Node) -> str | None:
     result = read_member(path, RESULT_FILE)
     if result.get("config") != node.flags:
         return f"not unpacked {node.id}: {path} was made with other flags (delete it to train the node anew)"
-    if _held(node.run_dir / ".sweep.lock"):
+    if held(node.run_dir / ".sweep.lock"):
         return f"not unpacked {node.id}: a trainer is running in {node.run_dir}"
     node.run_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=node.run_dir.name + ".unpacking-", dir=node.run_dir.parent))
@@ -168,8 +168,8 @@ def unpack(experiment: Experiment, archive: Path, node: Node) -> str | None:
     return said
 
 
-def _held(lock: Path) -> bool:
-    """Whether a process (a trainer, which inherits its task's lock) holds a run directory's lock file."""
+def held(lock: Path) -> bool:
+    """Whether a process holds this lock file (a sweep its experiment's, a trainer its run directory's)."""
     if not lock.exists():
         return False
     fd = os.open(lock, os.O_RDONLY)

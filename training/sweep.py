@@ -531,16 +531,7 @@ def _hold_experiment(experiment: Experiment) -> int | None:
 def running_sweep(experiment: Experiment) -> dict[str, Any] | None:
     """Who holds the experiment's lock (pid, host, start, command), or None when no sweep runs it."""
     path = experiment.runs / LOCK_FILE
-    if not path.exists():
-        return None
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-    except BlockingIOError:
-        return read_json(path) or {}
-    finally:
-        os.close(fd)  # also releases a lock it took
-    return None
+    return (read_json(path) or {}) if archives.held(path) else None
 
 
 def _other_sweep(experiment: Experiment, other: dict[str, Any]) -> str:
