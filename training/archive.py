@@ -84,9 +84,19 @@ def packable(node: Node) -> bool:
 
 
 def pack(experiment: Experiment, archive: Path, node: Node, commit: str) -> Path | None:
-    """Write a finished node's archive unless it has one; returns the archive written, else None."""
+    """Write a finished node's archive unless it has one; returns the archive written, else None.
+
+    A node whose result.json was made with other flags than the file now gives is not packed (the sweep
+    does not redo it, but it is not the node the file describes).
+    """
     target = path_of(archive, node)
-    if target.exists() or not packable(node) or not (node.run_dir / RESULT_FILE).exists():
+    if target.exists() or not packable(node):
+        return None
+    try:
+        result = json.loads((node.run_dir / RESULT_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    if result.get("config") != node.flags:
         return None
     target.parent.mkdir(parents=True, exist_ok=True)
     manifest = {"node": node.id, "runs": str(experiment.runs), "git_commit": commit,

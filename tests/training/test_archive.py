@@ -99,6 +99,9 @@ def test_an_archived_node_is_unpacked_over_an_unfinished_run_which_is_moved_asid
     _finish(node)
     assert archives.pack(tiny, tiny.archive, node, "abc") == tiny.archive / f"{FCP}.tar.xz"
     assert archives.pack(tiny, tiny.archive, node, "abc") is None  # packed once
+    other = tiny.nodes[POOL]
+    _finish(dataclasses.replace(other, flags={**other.flags, "teams": 9}))
+    assert archives.pack(tiny, tiny.archive, other, "abc") is None  # finished with other flags: not this node
     manifest = archives.read_member(tiny.archive / f"{FCP}.tar.xz", archives.MANIFEST)
     assert manifest["node"] == FCP and manifest["git_commit"] == "abc"
 
@@ -108,7 +111,8 @@ def test_an_archived_node_is_unpacked_over_an_unfinished_run_which_is_moved_asid
     monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path / "runs"))
     assert main([str(tmp_path / "tiny.toml"), "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert f"{FCP}  [archived: the sweep unpacks it]" in out and "0 done, 1 more in the archive" in out
+    assert f"{FCP}  [archived: the sweep unpacks it]" in out
+    assert "1 done, 1 more in the archive" in out  # the pool is done, with other flags
 
     said = archives.unpack(tiny, tiny.archive, node)
     assert said is not None and said.startswith(f"unpacked {FCP}") and ".partial-" in said
