@@ -102,13 +102,13 @@ def pack(experiment: Experiment, archive: Path, node: Node, commit: str) -> Path
     manifest = {"node": node.id, "runs": str(experiment.runs), "git_commit": commit,
                 "packed_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     partial = target.with_name(target.name + ".tmp")
-    with tarfile.open(partial, "w:xz") as tar:
-        for relative in members(experiment, node):
-            tar.add(node.run_dir / relative, arcname=str(relative), recursive=False)
-        data = (json.dumps(manifest, indent=1) + "\n").encode()
-        info = tarfile.TarInfo(MANIFEST)
-        info.size, info.mtime = len(data), int(time.time())
+    data = (json.dumps(manifest, indent=1) + "\n").encode()
+    info = tarfile.TarInfo(MANIFEST)
+    info.size, info.mtime = len(data), int(time.time())
+    with tarfile.open(partial, "w:xz") as tar:  # the manifest and result.json first: `read_member` stops there
         tar.addfile(info, io.BytesIO(data))
+        for relative in sorted(members(experiment, node), key=lambda path: str(path) != RESULT_FILE):
+            tar.add(node.run_dir / relative, arcname=str(relative), recursive=False)
     partial.replace(target)
     return target
 
@@ -117,12 +117,13 @@ def read_member(path: Path, name: str) -> dict[str, Any]:
     """A JSON member of an archive (its manifest, or the node's result.json)."""
     try:
         with tarfile.open(path, "r:xz") as tar:
-            member = tar.extractfile(name)
-            if member is None:
-                raise KeyError(name)
-            return json.loads(member.read())
-    except (OSError, tarfile.TarError, EOFError, KeyError, ValueError) as error:
+            for member in tar:  # in order, without reading the whole archive's headers first
+                handle = tar.extractfile(member) if member.name == name else None
+                if handle is not None:
+                    return json.loads(handle.read())
+    except (OSError, tarfile.TarError, EOFError, ValueError) as error:
         raise ArchiveError(f"{path}: not a node archive with a readable {name} ({error})") from None
+    raise ArchiveError(f"{path}: not a node archive with a readable {name} (it has no such member)")
 
 
 def archived_result(archive: Path, node: Node) -> dict[str, Any] | None:

@@ -163,3 +163,18 @@ def test_the_archive_key_must_name_a_folder(tmp_path):
     experiment = parse('archive = "results/x"\n' + tiny_toml(), tmp_path / "t.toml", runs=tmp_path)
     assert experiment.archive == ROOT / "results" / "x"
     assert parse(tiny_toml(), tmp_path / "t.toml", runs=tmp_path).archive is None
+
+
+def test_every_committed_archive_is_a_finished_node_of_its_file_with_the_flags_it_gives_now(tmp_path):
+    """results/fair/runs: what a fresh machine unpacks is what experiments/fair.toml describes."""
+    fair = parse((ROOT / "experiments" / "fair.toml").read_text(), ROOT / "experiments" / "fair.toml",
+                 runs=tmp_path)
+    assert fair.archive == ROOT / "results" / "fair" / "runs"
+    packed = sorted(fair.archive.rglob(f"*{archives.SUFFIX}"))
+    by_path = {archives.path_of(fair.archive, node): node for node in fair.nodes.values()}
+    for path in packed:
+        assert path in by_path, f"{path} names no node of experiments/fair.toml"
+        node = by_path[path]
+        assert archives.read_member(path, archives.MANIFEST)["node"] == node.id
+        result = archives.read_member(path, "result.json")
+        assert result["node"] == node.id and result["config"] == node.flags, path
