@@ -29,6 +29,7 @@ from typing import Any
 
 import torch
 
+from overcooked.layouts import get_layout
 from training.best_response import fcp_middle
 from training.nodes import RESULT_FILE, Experiment, Node
 
@@ -59,7 +60,7 @@ def kept_snapshots(experiment: Experiment, node: Node) -> set[str]:
         return set()
     paths = sorted(folder.glob("update_*.pt"))
     loaded = [torch.load(p, weights_only=False) for p in paths]
-    teams = int(node.flags.get("teams", 1))
+    teams = loaded[0]["actors"]["weights.0"].shape[0] // get_layout(node.layout).n_agents  # all the run has
     picks = {0, len(paths) - 1} | {fcp_middle(loaded, team) for team in range(teams)}
     return {paths[i].name for i in picks}
 
