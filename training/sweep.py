@@ -38,7 +38,7 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -77,6 +77,10 @@ class SweepConfig:
     """Show the progress bar (nodes done / running / waiting, env-steps/s)."""
     allow_unequal: bool = False
     """Run a file with equal_budgets = true although its budgets differ (say in the file why that is intended)."""
+    until: str = ""
+    """Start no node that is not expected to finish by then: HH:MM (the next such time) or an ISO date and time
+    (e.g. a session's or a cluster allocation's end). A node's time comes from this experiment's finished nodes
+    (as in --dry-run); one with nothing to go by starts. What is left is named, for a later sweep."""
 
 
 class NodeError(RuntimeError):
@@ -565,8 +569,9 @@ def _execute(experiment: Experiment, todo: list[Node], total: int, config: Sweep
             archive = str(experiment.archive) if experiment.archive is not None else None
             return task.options(**options).remote(node, str(experiment.repo), use_gpu, archive)
 
+        fits = fits_by(experiment, parse_until(config.until)) if config.until else None
         return _run_queue(experiment, todo, total, submit, lambda: ray.cluster_resources().get("CPU", 0.0),
-                          session, config.progress, lambda node: _pack(experiment, node))
+                          session, config.progress, lambda node: _pack(experiment, node), fits)
     except KeyboardInterrupt:
         sys.stderr.write("interrupted: the trainers stop with their tasks; rerun the sweep to resume\n")
         return 130
@@ -574,14 +579,59 @@ def _execute(experiment: Experiment, todo: list[Node], total: int, config: Sweep
         ray.shutdown()
 
 
+def parse_until(text: str, now: datetime | None = None) -> datetime:
+    """`--until`: `HH:MM` (today, or tomorrow once it has passed) or an ISO date and time, as local time.
+
+    Raises:
+        ValueError: neither form (the message says which forms are taken).
+
+    Examples:
+        >>> parse_until("12:40", now=datetime(2026, 12, 17, 10, 0)).isoformat()
+        '2026-12-17T12:40:00'
+        >>> parse_until("07:00", now=datetime(2026, 12, 17, 23, 0)).isoformat()
+        '2026-12-18T07:00:00'
+    """
+    now = now or datetime.now()
+    try:
+        if len(text) <= 5 and ":" in text:
+            hour, minute = (int(part) for part in text.split(":"))
+            at = now.replace(hour=hour, minute=minute, second=0, microsecond=0)
+            return at if at > now else at + timedelta(days=1)
+        at = datetime.fromisoformat(text)
+    except ValueError:
+        raise ValueError(f"--until {text!r}: give HH:MM or an ISO date and time such as 2026-12-17T12:40") from None
+    return at if at.tzinfo is None else at.astimezone().replace(tzinfo=None)
+
+
+def fits_by(experiment: Experiment, deadline: datetime, clock: Any = datetime.now) -> Any:
+    """`fits(node)` for `_run_queue`: None when the node is expected to finish by `deadline`, else why not.
+
+    The expected time is `estimate`'s core-seconds for the node (what it has left) over its cores; a node
+    whose stage has not finished anywhere yet has nothing to go by and fits.
+    """
+    def fits(node: Node) -> str | None:
+        left = (deadline - clock()).total_seconds()
+        if left <= 0:
+            return f"{deadline:%Y-%m-%d %H:%M} has passed"
+        core_s, unknown = estimate(experiment, [node])
+        need = core_s / max(node.cpus, 1.0)
+        if unknown or need <= left:
+            return None
+        return f"about {need / 60:,.0f} min, and {left / 60:,.0f} min are left before {deadline:%H:%M}"
+
+    return fits
+
+
 def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any, cores: Any, session: float,
-               progress: bool, on_done: Any = None) -> int:
+               progress: bool, on_done: Any = None, fits: Any = None) -> int:
     """Start the best ready nodes (`ranked`) while the cluster has cores for them, report each as it ends.
 
     A node is ready when its dependencies finished; it is skipped when one of them failed. `submit(node)`
     starts its task, `cores()` says how many the cluster has and `on_done(node)` follows each success. When
     nothing runs, the best ready node starts even if it asks for more cores than there are (Ray then says why
-    it waits). The exit status.
+    it waits). A ready node for which `fits(node)` gives a reason (`--until`: it would not finish in time)
+    is left for a later sweep, with what depends on it, and the next best node may start instead. The exit
+    status: 1 when a node failed, else 0.
     """
     import ray
 
@@ -589,6 +639,7 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
     unfinished = {node.id for node in todo}
     running: dict[str, Any] = {}
     failed: list[str] = []
+    later: list[str] = []
     bar = tqdm(total=total, initial=total - len(todo), unit="node", desc=experiment.name, disable=not progress,
                file=sys.stderr)
     while waiting or running:
@@ -596,16 +647,26 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
         left = len(waiting)
         for node in list(waiting):
             blocked = [dep for dep in node.deps if dep in failed]
+            deferred = [dep for dep in node.deps if dep in later]
             if blocked:  # `waiting` is ranked, not topological: a dependent seen first is skipped next round
                 waiting.remove(node)
                 failed.append(node.id)
                 tqdm.write(f"skipped  {node.id}: {blocked[0]} failed", file=sys.stderr)
-            elif all(dep not in unfinished for dep in node.deps) and (node.cpus <= free or not running):
+            elif deferred:
                 waiting.remove(node)
+                later.append(node.id)
+            elif all(dep not in unfinished for dep in node.deps) and (node.cpus <= free or not running):
+                why = fits(node) if fits is not None else None
+                waiting.remove(node)
+                if why:
+                    later.append(node.id)
+                    tqdm.write(f"later    {node.id}: {why}", file=sys.stderr)
+                    continue
                 running[node.id] = submit(node)
                 free -= node.cpus
-        if not running:  # nodes were skipped, and their dependents are skipped in the next round
-            assert len(waiting) < left, f"no node can start: {[n.id for n in waiting]}"
+        if not running:  # nodes were skipped or left, and their dependents follow in the next round
+            if waiting:
+                assert len(waiting) < left, f"no node can start: {[n.id for n in waiting]}"
             continue
         ready, _ = ray.wait(list(running.values()), num_returns=1, timeout=1.0)
         for node_id in [i for i, ref in running.items() if ref in ready]:
@@ -622,8 +683,11 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
                 cause = getattr(error, "cause", None) or error
                 tqdm.write(f"failed   {node_id}: {str(cause).strip().splitlines()[-1][:500]}", file=sys.stderr)
         bar.set_postfix_str(_postfix(experiment, running, len(waiting), session))
-    bar.set_postfix_str(f"{len(todo) - len(failed)} run, {len(failed)} did not finish")
+    bar.set_postfix_str(f"{len(todo) - len(failed) - len(later)} run, {len(failed)} did not finish")
     bar.close()
+    if later:
+        sys.stderr.write(f"{len(later)} node(s) left for a later sweep, as they would not finish in time: "
+                         f"{', '.join(later[:5])}{', ...' if len(later) > 5 else ''}\n")
     if failed:
         sys.stderr.write(f"{len(failed)} node(s) did not finish: {', '.join(failed)}; rerun to resume them\n")
     return 1 if failed else 0
@@ -631,6 +695,12 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
 
 def main(argv: list[str] | None = None) -> int:
     config = tyro.cli(SweepConfig, args=argv)
+    if config.until:
+        try:
+            parse_until(config.until)
+        except ValueError as error:
+            sys.stderr.write(f"error: {error}\n")
+            return 2
     try:
         experiment = load(config.file)
         nodes = select(experiment, config.only)

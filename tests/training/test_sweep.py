@@ -549,3 +549,63 @@ def test_a_detached_sweep_gives_its_scheduling_group_its_niceness():
     assert inside.returncode == 0 and inside.stdout.split("\n")[0] == "False", inside.stderr
     unniced = subprocess.run(run, cwd=ROOT, capture_output=True, text=True, timeout=120, start_new_session=True)
     assert unniced.stdout.split("\n")[0] == str(os.nice(0) > 0)  # a sweep at nice 0 keeps its group at 0
+
+
+def test_until_leaves_what_would_not_finish_in_time_and_starts_the_next_best_that_would(tmp_path, capsys):
+    """`--until`: a ready node expected to run past the deadline stays for a later sweep, with its dependents."""
+    ray = pytest.importorskip("ray")
+    from training.sweep import _run_queue
+
+    smoke = load(SMOKE, runs=tmp_path)
+    todo = list(smoke.nodes.values())
+    late = "mep_pool/forced_coordination"
+    after = {n.id for n in todo if late in n.deps}
+    after |= {n.id for n in todo if set(n.deps) & after}
+    after |= {n.id for n in todo if set(n.deps) & after}
+
+    @ray.remote(num_cpus=1)
+    def stage(node_id: str) -> str:
+        return node_id
+
+    started: list[str] = []
+
+    def submit(node):
+        started.append(node.id)
+        return stage.remote(node.id)
+
+    ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        code = _run_queue(smoke, todo, len(todo), submit, lambda: 1.0, time.time(), progress=False,
+                          fits=lambda node: "about 90 min, and 20 min are left" if node.id == late else None)
+    finally:
+        ray.shutdown()
+    assert code == 0
+    err = capsys.readouterr().err
+    assert f"later    {late}: about 90 min, and 20 min are left" in err
+    assert set(started) == {n.id for n in todo} - after - {late} and after
+    assert f"{1 + len(after)} node(s) left for a later sweep, as they would not finish in time: {late}" in err
+
+
+def test_a_node_fits_the_deadline_by_the_time_its_stage_took_before(tmp_path):
+    from datetime import datetime, timedelta
+
+    from tests.training.tiny import tiny_toml
+    from training.sweep import fits_by
+
+    tiny = parse(tiny_toml(seeds=(0, 1)), tmp_path / "tiny.toml", runs=tmp_path)
+    sp0, sp1 = tiny.nodes["sp/forced_coordination/seed0"], tiny.nodes["sp/forced_coordination/seed1"]
+    now = datetime(2026, 12, 17, 12, 0)
+    fits = fits_by(tiny, now + timedelta(minutes=30), clock=lambda: now)
+    assert fits(sp1) is None  # no SP pool has finished: nothing to go by, it starts
+    sp0.run_dir.mkdir(parents=True)
+    (sp0.run_dir / "result.json").write_text(json.dumps({"wall_time_s": 3600.0}))
+    assert fits(sp1) == "about 60 min, and 30 min are left before 12:30"
+    sp1.run_dir.mkdir(parents=True)
+    (sp1.run_dir / "metrics.csv").write_text("update,env_steps\n1,400\n2,600\n")  # 600 of its 800 per team done
+    assert fits(sp1) is None  # a quarter left: 15 min
+    assert fits_by(tiny, now, clock=lambda: now)(sp1) == "2026-12-17 12:00 has passed"
+
+
+def test_a_bad_until_is_named(capsys):
+    assert main([str(SMOKE), "--dry-run", "--until", "noon"]) == 2
+    assert "--until 'noon': give HH:MM or an ISO date and time" in capsys.readouterr().err
