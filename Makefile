@@ -22,7 +22,7 @@ serve: $(STAMP)
 test: lint pytest
 
 pytest: $(STAMP)
-	$(PY) -m pytest -q -rfEs -n 2
+	$(PY) -m pytest -q -rfEs -n 2 --durations=15
 	cd web && node --test test/
 
 lint: $(STAMP)

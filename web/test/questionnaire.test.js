@@ -37,15 +37,33 @@ test("an untouched slider answers its middle on the first key, then moves by ste
 });
 
 test("answers to one item go out in the order given, other items do not wait, and idle waits for all", async () => {
+  // Each answer's request is held open until the test lets it finish, so the order is the queue's, not a timer's.
   const { answerQueue } = await import("../js/questionnaire.js");
   const queue = answerQueue();
-  const order = [];
-  const answer = (id, value, ms) => queue.push(id, () => new Promise((resolve) => setTimeout(() => { order.push(`${id}=${value}`); resolve(); }, ms)));
-  answer("physical", 50, 40);
-  answer("physical", 55, 0); // given later but answered faster: still stored last
-  answer("mental", 35, 10); // another item: does not wait for "physical"
+  const sent = new Map(); // answer -> finish its request
+  const stored = [];
+  const answer = (id, value) => queue.push(id, () => new Promise((resolve) => {
+    sent.set(`${id}=${value}`, () => { stored.push(`${id}=${value}`); resolve(); });
+  }));
+  const settle = () => new Promise((resolve) => setImmediate(resolve)); // after every pending promise step
+  answer("physical", 50);
+  answer("physical", 55); // waits for physical=50, however fast it would be
+  answer("mental", 35); // another item: does not wait for "physical"
   queue.push("effort", () => Promise.reject(new Error("refused"))).catch(() => {});
-  answer("effort", 40, 0); // a refused answer does not stop the next one
-  await queue.idle();
-  assert.deepEqual(order, ["effort=40", "mental=35", "physical=50", "physical=55"]);
+  answer("effort", 40); // a refused answer does not stop the next one
+  await settle();
+  assert.deepEqual([...sent.keys()].sort(), ["effort=40", "mental=35", "physical=50"]);
+  sent.get("mental=35")();
+  sent.get("effort=40")();
+  let idle = false;
+  queue.idle().then(() => { idle = true; });
+  await settle();
+  assert.deepEqual(stored, ["mental=35", "effort=40"]);
+  sent.get("physical=50")();
+  await settle();
+  assert.ok(sent.has("physical=55") && !idle, "the second answer goes out once the first is stored; idle waits");
+  sent.get("physical=55")();
+  await settle();
+  assert.ok(idle);
+  assert.deepEqual(stored, ["mental=35", "effort=40", "physical=50", "physical=55"]);
 });
