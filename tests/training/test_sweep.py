@@ -394,6 +394,16 @@ def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_b
     assert place["fcp/pipeline/seed0"] < place["predictor/pipeline/seed0"]  # 5M below FCP, 2.6M below it
 
 
+def _downstream(nodes: list[Node], node_id: str) -> set[str]:
+    """The ids of every node that depends on `node_id`, directly or not."""
+    found: set[str] = set()
+    while True:
+        more = {n.id for n in nodes if ({node_id} | found) & set(n.deps)} - found
+        if not more:
+            return found
+        found |= more
+
+
 def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a_failure_blocks(tmp_path, capsys):
     """The sweep's queue on a real local Ray with fake stages: order, the core limit, failures."""
     ray = pytest.importorskip("ray")
@@ -402,9 +412,7 @@ def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a
     smoke = load(SMOKE, runs=tmp_path)
     todo = list(smoke.nodes.values())
     fails = "mep_pool/forced_coordination"
-    blocked = {n.id for n in todo if fails in n.deps}
-    blocked |= {n.id for n in todo if set(n.deps) & blocked}
-    blocked |= {n.id for n in todo if set(n.deps) & blocked}
+    blocked = _downstream(todo, fails)
 
     @ray.remote(num_cpus=1)
     def stage(node_id: str) -> str:
@@ -559,9 +567,7 @@ def test_until_leaves_what_would_not_finish_in_time_and_starts_the_next_best_tha
     smoke = load(SMOKE, runs=tmp_path)
     todo = list(smoke.nodes.values())
     late = "mep_pool/forced_coordination"
-    after = {n.id for n in todo if late in n.deps}
-    after |= {n.id for n in todo if set(n.deps) & after}
-    after |= {n.id for n in todo if set(n.deps) & after}
+    after = _downstream(todo, late)
 
     @ray.remote(num_cpus=1)
     def stage(node_id: str) -> str:
