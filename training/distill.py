@@ -20,6 +20,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -171,7 +172,8 @@ def distill(config: DistillConfig) -> Path:
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(predictor_dir / PREDICTOR_FILE, out / PREDICTOR_FILE)
-    teachers = [json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {} for run in runs]
+    teachers: list[dict[str, Any]] = [
+        json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {} for run in runs]
     meta = policy_meta(
         "ibts", layout, preset="study", env_steps=sum(int(t.get("env_steps", 0)) for t in teachers),
         wall_time_s=sum(float(t.get("wall_time", 0.0)) for t in teachers),
