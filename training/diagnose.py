@@ -7,6 +7,11 @@ delivered), hand-offs (items put on and taken from counters), INTERACTs that cha
 often the seat stood still (did not change cell or facing). A row `partner team` is the all-partner
 team for reference. The table says which part of the chain a best response leaves to its partner.
 
+`--stalls K` adds a second table: for each policy at each seat, the K situations in which its INTERACTs most
+often changed nothing (its cell, the cell it faces and what lies there, what it holds). A best response
+that holds a soup and faces a counter where a partner left a dish, step after step, is waiting for a
+hand-off its training partners never blocked.
+
 `--pool NAME=RUN` adds every team of a self-play pool (`training.mappo`'s run directory) as policies
 `NAME-team<k>`, each team's own actor at every seat: who in a pool's teams cooks, and who only stands by.
 
@@ -18,6 +23,7 @@ from __future__ import annotations
 import json
 import sys
 import tempfile
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,10 +33,10 @@ import tyro
 from agents.match import GameResult, play_games
 from agents.specs import AgentSpecError, load_agent
 from overcooked.dynamics import step
-from overcooked.enums import Interaction
+from overcooked.enums import ITEM_NAMES, Interaction, Item, Tile
 from overcooked.layouts import Layout, get_layout
 from overcooked.rules import RulesConfig
-from overcooked.state import reset
+from overcooked.state import State, reset
 from training.fair_eval import write_policy
 
 COLUMNS = {
@@ -59,6 +65,8 @@ class DiagnoseConfig:
     zoo: str = "agents/zoo"
     pool: tuple[str, ...] = ()
     """NAME=RUN ...: every team of each training.mappo run as a policy NAME-team<k> (after --methods)."""
+    stalls: int = 0
+    """Also list, per policy and seat, the K situations of most INTERACTs that changed nothing."""
 
 
 def seat_counts(layout: Layout, result: GameResult, rules: RulesConfig) -> np.ndarray:
@@ -73,6 +81,41 @@ def seat_counts(layout: Layout, result: GameResult, rules: RulesConfig) -> np.nd
         counts[:, -1] += (after.cell[0] == state.cell[0]) & (after.facing[0] == state.facing[0])
         state = after
     return counts
+
+
+def _a(item: Item) -> str:
+    """'nothing', 'an onion', 'a dish', 'a soup'."""
+    if item == Item.NOTHING:
+        return "nothing"
+    name = ITEM_NAMES[item]
+    return ("an " if name[0] in "aeiou" else "a ") + name
+
+
+def _what(layout: Layout, state: State, cell: int) -> str:
+    """What one cell of game 0 is, and what lies on or in it: 'the counter (6, 2) with a dish'."""
+    tile, where = Tile(int(layout.terrain_flat[cell])), (cell % layout.width, cell // layout.width)
+    name = f"the {tile.name.lower().replace('_', ' ')} {where}"
+    if tile == Tile.COUNTER:
+        return f"{name} with {_a(Item(int(state.counter[0, cell])))}"
+    if tile == Tile.POT:
+        pot = int(layout.cell_pot[cell])
+        onions, tick = int(state.pot_onions[0, pot]), int(state.pot_tick[0, pot])
+        return f"{name} with {onions} onion{'s' * (onions != 1)}" + (", cooking" if tick >= 0 else "")
+    return name
+
+
+def stall_spots(layout: Layout, result: GameResult, seat: int, rules: RulesConfig) -> Counter[str]:
+    """{situation: steps} of one seat's INTERACTs that changed nothing in one game, replayed."""
+    state, spots = reset(layout, 1), Counter[str]()
+    for joint in result.history.actions:
+        after, events = step(layout, state, np.array([joint]), rules)
+        if events.interaction[0, seat] == Interaction.NOOP:
+            cell, facing = int(state.cell[0, seat]), int(state.facing[0, seat])
+            where, held = (cell % layout.width, cell // layout.width), _a(Item(int(state.held[0, seat])))
+            faced = _what(layout, state, cell + int(layout.move_offset[facing]))
+            spots[f"at {where} holding {held}, facing {faced}"] += 1
+        state = after
+    return spots
 
 
 def pool_policies(pools: tuple[str, ...], layout: str, folder: Path) -> dict[str, Path]:
@@ -92,9 +135,13 @@ def pool_policies(pools: tuple[str, ...], layout: str, folder: Path) -> dict[str
     return policies
 
 
-def diagnose(config: DiagnoseConfig) -> list[tuple[str, str, float, np.ndarray]]:
-    """Rows (who, seats, mean score, (A, columns) mean counts per seat) for the table."""
-    layout, rules = get_layout(config.layout), RulesConfig()
+Played = list[tuple[str, str, list[GameResult]]]
+"""(who, seats, the games) of every line-up: `seats` is 'all', 'self-play' or 'seat <k>' (the policy's seat)."""
+
+
+def play(config: DiagnoseConfig) -> Played:
+    """Every line-up's games: the all-partner team, then each policy in self-play and at each seat."""
+    layout = get_layout(config.layout)
     n = layout.n_agents
     seeds = [config.seed + e for e in range(config.episodes)]
     line_ups: list[tuple[str, str, list[str]]] = [("partner team", "all", [config.partner] * n)]
@@ -110,12 +157,32 @@ def diagnose(config: DiagnoseConfig) -> list[tuple[str, str, float, np.ndarray]]
                     line_ups.append((name, f"seat {seat}", specs))
         games = [[load_agent(spec) for spec in specs] for _, _, specs in line_ups for _ in seeds]
     results = play_games(layout, games, seeds=seeds * len(line_ups))
+    return [(who, seats, results[k * len(seeds):(k + 1) * len(seeds)]) for k, (who, seats, _) in enumerate(line_ups)]
+
+
+def diagnose(config: DiagnoseConfig, played: Played | None = None) -> list[tuple[str, str, float, np.ndarray]]:
+    """Rows (who, seats, mean score, (A, columns) mean counts per seat) for the table."""
+    layout, rules = get_layout(config.layout), RulesConfig()
     rows = []
-    for k, (who, seats, _) in enumerate(line_ups):
-        mine = results[k * len(seeds):(k + 1) * len(seeds)]
+    for who, seats, mine in play(config) if played is None else played:
         counts = np.mean([seat_counts(layout, r, rules) for r in mine], axis=0)
         rows.append((who, seats, float(np.mean([r.score for r in mine])), counts))
     return rows
+
+
+def stall_table(config: DiagnoseConfig, played: Played) -> str:
+    """Per policy and seat, its `config.stalls` most frequent INTERACTs that changed nothing, per episode."""
+    layout, rules = get_layout(config.layout), RulesConfig()
+    lines = [f"INTERACTs that changed nothing at the policy's seat, mean per episode over {config.episodes}, "
+             f"the {config.stalls} most frequent situations", "",
+             "| policy | seats | no-op INTERACTs | where (per episode) |", "|---|---|---|---|"]
+    for who, seats, mine in played:
+        if not seats.startswith("seat "):
+            continue
+        spots = sum((stall_spots(layout, r, int(seats.split()[1]), rules) for r in mine), Counter[str]())
+        top = "; ".join(f"{n / len(mine):.0f}× {what}" for what, n in spots.most_common(config.stalls))
+        lines.append(f"| {who} | {seats} | {spots.total() / len(mine):.0f} | {top or '–'} |")
+    return "\n".join(lines)
 
 
 def table(config: DiagnoseConfig, rows: list[tuple[str, str, float, np.ndarray]]) -> str:
@@ -136,12 +203,17 @@ def table(config: DiagnoseConfig, rows: list[tuple[str, str, float, np.ndarray]]
 
 
 def main(config: DiagnoseConfig) -> int:
+    if config.stalls < 0:
+        print(f"error: --stalls {config.stalls}: expected a count of situations, 0 or more", file=sys.stderr)
+        return 2
     try:
-        rows = diagnose(config)
+        played = play(config)
     except (KeyError, ValueError, AgentSpecError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    print(table(config, rows))
+    print(table(config, diagnose(config, played)))
+    if config.stalls:
+        print("\n" + stall_table(config, played))
     return 0
 
 

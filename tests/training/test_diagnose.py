@@ -71,3 +71,41 @@ def test_a_pools_teams_are_diagnosed_seat_by_seat(tmp_path, capsys):
     assert "--pool" in capsys.readouterr().err
     assert diagnose.main(diagnose.DiagnoseConfig(layout="cramped_room", methods=(), pool=(f"toy={run}",))) == 2
     assert "not cramped_room" in capsys.readouterr().err
+
+
+class Script:
+    """Plays its actions, then presses INTERACT for the rest of the game."""
+
+    def __init__(self, actions: list[Action]) -> None:
+        self.actions = actions
+
+    def reset(self, *, layout, seat, n_agents, seed, rules) -> None:
+        pass
+
+    def act(self, history) -> int:
+        t = len(history.actions)
+        return int(self.actions[t] if t < len(self.actions) else Action.INTERACT)
+
+
+def test_stalls_name_where_a_seat_presses_interact_in_vain_and_what_blocks_it():
+    """Seat 1 puts an onion on the counter north of it, fetches another, and presses INTERACT at the full counter."""
+    layout, rules = get_layout("cramped_room"), RulesConfig()
+    e, n, i = Action.EAST, Action.NORTH, Action.INTERACT
+    result = play_game(layout, [Idle(), Script([e, i, n, i, e, i, n])], rules=rules, seed=0)
+    spots = diagnose.stall_spots(layout, result, 1, rules)
+    assert spots == {"at (3, 1) holding an onion, facing the counter (3, 0) with an onion": rules.horizon - 7}
+    assert diagnose.stall_spots(layout, result, 0, rules) == {}  # STAY is not an INTERACT
+    pot = play_game(layout, [Idle(), Script([Action.WEST, n])], rules=rules, seed=0)  # empty-handed at the pot
+    assert diagnose.stall_spots(layout, pot, 1, rules) == {
+        "at (2, 1) holding nothing, facing the pot (2, 0) with 0 onions": rules.horizon - 2}
+
+
+def test_the_stall_table_lists_each_seat_and_refuses_a_negative_count(capsys):
+    config = diagnose.DiagnoseConfig(layout="forced_coordination", methods=("mep",), episodes=1, stalls=2)
+    assert diagnose.main(config) == 0
+    out = capsys.readouterr().out
+    assert "| policy | seats | no-op INTERACTs | where (per episode) |" in out
+    stalls = out.split("no-op INTERACTs")[1]
+    assert "| mep | seat 0 |" in stalls and "| mep | seat 1 |" in stalls
+    assert diagnose.main(diagnose.DiagnoseConfig(layout="forced_coordination", methods=(), stalls=-1)) == 2
+    assert "--stalls -1" in capsys.readouterr().err
