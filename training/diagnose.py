@@ -7,10 +7,12 @@ delivered), hand-offs (items put on and taken from counters), INTERACTs that cha
 often the seat stood still (did not change cell or facing). A row `partner team` is the all-partner
 team for reference. The table says which part of the chain a best response leaves to its partner.
 
+`--policy NAME=DIR` adds any policy directory, e.g. one a `training.fair_eval` node evaluated.
 `--stalls K` adds a second table: for each policy at each seat, the K situations in which its INTERACTs most
 often changed nothing (its cell, the cell it faces and what lies there, what it holds). A best response
 that holds a soup and faces a counter where a partner left a dish, step after step, is waiting for a
-hand-off its training partners never blocked.
+hand-off its training partners never blocked. `--puts` adds a third: where each seat put items down,
+by item and counter cell, which shows a team's hand-off conventions.
 
 `--pool NAME=RUN` adds every team of a self-play pool (`training.mappo`'s run directory) as policies
 `NAME-team<k>`, each team's own actor at every seat: who in a pool's teams cooks, and who only stands by.
@@ -65,8 +67,12 @@ class DiagnoseConfig:
     zoo: str = "agents/zoo"
     pool: tuple[str, ...] = ()
     """NAME=RUN ...: every team of each training.mappo run as a policy NAME-team<k> (after --methods)."""
+    policy: tuple[str, ...] = ()
+    """NAME=DIR ...: any policy directory (with meta.json) as a policy NAME (after --methods)."""
     stalls: int = 0
     """Also list, per policy and seat, the K situations of most INTERACTs that changed nothing."""
+    puts: bool = False
+    """Also list where each seat put items down: which counter cell for which item."""
 
 
 def seat_counts(layout: Layout, result: GameResult, rules: RulesConfig) -> np.ndarray:
@@ -118,6 +124,24 @@ def stall_spots(layout: Layout, result: GameResult, seat: int, rules: RulesConfi
     return spots
 
 
+PUT_DOWN = {Interaction.ONION_TO_COUNTER: Item.ONION, Interaction.DISH_TO_COUNTER: Item.DISH,
+            Interaction.SOUP_TO_COUNTER: Item.SOUP}
+
+
+def put_spots(layout: Layout, result: GameResult, rules: RulesConfig) -> Counter[tuple[int, str]]:
+    """{(seat, 'onion on (3, 1)'): times} of every item put down on a counter in one game, replayed."""
+    state, spots = reset(layout, 1), Counter[tuple[int, str]]()
+    for joint in result.history.actions:
+        after, events = step(layout, state, np.array([joint]), rules)
+        for seat, code in enumerate(events.interaction[0]):
+            if int(code) in PUT_DOWN:
+                cell = int(state.cell[0, seat]) + int(layout.move_offset[int(state.facing[0, seat])])
+                where = (cell % layout.width, cell // layout.width)
+                spots[seat, f"{ITEM_NAMES[PUT_DOWN[Interaction(int(code))]]} on {where}"] += 1
+        state = after
+    return spots
+
+
 def pool_policies(pools: tuple[str, ...], layout: str, folder: Path) -> dict[str, Path]:
     """{NAME-team<k>: policy directory written below `folder`} of every team of each NAME=RUN pool."""
     policies = {}
@@ -146,6 +170,11 @@ def play(config: DiagnoseConfig) -> Played:
     seeds = [config.seed + e for e in range(config.episodes)]
     line_ups: list[tuple[str, str, list[str]]] = [("partner team", "all", [config.partner] * n)]
     policies = {method: Path(config.zoo) / config.layout / method for method in config.methods}
+    for item in config.policy:
+        name, sep, folder = item.partition("=")
+        if not sep or not name or not (Path(folder) / "meta.json").exists():
+            raise ValueError(f"--policy {item!r}: expected NAME=DIR, a name and a policy directory with meta.json")
+        policies[name] = Path(folder)
     with tempfile.TemporaryDirectory(prefix="diagnose-") as folder:
         policies.update(pool_policies(config.pool, config.layout, Path(folder)))
         for name, policy in policies.items():
@@ -185,6 +214,25 @@ def stall_table(config: DiagnoseConfig, played: Played) -> str:
     return "\n".join(lines)
 
 
+def put_table(config: DiagnoseConfig, played: Played) -> str:
+    """Per line-up, where each seat put items down (hand-off conventions), per episode."""
+    layout, rules = get_layout(config.layout), RulesConfig()
+    seats_header = " | ".join(f"seat {k}" for k in range(layout.n_agents))
+    lines = [f"Items put down on counters, by seat, item and cell, mean per episode over {config.episodes} "
+             "(a dagger marks the policy's own seat)", "",
+             f"| policy | seats | {seats_header} |", "|---" * (layout.n_agents + 2) + "|"]
+    for who, seats, mine in played:
+        spots = sum((put_spots(layout, r, rules) for r in mine), Counter[tuple[int, str]]())
+        own = int(seats.split()[1]) if seats.startswith("seat ") else None
+        cells = []
+        for k in range(layout.n_agents):
+            mine_k = sorted(((n, what) for (seat, what), n in spots.items() if seat == k), reverse=True)
+            text = "; ".join(f"{n / len(mine):.1f} {what}" for n, what in mine_k if n / len(mine) >= 0.5) or "–"
+            cells.append(f"† {text}" if k == own else text)
+        lines.append(f"| {who} | {seats} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def table(config: DiagnoseConfig, rows: list[tuple[str, str, float, np.ndarray]]) -> str:
     names = [*COLUMNS, "still %"]
     lines = [f"**{config.layout}** with `{config.partner}`: mean per episode over {config.episodes} "
@@ -214,6 +262,8 @@ def main(config: DiagnoseConfig) -> int:
     print(table(config, diagnose(config, played)))
     if config.stalls:
         print("\n" + stall_table(config, played))
+    if config.puts:
+        print("\n" + put_table(config, played))
     return 0
 
 

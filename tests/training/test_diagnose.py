@@ -109,3 +109,28 @@ def test_the_stall_table_lists_each_seat_and_refuses_a_negative_count(capsys):
     assert "| mep | seat 0 |" in stalls and "| mep | seat 1 |" in stalls
     assert diagnose.main(diagnose.DiagnoseConfig(layout="forced_coordination", methods=(), stalls=-1)) == 2
     assert "--stalls -1" in capsys.readouterr().err
+
+
+def test_any_policy_directory_is_diagnosed_by_name_and_a_bad_one_is_named(tmp_path, capsys):
+    zoo_mep = "agents/zoo/forced_coordination/mep"
+    config = diagnose.DiagnoseConfig(layout="forced_coordination", methods=(), episodes=1, policy=(f"mine={zoo_mep}",))
+    rows = {(who, seats): score for who, seats, score, _ in diagnose.diagnose(config)}
+    shipped = diagnose.DiagnoseConfig(layout="forced_coordination", methods=("mep",), episodes=1)
+    assert rows == {("partner team" if who == "partner team" else "mine", seats): score
+                    for who, seats, score, _ in diagnose.diagnose(shipped)}  # the same policy, the same games
+    for bad in ("mine", f"mine={tmp_path}"):
+        assert diagnose.main(diagnose.DiagnoseConfig(layout="forced_coordination", methods=(), policy=(bad,))) == 2
+        assert "--policy" in capsys.readouterr().err
+
+
+def test_put_downs_are_counted_by_seat_item_and_cell(capsys):
+    """Seat 1 puts one onion on the counter north of it; nothing else is put down."""
+    layout, rules = get_layout("cramped_room"), RulesConfig()
+    e, n, i = Action.EAST, Action.NORTH, Action.INTERACT
+    result = play_game(layout, [Idle(), Script([e, i, n, i, e, i, n])], rules=rules, seed=0)
+    assert diagnose.put_spots(layout, result, rules) == {(1, "onion on (3, 0)"): 1}
+    config = diagnose.DiagnoseConfig(layout="forced_coordination", methods=("mep",), episodes=1, puts=True)
+    assert diagnose.main(config) == 0
+    puts = capsys.readouterr().out.split("Items put down")[1]
+    assert "| partner team | all |" in puts and "| mep | seat 1 |" in puts
+    assert "onion on (2, 1)" in puts or "onion on (2, 2)" in puts or "onion on (2, 3)" in puts  # the middle counter
