@@ -1,6 +1,7 @@
 """REST and websocket protocol through FastAPI's TestClient, on a fresh SQLite database per test."""
 
 import json
+import time
 
 import pytest
 from fastapi.testclient import TestClient
@@ -174,12 +175,15 @@ def test_a_flooding_client_is_throttled_and_the_game_survives(client, settings):
     game = new_game(client, seats=("human", "agent:greedy"), layout="cramped_room", horizon=3)
     with client.websocket_connect("/ws") as ws:
         hello(ws, game["seat_tokens"][0])
-        for _ in range(int(3 * settings.rate_per_s)):
+        flood = int(4 * settings.rate_per_s)
+        start = time.monotonic()
+        for _ in range(flood):
             ws.send_text('{"type": "ping"}')
-        replies = [ws.receive_json() for _ in range(int(3 * settings.rate_per_s))]
+        replies = [ws.receive_json() for _ in range(flood)]
+        elapsed = time.monotonic() - start  # the bucket refills while the server works through the flood
         kinds = [r["type"] if r["type"] != "error" else r["code"] for r in replies]
         assert set(kinds) == {"pong", "rate_limited"}
-        assert kinds.count("pong") <= 2 * settings.rate_per_s + 2
+        assert kinds.count("pong") <= 2 * settings.rate_per_s + settings.rate_per_s * elapsed + 1
     with client.websocket_connect("/ws") as ws:  # the game goes on
         _, state = hello(ws, game["seat_tokens"][0])
         ws.send_text('{"type": "action", "t": 0, "action": 4}')
