@@ -322,6 +322,36 @@ def finished(node: Node) -> bool:
     return (node.run_dir / RESULT_FILE).exists()
 
 
+def _units(node: Node) -> float:
+    """What a stage's rate is per: a trainer's env-steps x teams x agents, else one run."""
+    return work(node) * get_layout(node.layout).n_agents if work(node) else 1.0
+
+
+def stage_rates(experiment: Experiment) -> dict[tuple[str, str | None], tuple[float, float]]:
+    """{(stage, layout), (stage, None): (units, core-seconds)} summed over the experiment's finished nodes."""
+    seen: dict[tuple[str, str | None], tuple[float, float]] = {}
+    for node in experiment.nodes.values():
+        result = read_json(node.run_dir / RESULT_FILE)
+        if not result or not result.get("wall_time_s"):
+            continue
+        for key in ((node.stage, node.layout), (node.stage, None)):
+            units, core_s = seen.get(key, (0.0, 0.0))
+            seen[key] = (units + _units(node), core_s + float(result["wall_time_s"]) * node.cpus)
+    return seen
+
+
+def node_cost(node: Node, rates: dict[tuple[str, str | None], tuple[float, float]]) -> float | None:
+    """The core-seconds `node` has left at `rates` (`stage_rates`): 0 when finished, None with nothing to go by."""
+    if finished(node):
+        return 0.0
+    found = rates.get((node.stage, node.layout)) or rates.get((node.stage, None))
+    if found is None:
+        return None
+    done = min(int(last_metrics(node.run_dir).get("env_steps", 0)), node.budget_env_steps or 0)
+    left = 1 - done / node.budget_env_steps if work(node) and node.budget_env_steps else 1.0
+    return left * _units(node) * found[1] / found[0]
+
+
 def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str]]:
     """The core-seconds the unfinished `nodes` will take, judged by this experiment's finished nodes.
 
@@ -331,29 +361,14 @@ def estimate(experiment: Experiment, nodes: list[Node]) -> tuple[float, list[str
     through counts only what it has left. Other stages take the mean wall time of their finished nodes.
     Wall times are those measured here, under whatever load there was.
     """
-    def units(node: Node) -> float:  # what the rate is per: a trainer's env-steps x teams x agents, else one run
-        return work(node) * get_layout(node.layout).n_agents if work(node) else 1.0
-
-    seen: dict[tuple[str, str | None], list[float]] = {}  # (stage, layout or None): [units, core-seconds]
-    for node in experiment.nodes.values():
-        result = read_json(node.run_dir / RESULT_FILE)
-        if not result or not result.get("wall_time_s"):
-            continue
-        for key in ((node.stage, node.layout), (node.stage, None)):
-            tally = seen.setdefault(key, [0.0, 0.0])
-            tally[0] += units(node)
-            tally[1] += float(result["wall_time_s"]) * node.cpus
+    rates = stage_rates(experiment)
     total, unknown = 0.0, list[str]()
     for node in nodes:
-        if finished(node):
-            continue
-        found = seen.get((node.stage, node.layout)) or seen.get((node.stage, None))
-        if found is None:
+        cost = node_cost(node, rates)
+        if cost is None:
             unknown.append(node.id)
-            continue
-        done = min(int(last_metrics(node.run_dir).get("env_steps", 0)), node.budget_env_steps or 0)
-        left = 1 - done / node.budget_env_steps if work(node) and node.budget_env_steps else 1.0
-        total += left * units(node) * found[1] / found[0]
+        else:
+            total += cost
     return total, unknown
 
 
@@ -415,17 +430,32 @@ def ranked(experiment: Experiment, nodes: list[Node]) -> list[Node]:
     The paper's methods come before the named variants (a variant's nodes start only on a core that no
     ready node of a paper method wants), so the paper's rows of every replicate complete first. Within each,
     replicates (scopes: `pipeline/seed0`, `pipeline/seed1`, a setting without seeds) come in the file's
-    order, so each one's rows complete before the next starts; within one, the node with the most
-    estimated work on its longest chain of dependents goes first (a pool before the best response it
-    feeds, a best response before an evaluation). Ray itself runs ready tasks in no stated order.
+    order, so each one's rows complete before the next starts; within one, the node with the most work left
+    on its longest chain of dependents goes first (a pool before the best response it feeds, a best response
+    before an evaluation). A node's work is what `estimate` expects it to take, judged by the finished
+    nodes of its stage, so a stage that is slow per env-step (IBTS's pool, with its influence model) counts
+    as slow. Where no node of the experiment has finished yet, it is the trainer's env-steps times its
+    teams; a stage with nothing to go by in an experiment that has other measurements is costed at the
+    mean rate of the trainers measured. Ray itself runs ready tasks in no stated order.
     """
     dependents: dict[str, list[str]] = {node_id: [] for node_id in experiment.nodes}
     for node in experiment.nodes.values():
         for dep in node.deps:
             dependents[dep].append(node.id)
-    chain: dict[str, int] = {}
+    rates = stage_rates(experiment)
+    trainers = [(units, core_s) for (stage, layout), (units, core_s) in rates.items()
+                if layout is None and any(n.stage == stage and work(n) for n in experiment.nodes.values())]
+    per_unit = sum(c for _, c in trainers) / sum(u for u, _ in trainers) if trainers else None
+
+    def cost(node: Node) -> float:
+        if per_unit is None:  # nothing measured: env-steps x teams, as every trainer's rate were the same
+            return float(work(node))
+        found = node_cost(node, rates)
+        return found if found is not None else _units(node) * per_unit * bool(work(node))
+
+    chain: dict[str, float] = {}
     for node in reversed(experiment.nodes.values()):  # topological order: dependents are done first
-        chain[node.id] = work(node) + max((chain[d] for d in dependents[node.id]), default=0)
+        chain[node.id] = cost(node) + max((chain[d] for d in dependents[node.id]), default=0.0)
     scopes = {scope: i for i, scope in enumerate(dict.fromkeys(n.scope for n in experiment.nodes.values()))}
     position = {node_id: i for i, node_id in enumerate(experiment.nodes)}
     return sorted(nodes, key=lambda n: (n.variant is not None, scopes[n.scope], -chain[n.id], position[n.id]))
