@@ -394,6 +394,23 @@ def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_b
     assert place["fcp/pipeline/seed0"] < place["predictor/pipeline/seed0"]  # 5M below FCP, 2.6M below it
 
 
+def test_measured_wall_times_rank_a_stage_that_is_slow_per_env_step_first(tmp_path):
+    """IBTS's pool has the fewest env-steps below it, but once seed 0 shows it slow, seed 1's starts first."""
+    from training.sweep import ranked
+
+    fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
+    pools = [fair.nodes[f"{stage}/pipeline/seed1"] for stage in ("ibts_pool", "sp", "mep_pool")]
+    assert ranked(fair, pools)[-1].stage == "ibts_pool"  # by env-steps: 25M + 2.4M below it, 25M + 5M below the others
+    for node in fair.nodes.values():
+        if node.scope == "pipeline/seed0" and node.variant is None:
+            node.run_dir.mkdir(parents=True)
+            wall = {"ibts_pool": 9000.0, "sp": 3000.0, "mep_pool": 3000.0}.get(node.stage, 600.0)
+            (node.run_dir / "result.json").write_text(json.dumps({"wall_time_s": wall}))
+    assert ranked(fair, pools)[0].stage == "ibts_pool"
+    (fair.nodes["mep/pipeline/seed0"].run_dir / "result.json").unlink()  # MEP's rate unknown: the trainers' mean
+    assert ranked(fair, pools)[0].stage == "ibts_pool"
+
+
 def _downstream(nodes: list[Node], node_id: str) -> set[str]:
     """The ids of every node that depends on `node_id`, directly or not."""
     found: set[str] = set()
