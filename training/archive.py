@@ -9,7 +9,11 @@ machine is kept (docs/experiments.md, "Archived nodes").
 A packed node is its run directory as it finished, less what is only this machine's (`.sweep.lock`,
 `task.json`) and less the snapshots no dependent reads: a pool keeps its snapshots only when an FCP node
 trains on it, and then only those FCP takes (the first, the last and every team's middle one,
-`training.best_response.fcp_middle`). Nodes that write into a zoo are not packed; the zoo is their artefact.
+`training.best_response.fcp_middle`). A trainer's checkpoint.pt keeps its actors and counters only, as
+every reader of a finished run's checkpoint takes its actors; the critics, optimizer state, environments
+and an IBTS pool's influence model are what only resuming the run would read (an FC-3 IBTS pool's
+checkpoint: 8.1 MB, its actors 0.65 MB). Such a checkpoint is marked (`training.loop.ACTORS_ONLY`), and a
+trainer refuses to resume from it. Nodes that write into a zoo are not packed; the zoo is their artefact.
 The packed run keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked
 under another runs root, the JSON files have the old root replaced by the new one.
 """
@@ -31,6 +35,7 @@ import torch
 
 from overcooked.layouts import get_layout
 from training.best_response import fcp_middle
+from training.loop import ACTORS_ONLY, CHECKPOINT_FILE
 from training.nodes import RESULT_FILE, Experiment, Node
 
 SUFFIX = ".tar.xz"
@@ -103,15 +108,30 @@ def pack(experiment: Experiment, archive: Path, node: Node, commit: str) -> Path
     manifest = {"node": node.id, "runs": str(experiment.runs), "git_commit": commit,
                 "packed_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     partial = target.with_name(target.name + ".tmp")
-    data = (json.dumps(manifest, indent=1) + "\n").encode()
-    info = tarfile.TarInfo(MANIFEST)
-    info.size, info.mtime = len(data), int(time.time())
     with tarfile.open(partial, "w:xz") as tar:  # the manifest and result.json first: `read_member` stops there
-        tar.addfile(info, io.BytesIO(data))
+        _add_bytes(tar, MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
         for relative in sorted(members(experiment, node), key=lambda path: str(path) != RESULT_FILE):
-            tar.add(node.run_dir / relative, arcname=str(relative), recursive=False)
+            if str(relative) == CHECKPOINT_FILE:
+                _add_bytes(tar, CHECKPOINT_FILE, actors_only(node.run_dir / CHECKPOINT_FILE))
+            else:
+                tar.add(node.run_dir / relative, arcname=str(relative), recursive=False)
     partial.replace(target)
     return target
+
+
+def actors_only(checkpoint: Path) -> bytes:
+    """A finished trainer's checkpoint cut down to what its readers take: the actors, and its counters."""
+    payload = torch.load(checkpoint, weights_only=False)
+    kept = {key: payload[key] for key in ("actors", "counters") if key in payload} | {ACTORS_ONLY: True}
+    buffer = io.BytesIO()
+    torch.save(kept, buffer)
+    return buffer.getvalue()
+
+
+def _add_bytes(tar: tarfile.TarFile, name: str, data: bytes) -> None:
+    info = tarfile.TarInfo(name)
+    info.size, info.mtime = len(data), int(time.time())
+    tar.addfile(info, io.BytesIO(data))
 
 
 def read_member(path: Path, name: str) -> dict[str, Any]:

@@ -27,6 +27,8 @@ from training.ppo import Population, PPOSettings, entropy_coef
 from training.tracking import MetricsLog
 
 CHECKPOINT_FILE = "checkpoint.pt"
+ACTORS_ONLY = "actors_only"
+"""The key that marks a finished run's checkpoint cut down to its actors (`training.archive`): not resumable."""
 
 
 @dataclass
@@ -98,6 +100,9 @@ def train_loop(settings: PPOSettings, plan: LoopPlan, pop: Population, generator
     resuming = checkpoint.exists()
     if resuming:
         payload = torch.load(checkpoint, weights_only=False)
+        if payload.get(ACTORS_ONLY):
+            raise ValueError(f"{checkpoint} holds only a finished run's actors (unpacked from an archive, "
+                             "training.archive), so the run cannot go on; move the run directory away to train anew")
         pop.load_state_dict(payload)
         generator.set_state(payload["generator"])
         algorithm.load_state_dict(payload)

@@ -17,6 +17,7 @@ from tests.training.tiny import tiny_toml
 from training import archive as archives
 from training.best_response import fcp_middle
 from training.experiment import ExperimentError, parse
+from training.loop import ACTORS_ONLY
 from training.sweep import main, sync
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -69,6 +70,7 @@ def test_a_fresh_runs_root_goes_on_from_the_archive_as_if_the_runs_were_there(tm
     assert "2 nodes, 1 done, 1 to run" in second.stderr and f"packed   {FCP}" in second.stderr
     moved = tmp_path / "b" / "tiny" / POOL
     assert json.loads((moved / "config.json").read_text())["config"]["run_dir"] == str(moved)
+    assert set(torch.load(moved / "checkpoint.pt", weights_only=False)) == {"actors", "counters", ACTORS_ONLY}
     result = json.loads((moved / "result.json").read_text())
     assert str(moved) in result["command"] and str(pool_run) not in result["command"]
     assert result == json.loads((pool_run / "result.json").read_text()) | {"command": result["command"]}
@@ -80,6 +82,28 @@ def test_a_fresh_runs_root_goes_on_from_the_archive_as_if_the_runs_were_there(tm
     third = _sweep(file, tmp_path / "b", "--only", "fcp")
     assert third.returncode == 0 and "2 nodes, 2 done, 0 to run" in third.stderr, third.stderr
     assert "packed" not in third.stderr and "unpacked" not in third.stderr
+
+
+def test_a_checkpoint_cut_to_its_actors_serves_its_readers_and_refuses_to_resume(tmp_path):
+    """What an archive keeps of a finished trainer's checkpoint: the actors bit for bit, the counters."""
+    from agents.specs import load_agent
+    from training.fair_eval import write_policy
+    from training.mappo import PRESETS, train
+
+    config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), mep_lambda=0.01,
+                                 influence_lambda=1.0)
+    train(config)
+    checkpoint = tmp_path / "run" / "checkpoint.pt"
+    full, size = torch.load(checkpoint, weights_only=False), checkpoint.stat().st_size
+    checkpoint.write_bytes(archives.actors_only(checkpoint))
+    cut = torch.load(checkpoint, weights_only=False)
+    assert set(cut) == {"actors", "counters", ACTORS_ONLY} and cut["counters"] == full["counters"]
+    assert cut["actors"].keys() == full["actors"].keys()
+    assert all(torch.equal(cut["actors"][key], full["actors"][key]) for key in full["actors"])
+    assert checkpoint.stat().st_size < size / 2  # the influence model and the optimizer state are the bulk
+    load_agent(str(write_policy(tmp_path / "run", "sp", 0, tmp_path / "policy")))  # a reader takes the actors
+    with pytest.raises(ValueError, match="holds only a finished run's actors"):
+        train(config)
 
 
 @pytest.fixture
