@@ -32,22 +32,28 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
-import numpy as np
 import torch
 import tyro
 
 from agents.checkpoints import load_actors
 from agents.networks import StackedMLP
-from overcooked.env import Transition, VectorEnv
+from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
-from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
-from overcooked.rewards import Rewards
+from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
-from training.gamma import GammaPartners, load_decoder
+from training.gamma import load_decoder
 from training.loop import Iteration, LoopPlan, train_loop
-from training.partners import Partners, Pool, PoolPartners, RandomWarmup, ScriptedPartners, check_scripted_flags
+from training.partners import (
+    GammaPartners,
+    Partners,
+    Pool,
+    PoolPartners,
+    RandomWarmup,
+    ScriptedPartners,
+    check_scripted_flags,
+)
 from training.ppo import Population, PPOSettings, ValueNorm, update
-from training.rollout import N_ACTIONS, EpisodeTracker, Rollout
+from training.rollout import N_ACTIONS, EpisodeTracker, Rollout, SeatPlay, play
 from training.steering import Steering
 from training.tracking import write_config
 
@@ -213,12 +219,6 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
     return partners
 
 
-def _global(env: VectorEnv, seat: torch.Tensor, n_agents: int, steering: Steering | None) -> torch.Tensor:
-    glob = torch.from_numpy(encode_global_vector(env.layout, env.state, env.rules))
-    parts = [glob, torch.nn.functional.one_hot(seat, n_agents).float()]
-    return torch.cat(parts + ([steering.context] if steering else []), dim=1)[None]
-
-
 def gamma_partners(config: BestResponseConfig, layout_name: str, n_agents: int,
                    generator: torch.Generator) -> GammaPartners:
     """The decoded partners of `--method gamma` (and MEP pool teams in a `gamma_pool_mix` of the slots)."""
@@ -230,83 +230,37 @@ def gamma_partners(config: BestResponseConfig, layout_name: str, n_agents: int,
     pool = load_pool(Path(config.pool_run), "mep", config.pool_teams, n_agents) if config.gamma_pool_mix > 0 else None
     return GammaPartners(decoder, meta["shape"]["z_dim"], slots=config.pool_teams,
                          games_per_slot=config.games_per_slot, n_agents=n_agents, seat=config.seat,
-                         generator=generator, pool_actors=pool.actors if pool else None,
-                         pool_entries=pool.entries if pool else None, pool_mix=config.gamma_pool_mix)
-
-
-def learner_inputs(obs: torch.Tensor, seat: torch.Tensor, steering: Steering | None) -> torch.Tensor:
-    """The learner's actor input (B, F [+ C]): its seat's ego observation of every game, and c_t for a teacher."""
-    own = obs[torch.arange(obs.shape[0]), seat]
-    return torch.cat([own, steering.context], dim=1) if steering else own
-
-
-def learner_reward(rewards: Rewards, seat: np.ndarray) -> np.ndarray:
-    """(B,) float32: each game's sparse reward (every agent's) plus the shaped reward of the learner's seat only.
-
-    Examples:
-        >>> r = Rewards(sparse=np.array([[0, 20], [0, 0]]), shaped=np.array([[3, 5], [0, 3]]))
-        >>> learner_reward(r, np.array([0, 0])).tolist()
-        [23.0, 0.0]
-    """
-    games = np.arange(rewards.sparse.shape[0])
-    return (rewards.sparse.sum(axis=1) + rewards.shaped[games, seat]).astype(np.float32)
-
-
-def step_games(env: VectorEnv, joint: torch.Tensor, partners: Partners, steering: Steering | None) -> Transition:
-    """Play the joint actions (B, A) of every game; the partners and a teacher's predictor see the step too."""
-    before = env.state
-    out = env.step(joint.numpy())
-    partners.observe(joint, env.state)
-    if steering:
-        steering.observe(before, joint.numpy(), out.truncated)
-    return out
+                         generator=generator, pool=pool, pool_mix=config.gamma_pool_mix)
 
 
 def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partners: Partners,
             generator: torch.Generator, episodes: EpisodeTracker, steering: Steering | None = None) -> Rollout:
-    """Play `rollout_steps` steps of every game: the learner at its seat, partners at the others."""
-    layout, a = env.layout, env.layout.n_agents
-    b = env.num_games
-    games = torch.arange(b)
-    context = steering.context_size if steering else 0
-    rollout = Rollout.empty(config.rollout_steps, 1, b, vector_size(layout) + context, 1,
-                            global_vector_size(layout) + a + context)
+    """Play `rollout_steps` steps of every game (`training.rollout.play`): the learner at its seat, partners elsewhere.
+
+    A teacher's rewards are r_env + alpha * r_steer.
+    """
+    layout = env.layout
+    learner = SeatPlay(pop.actors, partners, layout.n_agents, env.num_games, pop=pop, context=steering,
+                       obs_size=vector_size(layout), global_size=global_vector_size(layout), reward=config.reward)
     if steering:
         steering.begin()
-    warming = torch.zeros(config.rollout_steps, dtype=torch.bool)  # the step's partners are the warm-up's
-    for t in range(config.rollout_steps):
-        warming[t] = isinstance(partners, RandomWarmup) and partners.warming
-        obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
-        glob = _global(env, partners.seat, a, steering)
-        learner_obs = learner_inputs(obs, partners.seat, steering)[None]  # (1, B, F [+ C])
-        with torch.no_grad():
-            logits = pop.actors(learner_obs)
-            action = torch.multinomial(torch.softmax(logits[0], -1), 1, generator=generator).T  # (1, B)
-            logp = torch.log_softmax(logits, -1).gather(-1, action.unsqueeze(-1)).squeeze(-1)
-            value = pop.value_norm.denormalize(pop.critics(glob)[..., 0])
-            joint = partners.act(obs, generator)
-        joint[games, partners.seat] = action[0]
-        out = step_games(env, joint, partners, steering)
-        team = out.rewards.team_total.astype(np.float32)
-        scores, deliveries = episodes.step(team, out.events.soup_delivered.sum(axis=1), out.truncated)
-        reward = team if config.reward == "team" else learner_reward(out.rewards, partners.seat.numpy())
-        rollout.scores.extend(scores.tolist())
-        rollout.deliveries.extend(deliveries.tolist())
-        done = torch.from_numpy(out.truncated.astype(np.float32))[None]
-        rollout.store(t, obs=learner_obs, global_obs=glob, actions=action, logp=logp, values=value,
-                      rewards=torch.from_numpy(reward)[None], dones=done)
-        if out.truncated.all():
-            partners.record(scores)
-            partners.draw()  # a new episode: new partners and seats
-    with torch.no_grad():
-        rollout.next_values = pop.value_norm.denormalize(pop.critics(_global(env, partners.seat, a, steering))[..., 0])
-    if steering:  # rewards are r_env + alpha * r_steer
-        steer = steering.rewards(env.rules.horizon, config.steer_clamp)
-        if not config.steer_in_warmup:
-            steer = steer * ~warming[:, None]
-        steering.last_mean = float(steer.mean())
-        rollout.rewards += config.steer_alpha * steer[:, None]
+    rollout = play(env, learner, config.rollout_steps, generator, episodes, partners=partners,
+                   observers=(steering,) if steering else ())
+    if steering:
+        add_steering(config, steering, rollout, env.rules.horizon)
     return rollout
+
+
+def add_steering(config: BestResponseConfig, steering: Steering, rollout: Rollout, horizon: int) -> None:
+    """Add alpha * r_steer of the rollout since `steering.begin()` to its rewards.
+
+    With `--no-steer-in-warmup` the warm-up's steps earn none.
+    """
+    steer = steering.rewards(horizon, config.steer_clamp)
+    if not config.steer_in_warmup and rollout.warming is not None:
+        steer = steer * ~rollout.warming[:, None]
+    steering.last_mean = float(steer.mean())
+    rollout.rewards += config.steer_alpha * steer[:, None]
 
 
 class BestResponse:

@@ -31,11 +31,11 @@ from agents.networks import StackedMLP
 from agents.predictor import PREDICTOR_FILE
 from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
-from overcooked.observe import encode_vector
+from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
-from training.best_response import BestResponseConfig, learner_inputs, make_partners, step_games
+from training.best_response import BestResponseConfig, make_partners
 from training.export import evaluate_partners, model_card_rows, policy_meta
-from training.rollout import N_ACTIONS
+from training.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
 from training.steering import Steering
 
 
@@ -86,7 +86,11 @@ def load_teacher(run: Path) -> tuple[BestResponseConfig, StackedMLP, dict]:
 
 
 def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstrations, BestResponseConfig]:
-    """Roll out every teacher at its seat with pool partners and record its inputs and distributions."""
+    """Roll out every teacher at its seat with pool partners and record its inputs and distributions.
+
+    Each teacher plays `episodes` whole episodes in one `training.rollout.play`, its partners drawn (and their
+    returns recorded) per episode as in its training.
+    """
     parts: dict[str, list[torch.Tensor]] = {"inputs": [], "probs": [], "teacher": [], "game": []}
     first: BestResponseConfig | None = None
     games_so_far = 0
@@ -101,21 +105,19 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
         partners = make_partners(own, layout, generator)  # its pool: the method's own partners, no variant's
         env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)
-        games = torch.arange(env.num_games)
-        for _ in range(episodes):
-            for _ in range(env.rules.horizon):
-                obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
-                inputs = learner_inputs(obs, partners.seat, steering)
-                with torch.no_grad():
-                    probs = torch.softmax(actor(inputs[None])[0], -1)
-                    joint = partners.act(obs, generator)
-                joint[games, partners.seat] = torch.multinomial(probs, 1, generator=generator)[:, 0]
-                step_games(env, joint, partners, steering)
-                for key, value in (("inputs", inputs), ("probs", probs), ("teacher", torch.full_like(games, index)),
-                                   ("game", games + games_so_far)):
-                    parts[key].append(value)
-            partners.draw()
-            games_so_far += env.num_games
+        teacher = SeatPlay(actor, partners, layout.n_agents, env.num_games, context=steering,
+                           obs_size=vector_size(layout))
+        steps = episodes * env.rules.horizon
+        rollout = play(env, teacher, steps, generator, EpisodeTracker.zeros(env.num_games), partners=partners,
+                       observers=(steering,))
+        inputs = rollout.obs[:, 0].reshape(steps * env.num_games, -1)  # step-major
+        with torch.no_grad():
+            parts["probs"].append(torch.softmax(actor(inputs[None])[0], -1))
+        episode = torch.arange(steps).repeat_interleave(env.num_games) // env.rules.horizon
+        parts["inputs"].append(inputs)
+        parts["teacher"].append(torch.full((len(inputs),), index))
+        parts["game"].append(games_so_far + episode * env.num_games + torch.arange(env.num_games).repeat(steps))
+        games_so_far += episodes * env.num_games
     assert first is not None
     return Demonstrations(**{k: torch.cat(v) for k, v in parts.items()}), first
 

@@ -15,9 +15,9 @@ best held-out action log-likelihood among those whose held-out KL is at most `ma
 `best_logp_kl_<k>` selection). Writes `decoder.safetensors`, `encoder.safetensors` and `vae.json`
 (shape, report).
 
-`GammaPartners` plays decoded partners in a best response (`training.best_response --method gamma`):
-every partner seat of every game holds its own z ~ N(0, I) for an episode; optionally a fraction of
-the slots plays MEP pool teams instead.
+`training.partners.GammaPartners` plays decoded partners in a best response (`training.best_response
+--method gamma`): every partner seat of every game holds its own z ~ N(0, I) for an episode; optionally a
+fraction of the slots plays MEP pool teams instead.
 """
 
 from __future__ import annotations
@@ -39,9 +39,8 @@ from agents.networks import StackedMLP
 from overcooked.enums import Action
 from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
-from overcooked.observe import encode_vector, vector_size
-from overcooked.state import State
-from training.rollout import N_ACTIONS
+from overcooked.observe import vector_size
+from training.rollout import N_ACTIONS, EpisodeTracker, TeamPlay, episode_scores, play
 
 VAE_FILE = "vae.json"
 
@@ -144,28 +143,20 @@ def kl_weight(epoch: int, config: GammaConfig) -> float:
 
 def pool_trajectories(actors: StackedMLP, layout: Layout, teams: int, episodes: int,
                       seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Self-play of every team, all K*E games as one batch.
+    """Self-play of every team, all K*E games as one batch (`training.rollout.play`).
 
     Returns obs (K, E, A, T, F) float32, actions (K, E, A, T) int64 and scores (K, E).
     """
     a = layout.n_agents
     env = VectorEnv(layout, teams * episodes, encoding="none")
-    generator = torch.Generator().manual_seed(seed)
-    observations, actions, score = [], [], np.zeros(teams * episodes)
-    for _ in range(env.rules.horizon):
-        obs = encode_vector(layout, env.state, env.rules)  # (K*E, A, F)
-        grouped = torch.from_numpy(obs.reshape(teams, episodes, a, -1).swapaxes(1, 2).reshape(teams * a, episodes, -1))
-        with torch.no_grad():
-            probs = torch.softmax(actors(grouped), -1)  # member k*A + seat
-        sampled = torch.multinomial(probs.reshape(-1, N_ACTIONS), 1, generator=generator).reshape(teams, a, episodes)
-        joint = sampled.permute(0, 2, 1).reshape(-1, a).numpy()  # (K*E, A)
-        observations.append(obs)
-        actions.append(joint)
-        score += env.step(joint).rewards.team_total
-    obs_t = np.stack(observations, axis=2)  # (K*E, A, T, F)
-    act_t = np.stack(actions, axis=2)  # (K*E, A, T)
-    return (obs_t.reshape(teams, episodes, *obs_t.shape[1:]).astype(np.float32),
-            act_t.reshape(teams, episodes, *act_t.shape[1:]).astype(np.int64), score.reshape(teams, episodes))
+    learner = TeamPlay(actors, teams, a, episodes, obs_size=vector_size(layout))
+    rollout = play(env, learner, env.rules.horizon, torch.Generator().manual_seed(seed),
+                   EpisodeTracker.zeros(env.num_games))
+    t = env.rules.horizon
+    obs = rollout.obs.reshape(t, teams, a, episodes, -1).permute(1, 3, 2, 0, 4)
+    actions = rollout.actions.reshape(t, teams, a, episodes).permute(1, 3, 2, 0)
+    return (np.ascontiguousarray(obs.numpy()), np.ascontiguousarray(actions.numpy()),
+            episode_scores(rollout).reshape(teams, episodes))
 
 
 def make_chunks(obs: np.ndarray, actions: np.ndarray, chunk: int) -> PartnerData:
@@ -319,80 +310,6 @@ def load_decoder(directory: Path, layout: Layout) -> tuple[StackedMLP, dict[str,
     decoder = make_decoder(shape)
     decoder.load_state_dict(load_file(str(directory / "decoder.safetensors")))
     return decoder.requires_grad_(False), meta
-
-
-class GammaPartners:
-    """Decoded partners for a best response: one z ~ N(0, I) per partner seat of every game, held per episode.
-
-    A `training.partners.Partners`: games come in `slots` of `games_per_slot`;
-    `seat` (B,) is the learner's seat; `entry` (slots,) is -1 for a slot of decoded partners or the
-    index of the pool team that fills it (a `pool_mix` fraction of the slots, drawn per episode).
-    """
-
-    def __init__(self, decoder: StackedMLP, z_dim: int, *, slots: int, games_per_slot: int, n_agents: int,
-                 seat: int, generator: torch.Generator, pool_actors: StackedMLP | None = None,
-                 pool_entries: list[str] | None = None, pool_mix: float = 0.0) -> None:
-        if pool_mix > 0 and pool_actors is None:
-            raise ValueError("pool_mix > 0 needs the pool's actors")
-        self.decoder, self.generator = decoder, generator
-        self.slots, self.games_per_slot, self.n_agents, self.fixed_seat = slots, games_per_slot, n_agents, seat
-        self.pool_actors, self.pool_mix = pool_actors, pool_mix
-        self.z_dim = z_dim
-        pool_names = pool_entries or []
-        self.entries = ["gamma:z~N(0,I)"] + (pool_names if pool_mix > 0 else [])
-        self.returns = np.zeros(len(self.entries))  # EMA of the learner's score with decoded partners, each team
-        self.seen = np.zeros(len(self.entries))
-        self.draw()
-
-    def draw(self) -> None:
-        """A new episode: a z per game and seat, the learner's seats, and which slots play pool teams."""
-        b = self.slots * self.games_per_slot
-        self.z = torch.randn(b, self.n_agents, self.z_dim, generator=self.generator)
-        if self.fixed_seat >= 0:
-            self.seat = torch.full((b,), self.fixed_seat, dtype=torch.long)
-        else:
-            self.seat = torch.randint(0, self.n_agents, (b,), generator=self.generator)
-        self.entry = torch.full((self.slots,), -1, dtype=torch.long)
-        if self.pool_mix > 0 and self.pool_actors is not None:
-            teams = self.pool_actors.members // self.n_agents
-            is_pool = torch.rand(self.slots, generator=self.generator) < self.pool_mix
-            picks = torch.randint(0, teams, (self.slots,), generator=self.generator)
-            self.entry = torch.where(is_pool, picks, self.entry)
-
-    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-        """Sampled actions (B, A) of every game's partners at every seat (the learner's get overwritten)."""
-        a = self.n_agents
-        probs = torch.softmax(decode_logits(self.decoder, obs, self.z), -1)  # (B, A, 6)
-        actions = torch.multinomial(probs.reshape(-1, N_ACTIONS), 1, generator=generator).reshape(-1, a)
-        pooled = self.entry >= 0
-        if self.pool_actors is not None and bool(pooled.any()):
-            grouped = obs.reshape(self.slots, -1, a, obs.shape[-1])[pooled].transpose(1, 2)  # (S, A, G, F)
-            members = (self.entry[pooled][:, None] * a + torch.arange(a)[None]).reshape(-1)
-            logits = self.pool_actors.forward_members(members, grouped.reshape(-1, *grouped.shape[2:]))
-            sampled = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
-            by_slot = actions.view(self.slots, -1, a)
-            by_slot[pooled] = sampled.reshape(-1, a, grouped.shape[2]).transpose(1, 2)
-        return actions
-
-    def observe(self, joint: torch.Tensor, state: State) -> None:
-        """Nothing: decoded partners act from the observation and their z alone."""
-
-    def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
-        """Fold finished-episode scores (B,) of the `played` slots into the EMA of decoded partners and pool teams."""
-        per_slot = np.asarray(scores).reshape(self.slots, -1).mean(axis=1)
-        kept = np.ones(self.slots, dtype=bool) if played is None else played
-        index = self.entry.numpy() + 1  # 0 = decoded partners, e + 1 = pool team e
-        for entry in np.unique(index[kept]):
-            mean = float(per_slot[(index == entry) & kept].mean())
-            self.returns[entry] = mean if not self.seen[entry] else 0.95 * self.returns[entry] + 0.05 * mean
-            self.seen[entry] = 1
-
-    def state_dict(self) -> dict[str, Any]:
-        return {"z": self.z, "seat": self.seat, "entry": self.entry, "returns": self.returns, "seen": self.seen}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.z, self.seat, self.entry = state["z"], state["seat"], state["entry"]
-        self.returns, self.seen = state["returns"], state["seen"]
 
 
 def main(config: GammaConfig) -> int:

@@ -28,13 +28,13 @@ import tyro
 from agents.networks import StackedMLP
 from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
-from overcooked.observe import encode_global_vector, encode_vector, global_vector_size, vector_size
+from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
 from overcooked.state import State
 from training.influence import InfluenceConfig, InfluenceModel, labels_for
 from training.loop import Iteration, LoopPlan, train_loop
-from training.ppo import Population, PPOSettings, ValueNorm, critic_values, update
-from training.rollout import N_ACTIONS, EpisodeTracker, Rollout
+from training.ppo import Population, PPOSettings, ValueNorm, update
+from training.rollout import N_ACTIONS, EpisodeTracker, Rollout, TeamPlay, play, team_scores
 from training.tracking import write_config
 
 
@@ -93,22 +93,12 @@ def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_s
     return Population(actors, critics, optimizer, ValueNorm(members, device=config.device))
 
 
-def _to_members(x: np.ndarray, teams: int) -> torch.Tensor:
-    """(K*B, A, ...) -> (K*A, B, ...)."""
-    kb, a = x.shape[:2]
-    x = x.reshape(teams, kb // teams, a, *x.shape[2:]).swapaxes(1, 2)
-    return torch.from_numpy(np.ascontiguousarray(x.reshape(teams * a, kb // teams, *x.shape[3:])))
+def mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams: int, n_agents: int,
+              eps: float) -> torch.Tensor:
+    """-log max(mean_k pi_k(a|o), eps) with pi_k the seat's actor of every team k, per member: (M, N).
 
-
-def _global_obs(env: VectorEnv, teams: int, device: str) -> torch.Tensor:
-    """(K, B, G) critic inputs of the current state."""
-    glob = encode_global_vector(env.layout, env.state, env.rules)
-    return torch.from_numpy(glob.reshape(teams, -1, glob.shape[-1])).to(device)
-
-
-def _mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams: int, n_agents: int,
-               eps: float) -> torch.Tensor:
-    """-log max(mean_k pi_k(a|o), eps) with pi_k the seat's actor of every team k, per member: (M, B)."""
+    `obs` (M, N, F) and `actions` (M, N) are each member's inputs and actions (team-major members).
+    """
     b, f = obs.shape[1], obs.shape[2]
     by_seat = obs.reshape(teams, n_agents, b, f).transpose(0, 1).reshape(n_agents, teams * b, f)
     taken = actions.reshape(teams, n_agents, b).transpose(0, 1).reshape(n_agents, teams * b)
@@ -120,59 +110,30 @@ def _mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams:
     return bonus.reshape(n_agents, teams, b).transpose(0, 1).reshape(teams * n_agents, b)
 
 
-def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: torch.Generator,
-            episodes: EpisodeTracker, timing: dict[str, float], shaped: torch.Tensor | None = None,
-            diversity: bool = True) -> Rollout:
-    """Play `rollout_steps` steps of every team's games with the current actors.
+def apply_mep_bonus(config: MappoConfig, pop: Population, rollout: Rollout, n_agents: int,
+                    shaped: torch.Tensor | None = None) -> None:
+    """Add MEP's population-entropy bonus lambda * r_div to every member's rewards of the rollout.
 
-    `shaped` (K,) bool: the teams that earn the MEP bonus (default all); `diversity` False: nobody does.
+    `shaped` (K,) bool: the teams that earn it (default all). The actors are those that played the rollout.
     """
-    layout, rules, k = env.layout, env.rules, config.teams
-    a = layout.n_agents
-    games = env.num_games // k
-    rollout = Rollout.empty(config.rollout_steps, k * a, games, vector_size(layout), k, global_vector_size(layout),
-                            device=config.device)
-    rollout.team_scores = [[] for _ in range(k)]
-    rollout.effective = np.zeros((config.rollout_steps, env.num_games, a), dtype=bool)
-    rollout.ends = np.zeros((config.rollout_steps, env.num_games), dtype=bool)
-    team_of_game = np.arange(env.num_games) // games
-    member_weight = None if shaped is None else shaped.to(torch.float32).repeat_interleave(a)[:, None].to(config.device)
-    for t in range(config.rollout_steps):
-        began = time.perf_counter()
-        obs = _to_members(encode_vector(layout, env.state, rules), k).to(config.device)  # (M, B, F)
-        glob = _global_obs(env, k, config.device)
-        mid = time.perf_counter()
-        with torch.no_grad():
-            logits = pop.actors(obs)
-            actions = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
-            actions = actions.reshape(logits.shape[:2])
-            logp = torch.log_softmax(logits, -1).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
-            values = pop.value_norm.denormalize(critic_values(pop, glob, a))
-            bonus = _mep_bonus(pop, obs, actions, k, a, config.mep_eps) if config.mep_lambda and diversity else None
-        joint = actions.reshape(k, a, -1).transpose(1, 2).reshape(-1, a).cpu().numpy()  # (K*B, A)
-        after = time.perf_counter()
-        out = env.step(joint)
-        done_at = time.perf_counter()
-        team = out.rewards.team_total.astype(np.float32)  # (K*B,)
-        scores, deliveries = episodes.step(team, out.events.soup_delivered.sum(axis=1), out.truncated)
-        rollout.scores.extend(scores.tolist())
-        rollout.deliveries.extend(deliveries.tolist())
-        for game, score in zip(np.flatnonzero(out.truncated), scores.tolist(), strict=True):
-            rollout.team_scores[team_of_game[game]].append(score)
-        reward = torch.from_numpy(team.reshape(k, 1, -1)).to(config.device).expand(k, a, -1).reshape(k * a, -1)
-        if bonus is not None:
-            if member_weight is not None:
-                bonus = bonus * member_weight
-            reward = reward + config.mep_lambda * bonus
-        done = torch.from_numpy(out.truncated.reshape(k, 1, -1).astype(np.float32)).to(config.device).expand(k, a, -1)
-        rollout.store(t, obs=obs, global_obs=glob, actions=actions, logp=logp, values=values, rewards=reward,
-                      dones=done.reshape(k * a, -1))
-        rollout.effective[t] = out.events.effective_interact
-        rollout.ends[t] = out.truncated
-        timing["env"] += (mid - began) + (done_at - after)
-        timing["inference"] += after - mid
+    t, m, b = rollout.actions.shape
+    obs = rollout.obs.transpose(0, 1).reshape(m, t * b, -1)
+    actions = rollout.actions.transpose(0, 1).reshape(m, t * b)
     with torch.no_grad():
-        rollout.next_values = pop.value_norm.denormalize(critic_values(pop, _global_obs(env, k, config.device), a))
+        bonus = mep_bonus(pop, obs, actions, config.teams, n_agents, config.mep_eps).reshape(m, t, b).transpose(0, 1)
+    if shaped is not None:
+        bonus = bonus * shaped.to(torch.float32).repeat_interleave(n_agents)[:, None].to(bonus.device)
+    rollout.rewards += config.mep_lambda * bonus
+
+
+def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: torch.Generator,
+            episodes: EpisodeTracker, timing: dict[str, float]) -> Rollout:
+    """Play `rollout_steps` steps of every team's games with the current actors (`training.rollout.play`)."""
+    layout = env.layout
+    learner = TeamPlay(pop.actors, config.teams, layout.n_agents, env.num_games // config.teams, pop=pop,
+                       obs_size=vector_size(layout), global_size=global_vector_size(layout), device=config.device)
+    rollout = play(env, learner, config.rollout_steps, generator, episodes, timing=timing)
+    rollout.team_scores = team_scores(rollout, config.teams)
     return rollout
 
 
@@ -266,15 +227,16 @@ class SelfPlay:
         config, gated, n_agents = self.config, self.gated, self.env.layout.n_agents
         timing = {"env": 0.0, "inference": 0.0}
         diversity = env_steps >= config.mep_start and (not gated or bool(self.gate.any()))
-        rollout = collect(config, self.env, self.pop, self.generator, self.episodes, timing,
-                          self.gate if gated else None, diversity)
+        rollout = collect(config, self.env, self.pop, self.generator, self.episodes, timing)
+        mid = time.perf_counter()
+        if config.mep_lambda and diversity:  # the gate as it stood while the rollout was played
+            apply_mep_bonus(config, self.pop, rollout, n_agents, self.gate if gated else None)
         assert rollout.team_scores is not None
         self.team_scores = rollout.team_scores
         counters: dict[str, float] = {}
         if gated:
             self.gate = open_shaping_gate(self.gate, rollout.team_scores, config.shaping_after_score)
             counters = {f"shaping_on_{k}": float(on) for k, on in enumerate(self.gate.tolist())}
-        mid = time.perf_counter()
         shaping: dict[str, float] = {}
         if self.influence is not None:
             shaping = apply_influence(config, self.influence, rollout, n_agents, self.generator, self.pop,

@@ -5,13 +5,15 @@ the learner takes one seat of every game (`seat`, (B,)). Implementations:
 * `PoolPartners`: frozen teams of a pool (FCP snapshots, an MEP population, a behaviour-cloned human
   model), one entry per slot drawn per episode, uniformly or by MEP's prioritized sampling; steering
   teachers play these at a fixed seat;
-* `training.gamma.GammaPartners`: partners decoded from a GAMMA VAE, one z per partner seat and episode;
+* `GammaPartners`: partners decoded from a GAMMA VAE (`training.gamma`), one z per partner seat and episode,
+  and optionally pool teams in a fraction of the slots;
 * `ScriptedPartners`: scripted agents (greedy, a persona: an `agents.specs` spec) at the partner seats of a
   fraction of the slots, the others' partners as above (`--scripted-partners`, `--scripted-mix`);
 * `RandomWarmup`: uniformly random partners for the first env-steps of the budget, then any of the above
   (`--warmup-env-steps`). Warm-up wraps the scripted partners, not the other way round: during warm-up every
   slot plays random partners.
-The last two are named extra variants outside the paper (docs/partners.md).
+The last two are named extra variants outside the paper (docs/partners.md). The first two share
+`SlotPartners`: the learner's seat draw, the running return of each entry, and the pool's forward pass.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import Layout
 from overcooked.rules import RulesConfig
 from overcooked.state import State, reset
+from training.gamma import decode_logits
 from training.rollout import N_ACTIONS
 
 
@@ -47,6 +50,10 @@ class Partners(Protocol):
     @property
     def entries(self) -> list[str]:
         """Names of the partner entries (written to config.json as `pool_entries`)."""
+
+    @property
+    def warming(self) -> bool:
+        """This episode's partners are a warm-up's uniformly random ones (`RandomWarmup`), not the method's."""
 
     def draw(self) -> None:
         """Start an episode: new partners for every slot and new learner seats."""
@@ -78,64 +85,158 @@ class Pool:
     entries: list[str]
 
 
-class PoolPartners:
+def running_return(old: float, new: float, seen: bool) -> float:
+    """An entry's running return after an episode that scored `new`: the score itself first, then an EMA.
+
+    The EMA keeps 0.95 of the old value; MEP's prioritized sampling ranks entries by it.
+
+    Examples:
+        >>> running_return(0.0, 100.0, seen=False), running_return(100.0, 0.0, seen=True)
+        (100.0, 95.0)
+    """
+    return new if not seen else 0.95 * old + 0.05 * new
+
+
+def pool_actions(actors: StackedMLP, entry: torch.Tensor, obs: torch.Tensor,
+                 generator: torch.Generator) -> torch.Tensor:
+    """Sampled actions (S, G, A) of pool team `entry[s]` at every seat of slot s's G games, from obs (S, G, A, F)."""
+    s, g, a, f = obs.shape
+    grouped = obs.transpose(1, 2)  # (S, A, G, F): member entry * A + seat reads its seat of every game
+    members = (entry[:, None] * a + torch.arange(a)[None]).reshape(-1)
+    logits = actors.forward_members(members, grouped.reshape(-1, g, f))
+    actions = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
+    return actions.reshape(s, a, g).transpose(1, 2)
+
+
+class SlotPartners:
+    """What the partners that fill slots themselves share: the learner's seat draw and each entry's running return.
+
+    `returns` and `seen` (one per entry of `entries`) hold the learner's running score with each entry.
+    """
+
+    warming = False
+
+    def __init__(self, entries: list[str], *, slots: int, games_per_slot: int, n_agents: int, seat: int,
+                 generator: torch.Generator) -> None:
+        self.entries, self.slots, self.games_per_slot = entries, slots, games_per_slot
+        self.n_agents, self.fixed_seat, self.generator = n_agents, seat, generator
+        self.returns = np.zeros(len(entries))
+        self.seen = np.zeros(len(entries))
+
+    def draw_seats(self) -> None:
+        """The learner's seat in every game this episode: the fixed seat, or one drawn uniformly per game."""
+        b = self.slots * self.games_per_slot
+        if self.fixed_seat >= 0:
+            self.seat = torch.full((b,), self.fixed_seat, dtype=torch.long)
+        else:
+            self.seat = torch.randint(0, self.n_agents, (b,), generator=self.generator)
+
+    def fold(self, entry: int, score: float) -> None:
+        """Fold one episode's mean score with `entry` into its running return."""
+        self.returns[entry] = running_return(self.returns[entry], score, bool(self.seen[entry]))
+        self.seen[entry] = 1
+
+    def observe(self, joint: torch.Tensor, state: State) -> None:
+        """Nothing: these partners act from the observation alone."""
+
+
+class PoolPartners(SlotPartners):
     """Per-episode assignment of pool entries to slots and of the learner to a seat in every game."""
 
     def __init__(self, pool: Pool, n_agents: int, *, games_per_slot: int, seat: int, prioritized: bool,
                  priority_alpha: float, generator: torch.Generator) -> None:
-        self.pool, self.n_agents, self.generator = pool, n_agents, generator
-        self.games_per_slot, self.fixed_seat = games_per_slot, seat
+        super().__init__(pool.entries, slots=len(pool.entries), games_per_slot=games_per_slot, n_agents=n_agents,
+                         seat=seat, generator=generator)
+        self.pool = pool
         self.prioritized, self.priority_alpha = prioritized, priority_alpha
-        self.slots = len(pool.entries)
-        self.returns = np.zeros(self.slots)
-        self.seen = np.zeros(self.slots)
         self.draw()
-
-    @property
-    def entries(self) -> list[str]:
-        return self.pool.entries
 
     def draw(self) -> None:
         """Draw each slot's entry (every entry once, or MEP's p ∝ rank(1 / R̄)^α) and the learner's seats."""
-        e, b = self.slots, self.slots * self.games_per_slot
+        e = self.slots
         if self.prioritized and self.seen.all():
             ranks = np.argsort(np.argsort(-self.returns)) + 1  # rank 1 = best-returning entry
             weights = torch.tensor(ranks.astype(np.float64) ** self.priority_alpha)
             self.entry = torch.multinomial(weights, e, replacement=True, generator=self.generator)
         else:
             self.entry = torch.randperm(e, generator=self.generator)  # every entry once: uniform and balanced
-        if self.fixed_seat >= 0:
-            self.seat = torch.full((b,), self.fixed_seat, dtype=torch.long)
-        else:
-            self.seat = torch.randint(0, self.n_agents, (b,), generator=self.generator)
+        self.draw_seats()
 
     def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         """Sampled actions (B, A) of every slot's partner team at every seat (the learner's get overwritten)."""
-        a = self.n_agents
-        grouped = obs.reshape(self.slots, -1, a, obs.shape[-1]).transpose(1, 2)  # (E, A, G, F)
-        members = (self.entry[:, None] * a + torch.arange(a)[None]).reshape(-1)
-        logits = self.pool.actors.forward_members(members, grouped.reshape(-1, *grouped.shape[2:]))
-        actions = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
-        return actions.reshape(self.slots, a, -1).transpose(1, 2).reshape(-1, a)
-
-    def observe(self, joint: torch.Tensor, state: State) -> None:
-        """Nothing: pool teams act from the observation alone."""
+        by_slot = obs.reshape(self.slots, -1, self.n_agents, obs.shape[-1])
+        return pool_actions(self.pool.actors, self.entry, by_slot, generator).reshape(-1, self.n_agents)
 
     def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
         """Fold finished-episode scores (B,) of the `played` slots into each entry's EMA (for prioritized sampling)."""
         per_slot = np.asarray(scores).reshape(self.slots, -1).mean(axis=1)
         for slot, entry in enumerate(self.entry.tolist()):
-            if played is not None and not played[slot]:
-                continue
-            self.returns[entry] = per_slot[slot] if not self.seen[entry] else 0.95 * self.returns[entry] + \
-                0.05 * per_slot[slot]
-            self.seen[entry] = 1
+            if played is None or played[slot]:
+                self.fold(entry, per_slot[slot])
 
     def state_dict(self) -> dict[str, Any]:
         return {"entry": self.entry, "seat": self.seat, "returns": self.returns, "seen": self.seen}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.entry, self.seat = state["entry"], state["seat"]
+        self.returns, self.seen = state["returns"], state["seen"]
+
+
+class GammaPartners(SlotPartners):
+    """Decoded partners for a best response: one z ~ N(0, I) per partner seat of every game, held per episode.
+
+    `entry` (slots,) is -1 for a slot of decoded partners, or the index of the `pool` team that fills it (a
+    `pool_mix` fraction of the slots, drawn per episode). Its entries are the decoded partners, then the pool's.
+    """
+
+    def __init__(self, decoder: StackedMLP, z_dim: int, *, slots: int, games_per_slot: int, n_agents: int,
+                 seat: int, generator: torch.Generator, pool: Pool | None = None, pool_mix: float = 0.0) -> None:
+        if pool_mix > 0 and pool is None:
+            raise ValueError("pool_mix > 0 needs the pool's actors")
+        entries = ["gamma:z~N(0,I)"] + (pool.entries if pool is not None and pool_mix > 0 else [])
+        super().__init__(entries, slots=slots, games_per_slot=games_per_slot, n_agents=n_agents, seat=seat,
+                         generator=generator)
+        self.decoder, self.z_dim = decoder, z_dim
+        self.pool, self.pool_mix = pool, pool_mix
+        self.draw()
+
+    def draw(self) -> None:
+        """A new episode: a z per game and seat, the learner's seats, and which slots play pool teams."""
+        b = self.slots * self.games_per_slot
+        self.z = torch.randn(b, self.n_agents, self.z_dim, generator=self.generator)
+        self.draw_seats()
+        self.entry = torch.full((self.slots,), -1, dtype=torch.long)
+        if self.pool_mix > 0 and self.pool is not None:
+            teams = self.pool.actors.members // self.n_agents
+            is_pool = torch.rand(self.slots, generator=self.generator) < self.pool_mix
+            picks = torch.randint(0, teams, (self.slots,), generator=self.generator)
+            self.entry = torch.where(is_pool, picks, self.entry)
+
+    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """Sampled actions (B, A) of every game's partners at every seat (the learner's get overwritten)."""
+        a = self.n_agents
+        probs = torch.softmax(decode_logits(self.decoder, obs, self.z), -1)  # (B, A, 6)
+        actions = torch.multinomial(probs.reshape(-1, N_ACTIONS), 1, generator=generator).reshape(-1, a)
+        pooled = self.entry >= 0
+        if self.pool is not None and bool(pooled.any()):
+            by_slot = obs.reshape(self.slots, -1, a, obs.shape[-1])[pooled]
+            actions.view(self.slots, -1, a)[pooled] = pool_actions(self.pool.actors, self.entry[pooled], by_slot,
+                                                                   generator)
+        return actions
+
+    def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
+        """Fold finished-episode scores (B,) of the `played` slots into the EMA of decoded partners and pool teams."""
+        per_slot = np.asarray(scores).reshape(self.slots, -1).mean(axis=1)
+        kept = np.ones(self.slots, dtype=bool) if played is None else played
+        index = self.entry.numpy() + 1  # 0 = decoded partners, e + 1 = pool team e
+        for entry in np.unique(index[kept]):
+            self.fold(int(entry), float(per_slot[(index == entry) & kept].mean()))
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"z": self.z, "seat": self.seat, "entry": self.entry, "returns": self.returns, "seen": self.seen}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.z, self.seat, self.entry = state["z"], state["seat"], state["entry"]
         self.returns, self.seen = state["returns"], state["seen"]
 
 
@@ -156,6 +257,10 @@ class _Wrapper:
     def entries(self) -> list[str]:
         return self.inner.entries
 
+    @property
+    def warming(self) -> bool:
+        return self.inner.warming
+
 
 class RandomWarmup(_Wrapper):
     """Uniformly random partners for the first `env_steps` of training, then `inner` (`--warmup-env-steps`).
@@ -174,10 +279,14 @@ class RandomWarmup(_Wrapper):
         self.inner, self.env_steps, self.n_agents, self.games = inner, env_steps, n_agents, games
         self.done = 0
         """Env-steps played so far (warm-up or not)."""
-        self.warming = env_steps > 0
+        self._warming = env_steps > 0
+
+    @property
+    def warming(self) -> bool:
+        return self._warming
 
     def draw(self) -> None:
-        self.warming = self.done < self.env_steps
+        self._warming = self.done < self.env_steps
         self.inner.draw()
 
     def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
@@ -200,7 +309,7 @@ class RandomWarmup(_Wrapper):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.inner.load_state_dict(state["inner"])
         self.done = state["warmup_done"]
-        self.warming = self.done < self.env_steps  # the resumed run's games start a new episode
+        self._warming = self.done < self.env_steps  # the resumed run's games start a new episode
 
 
 def check_scripted_flags(spec: str, mix: float) -> None:
@@ -310,7 +419,7 @@ class ScriptedPartners(_Wrapper):
         mine = self.scripted.numpy() & played
         if mine.any():
             mean = float(scores.reshape(self.slots, -1)[mine].mean())
-            self.returns = 0.95 * self.returns + 0.05 * mean if self.seen else mean
+            self.returns = running_return(self.returns, mean, self.seen)
             self.seen = True
         self.inner.record(scores, played & ~self.scripted.numpy())
 

@@ -30,10 +30,12 @@ from safetensors.torch import save_file
 
 from agents.networks import StackedMLP
 from agents.predictor import PREDICTOR_FILE, PREDICTOR_META, PredictorShape, TrajectoryPredictor, windows
-from overcooked.env import VectorEnv
+from overcooked.env import Transition, VectorEnv
 from overcooked.features import predictor_features
-from overcooked.layouts import get_layout
-from overcooked.observe import encode_vector
+from overcooked.layouts import Layout, get_layout
+from overcooked.observe import vector_size
+from overcooked.state import State
+from training.rollout import EpisodeTracker, TeamPlay, episode_scores, play
 
 
 @dataclass(frozen=True)
@@ -71,25 +73,28 @@ class Dataset:
     step: np.ndarray
 
 
+class FeatureLog:
+    """An `Observer` that keeps `predictor_features` of every step (the pre-step state and the joint actions)."""
+
+    def __init__(self, layout: Layout) -> None:
+        self.layout = layout
+        self.steps: list[np.ndarray] = []
+
+    def observe(self, before: State, joint: np.ndarray, out: Transition) -> None:
+        self.steps.append(predictor_features(self.layout, before, joint))
+
+
 def team_rollouts(actors: StackedMLP, layout_name: str, teams: int, episodes: int,
                   seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Self-play of every team: features (K, E, T, A, 5) and scores (K, E). All K*E games step as one batch."""
     layout = get_layout(layout_name)
-    a = layout.n_agents
     env = VectorEnv(layout, teams * episodes, encoding="none")
-    generator = torch.Generator().manual_seed(seed)
-    steps, score = [], np.zeros(teams * episodes)
-    for _ in range(env.rules.horizon):
-        obs = encode_vector(layout, env.state, env.rules)  # (K*E, A, F)
-        grouped = torch.from_numpy(obs.reshape(teams, episodes, a, -1).swapaxes(1, 2).reshape(teams * a, episodes, -1))
-        with torch.no_grad():
-            probs = torch.softmax(actors(grouped), -1)
-        actions = torch.multinomial(probs.reshape(-1, 6), 1, generator=generator).reshape(teams, a, episodes)
-        joint = actions.permute(0, 2, 1).reshape(-1, a).numpy()
-        steps.append(predictor_features(layout, env.state, joint))
-        score += env.step(joint).rewards.team_total
-    features = np.stack(steps, axis=1)  # (K*E, T, A, 5)
-    return features.reshape(teams, episodes, *features.shape[1:]), score.reshape(teams, episodes)
+    log = FeatureLog(layout)
+    rollout = play(env, TeamPlay(actors, teams, layout.n_agents, episodes, obs_size=vector_size(layout)),
+                   env.rules.horizon, torch.Generator().manual_seed(seed), EpisodeTracker.zeros(env.num_games),
+                   observers=(log,))
+    features = np.stack(log.steps, axis=1)  # (K*E, T, A, 5)
+    return features.reshape(teams, episodes, *features.shape[1:]), episode_scores(rollout).reshape(teams, episodes)
 
 
 def make_dataset(features: np.ndarray) -> Dataset:

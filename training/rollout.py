@@ -1,18 +1,37 @@
-"""The rollout buffer every trainer fills, and the running episode scores it reports.
+"""The one rollout loop (`play`), the buffer it fills, and the running episode scores it reports.
 
-Shapes: T steps, M members that learn (K*A actors of a self-play population, team-major; 1 for a best
-response), C critics (K teams; 1 for a best response), B games per member, F actor inputs, G critic
-inputs.
+Every trainer and data collector plays through `play`: MAPPO self-play, best responses and steering
+teachers, the distillation's demonstrations, and the self-play datasets of GAMMA's VAE and IBTS's
+predictor. What differs between them is who acts where (a `Learner`: `TeamPlay` for a population that
+plays every seat of its teams' games, `SeatPlay` for one actor at one seat of every game beside
+`Partners`), and what else watches each step (`Observer`s: the steering predictor, a dataset's
+features). Rewards that depend on the whole rollout (MEP's bonus, IBTS's influence and steering terms)
+are added afterwards by their own functions.
+
+Shapes: T steps, M members that act (K*A actors of a self-play population, team-major; 1 for a best
+response), C critics (K teams; 1 for a best response; 0 where nothing is valued), B games in the env,
+Bm games per member, F actor inputs, G critic inputs.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 import torch
 
+from agents.networks import StackedMLP
 from overcooked.enums import Action
+from overcooked.env import Transition, VectorEnv
+from overcooked.observe import encode_global_vector, encode_vector
+from overcooked.rewards import Rewards
+from overcooked.state import State
+
+if TYPE_CHECKING:
+    from training.partners import Partners
+    from training.ppo import Population
 
 N_ACTIONS = len(Action)
 """Size of every policy's action distribution (the six `Action`s)."""
@@ -45,9 +64,13 @@ class Rollout:
     team_scores: list[list[float]] | None = None
     """Finished-episode scores of each team (self-play populations only)."""
     effective: np.ndarray | None = None
-    """(T, K*B, A) bool effective interacts (the events behind IBTS labels)."""
+    """(T, B, A) bool effective interacts (the events behind IBTS labels)."""
     ends: np.ndarray | None = None
-    """(T, K*B) bool: the step ended its episode."""
+    """(T, B) bool: the step ended its episode."""
+    score_games: list[int] | None = None
+    """The game (0..B-1) of each entry of `scores`."""
+    warming: torch.Tensor | None = None
+    """(T,) bool: the step's partners were a warm-up's random ones (`Partners.warming`)."""
 
     @classmethod
     def empty(cls, steps: int, members: int, games: int, obs_size: int, critics: int, global_size: int, *,
@@ -61,14 +84,19 @@ class Rollout:
                    values=zeros(steps, members, games), rewards=zeros(steps, members, games),
                    dones=zeros(steps, members, games), next_values=zeros(members, games), scores=[], deliveries=[])
 
-    def store(self, t: int, *, obs: torch.Tensor, global_obs: torch.Tensor, actions: torch.Tensor,
-              logp: torch.Tensor, values: torch.Tensor, rewards: torch.Tensor, dones: torch.Tensor) -> None:
-        """Write step `t`: each argument is one step of the field of its name, (M, B, ...) or (C, B, G)."""
+    def store(self, t: int, *, obs: torch.Tensor, global_obs: torch.Tensor | None, actions: torch.Tensor,
+              logp: torch.Tensor, values: torch.Tensor | None, rewards: torch.Tensor, dones: torch.Tensor) -> None:
+        """Write step `t`: each argument is one step of the field of its name, (M, B, ...) or (C, B, G).
+
+        Without a critic `global_obs` and `values` are None, and their fields stay zero.
+        """
         self.obs[t] = obs
-        self.global_obs[t] = global_obs
+        if global_obs is not None:
+            self.global_obs[t] = global_obs
         self.actions[t] = actions
         self.logp[t] = logp
-        self.values[t] = values
+        if values is not None:
+            self.values[t] = values
         self.rewards[t] = rewards
         self.dones[t] = dones
 
@@ -100,3 +128,241 @@ class EpisodeTracker:
         self.score[ended] = 0
         self.deliveries[ended] = 0
         return finished
+
+
+class Learner(Protocol):
+    """Who acts at which seats in a rollout, what it sees, how its critic values that, and what it earns."""
+
+    actors: StackedMLP
+    """M members: member m acts at the cells `cells()[.][m]`."""
+    members: int
+    games: int
+    """Bm, games per member."""
+    actor_size: int
+    critics: int
+    critic_size: int
+    """0 for a learner without a critic (a data collector)."""
+
+    def cells(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """(games, seats), each (M, Bm) int64: member m's action for its b-th game goes to `joint[games, seats]`."""
+
+    def actor_inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        """(M, Bm, F) actor inputs from every seat's ego observation (B, A, F) of the current state."""
+
+    def critic_inputs(self, env: VectorEnv) -> torch.Tensor | None:
+        """(C, Bm, G) critic inputs of the current state, or None without a critic."""
+
+    def values(self, critic_inputs: torch.Tensor | None) -> torch.Tensor | None:
+        """(M, Bm) denormalised values, or None without a critic."""
+
+    def rewards(self, out: Transition, team: torch.Tensor) -> torch.Tensor:
+        """(M, Bm) float32 rewards of the step; `team` (B,) is every game's team reward."""
+
+
+class Observer(Protocol):
+    """Something that sees every step of a rollout: the steering predictor, a dataset's features."""
+
+    def observe(self, before: State, joint: np.ndarray, out: Transition) -> None:
+        """See the pre-step state, the joint actions (B, A) and the step's transition."""
+
+
+def _team_cells(teams: int, n_agents: int, games: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(games, seats) of a team-major population: member k*A + a plays seat a of team k's `games` games."""
+    team = torch.arange(teams).repeat_interleave(n_agents)[:, None]
+    seat = torch.arange(n_agents).repeat(teams)[:, None]
+    return team * games + torch.arange(games)[None], seat.expand(-1, games).contiguous()
+
+
+class TeamPlay:
+    """K teams of A seats, every seat played by its own actor: member k*A + a at seat a of team k's games.
+
+    Team k's games are games k*Bm .. (k+1)*Bm - 1 of the env. With a `pop`ulation, team k's critic sees the
+    global state (`encode_global_vector`) and gives one value per seat; without one nothing is valued (the
+    self-play datasets of `training.gamma` and `training.predictor`). Every seat earns its team's reward.
+    """
+
+    def __init__(self, actors: StackedMLP, teams: int, n_agents: int, games: int, *,
+                 pop: Population | None = None, obs_size: int = 0, global_size: int = 0, device: str = "cpu") -> None:
+        self.actors, self.teams, self.n_agents, self.games = actors, teams, n_agents, games
+        self.pop, self.device = pop, device
+        self.members = teams * n_agents
+        self.actor_size = obs_size
+        self.critics, self.critic_size = (teams, global_size) if pop is not None else (0, 0)
+        self._cells = _team_cells(teams, n_agents, games)
+
+    def cells(self) -> tuple[torch.Tensor, torch.Tensor]:
+        return self._cells
+
+    def actor_inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs[self._cells].to(self.device)
+
+    def critic_inputs(self, env: VectorEnv) -> torch.Tensor | None:
+        if self.pop is None:
+            return None
+        glob = encode_global_vector(env.layout, env.state, env.rules)
+        return torch.from_numpy(glob.reshape(self.teams, -1, glob.shape[-1])).to(self.device)
+
+    def values(self, critic_inputs: torch.Tensor | None) -> torch.Tensor | None:
+        if self.pop is None or critic_inputs is None:
+            return None
+        from training.ppo import critic_values
+
+        return self.pop.value_norm.denormalize(critic_values(self.pop, critic_inputs, self.n_agents))
+
+    def rewards(self, out: Transition, team: torch.Tensor) -> torch.Tensor:
+        return team[self._cells[0]].to(self.device)
+
+
+class Context(Protocol):
+    """Extra inputs of a steering teacher: c_t (B, C) of every game, as it stands before acting."""
+
+    context: torch.Tensor
+
+    @property
+    def context_size(self) -> int: ...
+
+
+class SeatPlay:
+    """One actor at one seat of every game, the seat `partners` drew for it (`partners.seat`), partners elsewhere.
+
+    Its input is its seat's ego observation, and a teacher's context c_t after it (`context`, the steering
+    predictor). With a `pop`ulation, the critic sees the global state, the seat's one-hot and c_t. It earns
+    the team reward, or with `reward = "own-shaping"` the sparse reward and its own seat's shaping only.
+    """
+
+    members = 1
+
+    def __init__(self, actors: StackedMLP, partners: Partners, n_agents: int, games: int, *,
+                 pop: Population | None = None, context: Context | None = None, obs_size: int = 0,
+                 global_size: int = 0, reward: Literal["team", "own-shaping"] = "team") -> None:
+        self.actors, self.partners, self.n_agents, self.games = actors, partners, n_agents, games
+        self.pop, self.context, self.reward = pop, context, reward
+        extra = context.context_size if context is not None else 0
+        self.actor_size = obs_size + extra
+        self.critics, self.critic_size = (1, global_size + n_agents + extra) if pop is not None else (0, 0)
+        self._games = torch.arange(games)[None]
+
+    def cells(self) -> tuple[torch.Tensor, torch.Tensor]:
+        return self._games, self.partners.seat[None]
+
+    def actor_inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        own = obs[self._games[0], self.partners.seat]
+        return (torch.cat([own, self.context.context], dim=1) if self.context is not None else own)[None]
+
+    def critic_inputs(self, env: VectorEnv) -> torch.Tensor | None:
+        if self.pop is None:
+            return None
+        glob = torch.from_numpy(encode_global_vector(env.layout, env.state, env.rules))
+        parts = [glob, torch.nn.functional.one_hot(self.partners.seat, self.n_agents).float()]
+        return torch.cat(parts + ([self.context.context] if self.context is not None else []), dim=1)[None]
+
+    def values(self, critic_inputs: torch.Tensor | None) -> torch.Tensor | None:
+        if self.pop is None or critic_inputs is None:
+            return None
+        return self.pop.value_norm.denormalize(self.pop.critics(critic_inputs)[..., 0])
+
+    def rewards(self, out: Transition, team: torch.Tensor) -> torch.Tensor:
+        if self.reward == "team":
+            return team[None]
+        return torch.from_numpy(learner_reward(out.rewards, self.partners.seat.numpy()))[None]
+
+
+def learner_reward(rewards: Rewards, seat: np.ndarray) -> np.ndarray:
+    """(B,) float32: each game's sparse reward (every agent's) plus the shaped reward of the learner's seat only.
+
+    Examples:
+        >>> r = Rewards(sparse=np.array([[0, 20], [0, 0]]), shaped=np.array([[3, 5], [0, 3]]))
+        >>> learner_reward(r, np.array([0, 0])).tolist()
+        [23.0, 0.0]
+    """
+    games = np.arange(rewards.sparse.shape[0])
+    return (rewards.sparse.sum(axis=1) + rewards.shaped[games, seat]).astype(np.float32)
+
+
+def play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generator, episodes: EpisodeTracker, *,
+         partners: Partners | None = None, observers: tuple[Observer, ...] = (),
+         timing: dict[str, float] | None = None) -> Rollout:
+    """Play `steps` steps of every game of `env`: the learner at its cells, `partners` at every other seat.
+
+    Each step: every seat's ego observation, the learner's actions sampled from its actors (then the
+    partners', from the same generator), the joint step, the partners and `observers` shown it, and the
+    learner's rewards stored. When every game's episode ends at once (the partners' games start together),
+    the partners record the scores and draw the next episode's partners and seats. `timing` gets the
+    seconds spent in the env (`env`) and in the forward passes (`inference`).
+
+    Without partners the learner must act at every seat (`TeamPlay`).
+    """
+    layout, b, a = env.layout, env.num_games, env.layout.n_agents
+    m, games = learner.members, learner.games
+    device = learner.actors.weights[0].device
+    rollout = Rollout.empty(steps, m, games, learner.actor_size, learner.critics, learner.critic_size,
+                            device=str(device))
+    rollout.effective = np.zeros((steps, b, a), dtype=bool)
+    rollout.ends = np.zeros((steps, b), dtype=bool)
+    rollout.score_games, rollout.warming = [], torch.zeros(steps, dtype=torch.bool)
+    timing = timing if timing is not None else {}
+    timing.setdefault("env", 0.0)
+    timing.setdefault("inference", 0.0)
+    for t in range(steps):
+        began = time.perf_counter()
+        if partners is not None:
+            rollout.warming[t] = partners.warming
+        obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
+        cell_games, cell_seats = learner.cells()
+        inputs = learner.actor_inputs(obs)
+        critic_inputs = learner.critic_inputs(env)
+        mid = time.perf_counter()
+        with torch.no_grad():
+            logits = learner.actors(inputs)
+            actions = torch.multinomial(torch.softmax(logits, -1).reshape(-1, N_ACTIONS), 1, generator=generator)
+            actions = actions.reshape(logits.shape[:2])  # (M, Bm)
+            logp = torch.log_softmax(logits, -1).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+            values = learner.values(critic_inputs)
+            joint = partners.act(obs, generator) if partners is not None else torch.empty((b, a), dtype=torch.long)
+        joint[cell_games, cell_seats] = actions.cpu()
+        after = time.perf_counter()
+        before, joint_np = env.state, joint.numpy()
+        out = env.step(joint_np)
+        if partners is not None:
+            partners.observe(joint, env.state)
+        for observer in observers:
+            observer.observe(before, joint_np, out)
+        done_at = time.perf_counter()
+        team = out.rewards.team_total.astype(np.float32)  # (B,)
+        scores, deliveries = episodes.step(team, out.events.soup_delivered.sum(axis=1), out.truncated)
+        rollout.scores.extend(scores.tolist())
+        rollout.deliveries.extend(deliveries.tolist())
+        rollout.score_games.extend(np.flatnonzero(out.truncated).tolist())
+        dones = torch.from_numpy(out.truncated.astype(np.float32))[cell_games].to(device)
+        rollout.store(t, obs=inputs, global_obs=critic_inputs, actions=actions, logp=logp, values=values,
+                      rewards=learner.rewards(out, torch.from_numpy(team)), dones=dones)
+        rollout.effective[t] = out.events.effective_interact
+        rollout.ends[t] = out.truncated
+        if partners is not None and out.truncated.all():
+            partners.record(scores)
+            partners.draw()  # a new episode: new partners and seats
+        timing["env"] += (mid - began) + (done_at - after)
+        timing["inference"] += after - mid
+    with torch.no_grad():
+        next_values = learner.values(learner.critic_inputs(env))
+    if next_values is not None:
+        rollout.next_values = next_values
+    return rollout
+
+
+def team_scores(rollout: Rollout, teams: int) -> list[list[float]]:
+    """The finished-episode scores of each of `teams` teams, whose games are consecutive equal blocks of the env."""
+    assert rollout.score_games is not None and rollout.ends is not None
+    per_team = rollout.ends.shape[1] // teams
+    by_team: list[list[float]] = [[] for _ in range(teams)]
+    for game, score in zip(rollout.score_games, rollout.scores, strict=True):
+        by_team[game // per_team].append(score)
+    return by_team
+
+
+def episode_scores(rollout: Rollout) -> np.ndarray:
+    """(B,) the score of every game's one finished episode, in game order (a rollout of exactly one horizon)."""
+    assert rollout.score_games is not None
+    scores = np.full(len(rollout.score_games), np.nan)
+    scores[rollout.score_games] = rollout.scores
+    return scores

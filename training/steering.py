@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from agents.predictor import OnlinePredictor, load_predictor
+from overcooked.env import Transition
 from overcooked.features import predictor_features
 from overcooked.layouts import Layout
 from overcooked.state import State
@@ -87,9 +88,13 @@ class Steering:
         self.q_after: list[torch.Tensor] = []
         self.episode_step: list[torch.Tensor] = []
 
-    def observe(self, state: State, joint: np.ndarray, ended: np.ndarray) -> None:
-        """Push a step (the pre-step `state` and the joint action); games that `ended` start an empty window."""
+    def observe(self, state: State, joint: np.ndarray, out: Transition) -> None:
+        """Push a step (the pre-step `state` and the joint action); games whose episode ended start an empty window.
+
+        A `training.rollout.Observer`: `play` shows it every step.
+        """
         began = time.perf_counter()
+        ended = out.truncated
         self.episode_step.append(torch.from_numpy(state.t.astype(np.int64)))
         self.online.push(predictor_features(self.layout, state, joint))
         c, probs = self.online.current()

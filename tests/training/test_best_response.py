@@ -105,7 +105,7 @@ def test_own_shaping_trains_on_learner_reward_and_logs_team_scores(sp_run, tmp_p
     """--reward own-shaping trains on `learner_reward` (its arithmetic: the doctest) every step; team: never."""
     import numpy as np
 
-    from training import best_response
+    from training import rollout
 
     seen = []
 
@@ -113,7 +113,7 @@ def test_own_shaping_trains_on_learner_reward_and_logs_team_scores(sp_run, tmp_p
         seen.append(seat.copy())
         return np.full(rewards.sparse.shape[0], 7.0, dtype=np.float32)
 
-    monkeypatch.setattr(best_response, "learner_reward", marked)
+    monkeypatch.setattr(rollout, "learner_reward", marked)
     config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
                                 rollout_steps=50, total_env_steps=300, hidden=16, minibatch=100, epochs=1,
                                 run_dir=str(tmp_path / "own"), progress=False, reward="own-shaping")
@@ -247,7 +247,6 @@ def test_scripted_slots_play_what_the_agents_choose_in_agents_match(spec):
     """The wrapper's scripted seats act as `play_games` would: same agents, seeds, rules and learner actions."""
     from agents.match import play_games
     from overcooked.env import VectorEnv
-    from training.best_response import step_games
     from training.partners import ScriptedPartners
 
     layout, rules = LAYOUTS["forced_coordination_3"], RulesConfig(horizon=40)
@@ -259,7 +258,8 @@ def test_scripted_slots_play_what_the_agents_choose_in_agents_match(spec):
     for _ in range(rules.horizon):
         joint = partners.act(None, generator)
         joint[torch.arange(4), partners.seat] = torch.randint(0, 6, (4,), generator=generator)  # the learner's
-        step_games(env, joint, partners, None)
+        env.step(joint.numpy())
+        partners.observe(joint, env.state)
         joints.append(joint.clone())
     played = torch.stack(joints)  # (T, B, A)
     assert partners.scripted.sum() == 1 and len(partners.games) == 2 and inner.observed == rules.horizon

@@ -16,7 +16,6 @@ from training.export import ExportConfig, export
 from training.gamma import (
     ChunkEncoder,
     GammaConfig,
-    GammaPartners,
     VaeShape,
     decode_logits,
     evaluate_vae,
@@ -29,6 +28,7 @@ from training.gamma import (
     pool_trajectories,
     split_episodes,
 )
+from training.partners import GammaPartners, Pool
 
 LAYOUT = "cramped_room"
 FAVOURITES = (Action.NORTH, Action.INTERACT)
@@ -155,7 +155,7 @@ def test_partners_mix_in_pool_teams():
     shape = VaeShape(layout="x", n_agents=2, obs_size=vector_size(get_layout(LAYOUT)), z_dim=4, hidden=8)
     pool = scripted_pool(2)
     partners = GammaPartners(make_decoder(shape), 4, slots=40, games_per_slot=3, n_agents=2, seat=0,
-                             generator=generator, pool_actors=pool, pool_entries=["team0:final", "team1:final"],
+                             generator=generator, pool=Pool(pool, ["team0:final", "team1:final"]),
                              pool_mix=0.5)
     assert partners.entries == ["gamma:z~N(0,I)", "team0:final", "team1:final"]
     assert 5 < int((partners.entry >= 0).sum()) < 35 and set(partners.entry.tolist()) == {-1, 0, 1}

@@ -8,9 +8,9 @@ import pytest
 import torch
 
 from agents.networks import StackedMLP
-from training.gamma import GammaPartners, VaeShape, make_decoder
+from training.gamma import VaeShape, make_decoder
 from training.loop import Iteration, LoopPlan, train_loop
-from training.partners import Partners, Pool, PoolPartners
+from training.partners import GammaPartners, Partners, Pool, PoolPartners
 from training.ppo import Population, PPOSettings, ValueNorm, entropy_coef
 from training.rollout import N_ACTIONS, EpisodeTracker, Rollout
 

@@ -3,7 +3,7 @@ import torch
 
 from agents.networks import StackedMLP
 from training.gae import compute_gae
-from training.mappo import MappoConfig, _mep_bonus, build_population
+from training.mappo import MappoConfig, build_population, mep_bonus
 from training.ppo import ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
 
 
@@ -87,7 +87,7 @@ def test_mep_bonus_equals_a_direct_computation():
     pop = build_population(config, n_agents=2, obs_size=5, global_size=4)
     obs = torch.randn(6, 4, 5)  # members (team-major: team k seat a = 2k + a), 4 games each
     actions = torch.randint(0, 6, (6, 4))
-    bonus = _mep_bonus(pop, obs, actions, teams=3, n_agents=2, eps=1e-8)
+    bonus = mep_bonus(pop, obs, actions, teams=3, n_agents=2, eps=1e-8)
     with torch.no_grad():
         for team in range(3):
             for seat in range(2):
