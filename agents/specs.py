@@ -1,9 +1,10 @@
 """Agent specs: one grammar for CLIs, REST and study configs.
 
 * `greedy`, `random` - the scripted agents;
-* a path to a policy directory (holding `meta.json`) - a trained policy, loaded by the loader registered
-  for its `method` (sp, fcp, mep, gamma, ppo_bc: `agents.checkpoints`; ibts: `agents.ibts`; bc and hproxy, the
-  behaviour-cloned human models: `agents.bc`);
+* a path to a policy directory (holding `meta.json`) - a trained policy, loaded by the loader its meta.json
+  names (`loader`: mlp, the actors of any trainer: `agents.checkpoints`; ibts, a distilled bundle:
+  `agents.ibts`; bc, a behaviour-cloned human model: `agents.bc`). Directories written before meta.json
+  named its loader are read by their `method` (`LEGACY_LOADERS`);
 * `llm:<persona>` - a seat played by an OpenAI-compatible LLM endpoint conditioned on a persona
   (agreeable, extraverted, neurotic; settings from `IBTS_LLM_*`, see `agents.llm`). Such `prefix:argument`
   specs are registered in `PREFIXED`, the one place the grammar grows;
@@ -51,10 +52,25 @@ def _load_bc(path: Path) -> Agent:
     return load_bc(path)
 
 
-POLICY_LOADERS: dict[str, Callable[[Path], Agent]] = {
-    **{method: _load_mlp_policy for method in ("sp", "fcp", "mep", "gamma", "ppo_bc")}, "ibts": _load_ibts,
-    "bc": _load_bc, "hproxy": _load_bc}
-"""Loaders of trained-policy directories by their meta.json `method`."""
+POLICY_LOADERS: dict[str, Callable[[Path], Agent]] = {"mlp": _load_mlp_policy, "ibts": _load_ibts, "bc": _load_bc}
+"""Loaders of trained-policy directories by their meta.json `loader`: what kind of policy it holds, whichever
+method trained it."""
+LEGACY_LOADERS = {**{method: "mlp" for method in ("sp", "fcp", "mep", "gamma", "ppo_bc")}, "ibts": "ibts",
+                  "bc": "bc", "hproxy": "bc"}
+"""The loader of a policy directory whose meta.json names none, by its `method`."""
+
+
+def policy_loader(meta: object) -> str | None:
+    """The `POLICY_LOADERS` key of a policy directory's meta.json (None when it names none that is known).
+
+    Examples:
+        >>> policy_loader({"method": "hsp", "loader": "mlp"}), policy_loader({"method": "fcp"})
+        ('mlp', 'mlp')
+    """
+    if not isinstance(meta, dict):
+        return None
+    loader = meta.get("loader", LEGACY_LOADERS.get(str(meta.get("method"))))
+    return loader if loader in POLICY_LOADERS else None
 
 
 def _load_llm(persona: str) -> Agent:
@@ -126,11 +142,14 @@ def _load_directory(spec: str, path: Path) -> Agent:
         meta = json.loads(meta_path.read_text())
     except json.JSONDecodeError as error:
         raise AgentSpecError(f"agent spec {spec!r}: meta.json is not valid JSON: {error}") from error
-    method = meta.get("method") if isinstance(meta, dict) else None
-    if method not in POLICY_LOADERS:
-        known = ", ".join(sorted(POLICY_LOADERS)) or "none yet"
-        raise AgentSpecError(f"agent spec {spec!r}: no loader for policy method {method!r} (known: {known})")
+    loader = policy_loader(meta)
+    if loader is None:
+        method = meta.get("method") if isinstance(meta, dict) else None
+        named = meta.get("loader") if isinstance(meta, dict) else None
+        known = ", ".join(sorted(POLICY_LOADERS))
+        raise AgentSpecError(f"agent spec {spec!r}: no loader for policy method {method!r} (loader {named!r}; "
+                             f"known loaders: {known}, or a method of {', '.join(sorted(LEGACY_LOADERS))})")
     try:
-        return POLICY_LOADERS[method](path)
+        return POLICY_LOADERS[loader](path)
     except ValueError as error:  # PolicyError and friends: corrupt, truncated or mismatched
         raise AgentSpecError(f"agent spec {spec!r}: {error}") from error

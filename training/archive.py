@@ -58,10 +58,18 @@ def _dependents(experiment: Experiment, node: Node) -> list[Node]:
     return [other for other in experiment.nodes.values() if node.id in other.deps]
 
 
+def _reads_snapshots(node: Node) -> bool:
+    """Whether a node trains against FCP's pool of snapshots (`training.best_response --method fcp`)."""
+    argv = list(node.argv)
+    if node.module != "training.best_response" or "--method" not in argv[:-1]:
+        return False
+    return argv[argv.index("--method") + 1] == "fcp"
+
+
 def kept_snapshots(experiment: Experiment, node: Node) -> set[str]:
     """The names of the snapshots a node's dependents read: FCP's picks when an FCP node trains on the run."""
     folder = node.run_dir / "snapshots"
-    if not folder.is_dir() or not any(d.stage == "fcp" for d in _dependents(experiment, node)):
+    if not folder.is_dir() or not any(_reads_snapshots(d) for d in _dependents(experiment, node)):
         return set()
     paths = sorted(folder.glob("update_*.pt"))
     loaded = [torch.load(p, weights_only=False) for p in paths]

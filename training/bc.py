@@ -211,7 +211,7 @@ def train(config: BCConfig) -> Path:
     majority = int(torch.bincount(data.actions, minlength=N_ACTIONS).argmax())
     out = Path(config.out or f"agents/zoo/{config.layout}/{ROLE[config.split]}")
     meta = {
-        "method": ROLE[config.split], "layout": layout.name, "n_agents": layout.n_agents,
+        "method": ROLE[config.split], "loader": "bc", "layout": layout.name, "n_agents": layout.n_agents,
         "encoder": {"name": "vector", "version": VECTOR_ENCODER_VERSION, "size": vector_size(layout),
                     "masked": list(TIME_FEATURES)},
         "data": {"source": human_data.SDIST, "sha256": human_data.SDIST_SHA256, "split": config.split,

@@ -28,6 +28,7 @@ Named extra variants outside the paper (docs/partners.md): `--warmup-env-steps` 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -57,8 +58,6 @@ from training.rollout import N_ACTIONS, EpisodeTracker, Rollout, SeatPlay, play
 from training.steering import Steering
 from training.tracking import write_config
 
-Method = Literal["fcp", "mep", "gamma", "bc"]
-"""Where a best response's partners come from (`--method`)."""
 Reward = Literal["team", "own-shaping"]
 """What the learner is trained on (`--reward`)."""
 
@@ -69,7 +68,7 @@ class BestResponseConfig(PPOSettings):
 
     pool_run: str
     """Population run directory (training.mappo) whose teams form the pool."""
-    method: Method = "fcp"
+    method: str = "fcp"
     """fcp (initial/middle/final snapshots of self-play teams), mep (final MEP population), gamma
     (decoded partners of --gamma-vae) or bc (a behaviour-cloned human model: --pool-run is its policy
     directory, agents/zoo/<layout>/bc, in --pool-teams identical slots; Carroll et al.'s PPO_BC)."""
@@ -148,27 +147,8 @@ def fcp_middle(snapshots: list[dict[str, Any]], team: int) -> int:
     return min(range(1, len(snapshots) - 1), key=lambda i: abs(score(snapshots[i]) - half))
 
 
-def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
-    """The partner pool of a population run."""
-    if method == "mep":
-        final = torch.load(run / "checkpoint.pt", weights_only=False)["actors"]
-        _check_teams(run, final, teams, n_agents)
-        sources = [(final, "final", team) for team in range(teams)]
-    elif method == "fcp":
-        snaps = sorted((run / "snapshots").glob("update_*.pt"))
-        if len(snaps) < 2:
-            raise FileNotFoundError(f"{run}: FCP needs at least the initial and a later snapshot")
-        loaded = [torch.load(p, weights_only=False) for p in snaps]
-        _check_teams(run, loaded[0]["actors"], teams, n_agents)
-        sources = []
-        for team in range(teams):
-            middle = loaded[fcp_middle(loaded, team)]
-            sources += [(loaded[0]["actors"], "initial", team), (middle["actors"], f"middle@{middle['update']}", team),
-                        (loaded[-1]["actors"], "final", team)]
-    elif method == "bc":
-        return bc_pool(run, teams, n_agents)
-    else:
-        raise ValueError(f"unknown pool method {method!r}; use fcp, mep or bc")
+def _stacked_pool(sources: list[tuple[dict[str, torch.Tensor], str, int]], n_agents: int) -> Pool:
+    """A pool of (actors state, label, team) sources, ordered initial < middle < final."""
     members: list[dict[str, torch.Tensor]] = []
     entries: list[str] = []
     for state, label, team in sorted(sources, key=lambda source: _LABEL_ORDER[source[1].split("@")[0]]):
@@ -176,6 +156,35 @@ def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
         members.extend(stacked.member(team * n_agents + a) for a in range(n_agents))
         entries.append(f"team{team}:{label}")
     return Pool(StackedMLP.from_members(members).requires_grad_(False), entries)
+
+
+def final_pool(run: Path, teams: int, n_agents: int) -> Pool:
+    """The final actors of the first `teams` teams of a population run (MEP's partners)."""
+    final = torch.load(run / "checkpoint.pt", weights_only=False)["actors"]
+    _check_teams(run, final, teams, n_agents)
+    return _stacked_pool([(final, "final", team) for team in range(teams)], n_agents)
+
+
+def fcp_pool(run: Path, teams: int, n_agents: int) -> Pool:
+    """Each of the first `teams` self-play teams at its initial, middle (`fcp_middle`) and final weights."""
+    snaps = sorted((run / "snapshots").glob("update_*.pt"))
+    if len(snaps) < 2:
+        raise FileNotFoundError(f"{run}: FCP needs at least the initial and a later snapshot")
+    loaded = [torch.load(p, weights_only=False) for p in snaps]
+    _check_teams(run, loaded[0]["actors"], teams, n_agents)
+    sources = []
+    for team in range(teams):
+        middle = loaded[fcp_middle(loaded, team)]
+        sources += [(loaded[0]["actors"], "initial", team), (middle["actors"], f"middle@{middle['update']}", team),
+                    (loaded[-1]["actors"], "final", team)]
+    return _stacked_pool(sources, n_agents)
+
+
+def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
+    """The partner pool `--method` names (`POOLS`) of a population run, or of a policy directory for bc."""
+    if method not in POOLS:
+        raise ValueError(f"unknown pool method {method!r}; use {', '.join(POOLS)}")
+    return POOLS[method](run, teams, n_agents)
 
 
 def bc_pool(directory: Path, copies: int, n_agents: int) -> Pool:
@@ -202,14 +211,9 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
     Wrappers, inside out: the method's partners, the scripted ones in part of the slots, then the warm-up.
     """
     check_scripted_flags(config.scripted_partners, config.scripted_mix)  # before any pool is loaded
-    partners: Partners
-    if config.method == "gamma":
-        partners = gamma_partners(config, layout.name, layout.n_agents, generator)
-    else:
-        pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, layout.n_agents)
-        partners = PoolPartners(pool, layout.n_agents, games_per_slot=config.games_per_slot, seat=config.seat,
-                                prioritized=config.prioritized, priority_alpha=config.priority_alpha,
-                                generator=generator)
+    if config.method not in PARTNER_SOURCES:
+        raise ValueError(f"--method {config.method!r}: partners come from one of {', '.join(PARTNER_SOURCES)}")
+    partners = PARTNER_SOURCES[config.method](config, layout, generator)
     if config.scripted_partners:  # plays the rules of `train`'s VectorEnv, the defaults
         partners = ScriptedPartners(partners, config.scripted_partners, config.scripted_mix, layout=layout,
                                     rules=RulesConfig(), games_per_slot=config.games_per_slot, generator=generator)
@@ -219,9 +223,16 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
     return partners
 
 
-def gamma_partners(config: BestResponseConfig, layout_name: str, n_agents: int,
-                   generator: torch.Generator) -> GammaPartners:
+def pool_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> PoolPartners:
+    """The frozen teams of the pool `--method` names (`POOLS`), one per slot and episode."""
+    pool = load_pool(Path(config.pool_run), config.method, config.pool_teams, layout.n_agents)
+    return PoolPartners(pool, layout.n_agents, games_per_slot=config.games_per_slot, seat=config.seat,
+                        prioritized=config.prioritized, priority_alpha=config.priority_alpha, generator=generator)
+
+
+def gamma_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> GammaPartners:
     """The decoded partners of `--method gamma` (and MEP pool teams in a `gamma_pool_mix` of the slots)."""
+    layout_name, n_agents = layout.name, layout.n_agents
     if not config.gamma_vae:
         raise ValueError("--method gamma needs --gamma-vae DIR (a VAE from training.gamma)")
     if config.predictor:
@@ -231,6 +242,13 @@ def gamma_partners(config: BestResponseConfig, layout_name: str, n_agents: int,
     return GammaPartners(decoder, meta["shape"]["z_dim"], slots=config.pool_teams,
                          games_per_slot=config.games_per_slot, n_agents=n_agents, seat=config.seat,
                          generator=generator, pool=pool, pool_mix=config.gamma_pool_mix)
+
+
+POOLS: dict[str, Callable[[Path, int, int], Pool]] = {"fcp": fcp_pool, "mep": final_pool, "bc": bc_pool}
+"""Pools of frozen partner teams by `--method`: (run or policy directory, teams, seats) -> pool."""
+PARTNER_SOURCES: dict[str, Callable[[BestResponseConfig, Layout, torch.Generator], Partners]] = {
+    **{method: pool_partners for method in POOLS}, "gamma": gamma_partners}
+"""Where a best response's partners come from, by `--method`: a new kind of partner is one entry here."""
 
 
 def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partners: Partners,
@@ -310,7 +328,7 @@ def train(config: BestResponseConfig) -> Result:
     torch.set_num_threads(config.threads)
     if config.device != "cpu":
         raise ValueError(f"--device {config.device}: best responses run on the CPU only for now")
-    if config.method == "bc":  # the pool is a policy directory, not a run
+    if (Path(config.pool_run) / "meta.json").is_file():  # the pool is a policy directory (bc), not a run
         layout = get_layout(json.loads((Path(config.pool_run) / "meta.json").read_text())["layout"])
     else:
         layout = get_layout(json.loads((Path(config.pool_run) / "config.json").read_text())["config"]["layout"])

@@ -40,6 +40,7 @@ from overcooked.layouts import Layout, get_layout
 from overcooked.rules import RulesConfig
 from overcooked.state import State, reset
 from training.fair_eval import write_policy
+from training.methods import paper_methods
 
 COLUMNS = {
     "onions": (Interaction.ONION_FROM_DISPENSER, Interaction.ONION_FROM_COUNTER),
@@ -61,7 +62,8 @@ class DiagnoseConfig:
     layout: str = "pipeline"
     partner: str = "greedy"
     """Agent spec of every other seat."""
-    methods: tuple[str, ...] = ("sp", "fcp", "mep", "gamma", "ibts")
+    methods: tuple[str, ...] = paper_methods()
+    """The zoo policies to diagnose (default the paper's methods, `training.methods`)."""
     episodes: int = 2
     seed: int = 900
     zoo: str = "agents/zoo"

@@ -177,7 +177,7 @@ def distill(config: DistillConfig) -> Path:
     teachers: list[dict[str, Any]] = [
         json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {} for run in runs]
     meta = policy_meta(
-        "ibts", layout, preset="study", env_steps=sum(int(t.get("env_steps", 0)) for t in teachers),
+        "ibts", layout, loader="ibts", preset="study", env_steps=sum(int(t.get("env_steps", 0)) for t in teachers),
         wall_time_s=sum(float(t.get("wall_time", 0.0)) for t in teachers),
         seeds={"train": teacher_config.seed, "team": 0},
         trained_horizons=[RulesConfig().horizon],  # `demonstrations` plays VectorEnv's default rules

@@ -18,11 +18,12 @@ import os
 import tomllib
 from pathlib import Path
 
-from training.nodes import POOL_RUNS, RESULT_FILE, Experiment, Node, Setting, scope_id
-from training.stages import METHODS, NAME, TOP_KEYS, ExperimentError
+from training.methods import METHODS
+from training.nodes import RESULT_FILE, Experiment, Node, Setting, scope_id
+from training.stages import NAME, TOP_KEYS, ExperimentError
 from training.wiring import Builder, table_of
 
-__all__ = ["POOL_RUNS", "REPO", "RESULT_FILE", "Experiment", "ExperimentError", "Node", "Setting", "load", "parse",
+__all__ = ["REPO", "RESULT_FILE", "Experiment", "ExperimentError", "Node", "Setting", "load", "parse",
            "runs_root", "scope_id", "select", "topological"]
 
 REPO = Path(__file__).resolve().parents[1]
@@ -64,8 +65,8 @@ def topological(nodes: dict[str, Node], file: Path | str = "graph") -> dict[str,
     for node in nodes.values():
         for dep in node.deps:
             if dep not in nodes:
-                hint = next((f" (add {m!r} to the setting's methods)" for m, stages in METHODS.items()
-                             if dep.split("/")[0] in stages), "")
+                hint = next((f" (add {m!r} to the setting's methods)" for m, method in METHODS.items()
+                             if dep.split("/")[0] in method.stages), "")
                 raise ExperimentError(f"{file}: missing dependency: {node.id} needs {dep}, which is not in the "
                                       f"graph{hint}")
         sorter.add(node.id, *node.deps)

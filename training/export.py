@@ -4,8 +4,10 @@ r"""Export trained actors as deployable policy directories under `agents/zoo/`: 
         --out agents/zoo/forced_coordination/sp
 
 A self-play team exports its per-seat actors (`seat0.`, `seat1.`, ...); a best response exports one
-seat-agnostic actor (`any.`). The directory gets meta.json (with held-out evaluation scores), the
-safetensors weights and a model card. meta.json's "trained_horizons" is the horizon the run's games had
+seat-agnostic actor (`any.`): which one a run holds, its config.json says (a best response names its
+`pool_run`). `--method` is the label meta.json gives the policy (a `training.methods` name). The
+directory gets meta.json (with held-out evaluation scores and the `agents.specs` loader that plays it),
+the safetensors weights and a model card. meta.json's "trained_horizons" is the horizon the run's games had
 (config.json's "rules"; runs written before it was recorded played `DEFAULT_TRAINED_HORIZONS`).
 """
 
@@ -15,7 +17,7 @@ import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import torch
 import tyro
@@ -26,9 +28,6 @@ from overcooked.layouts import Layout, get_layout
 from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
 from training.evaluate import evaluate
 
-Method = Literal["sp", "fcp", "mep", "gamma", "ppo_bc"]
-"""The trainer behind an exported policy: self-play or a best response's `--method` (bc exports as ppo_bc)."""
-
 
 @dataclass(frozen=True)
 class ExportConfig:
@@ -38,8 +37,8 @@ class ExportConfig:
     """Run directory (holds config.json and checkpoint.pt)."""
     out: str
     """Policy directory to write, e.g. agents/zoo/forced_coordination/sp."""
-    method: Method = "sp"
-    """sp (per-seat actors of one team) or fcp / mep / gamma / ppo_bc (a best response's single actor)."""
+    method: str = "sp"
+    """The method that trained the run (`training.methods`: sp, fcp, mep, gamma, ppo_bc, ...): meta.json's label."""
     team: int = 0
     """Which team (self-play) or learner (best response) of the run to export."""
     episodes: int = 5
@@ -48,20 +47,31 @@ class ExportConfig:
     """The command that reproduces the run, recorded in the card."""
 
 
-def _actors(run: Path, method: str, team: int, n_agents: int) -> dict[str, dict[str, torch.Tensor]]:
+def run_actors(run: Path, team: int, n_agents: int) -> dict[str, dict[str, torch.Tensor]]:
+    """The actors of one policy of a finished run: a self-play team's per-seat actors, or a best response's one.
+
+    A best response's config.json names its `pool_run`; a population run's (`training.mappo`) does not.
+    """
+    config = json.loads((run / "config.json").read_text())["config"]
     stacked = StackedMLP.from_state_dict(torch.load(run / "checkpoint.pt", weights_only=False)["actors"])
-    if method == "sp":
-        return {f"seat{s}": stacked.member(team * n_agents + s) for s in range(n_agents)}
-    return {"any": stacked.member(team)}
+    if "pool_run" in config:
+        if not 0 <= team < stacked.members:
+            raise ValueError(f"{run}: learner {team}, but the best response has learners 0..{stacked.members - 1}")
+        return {"any": stacked.member(team)}
+    if not 0 <= team < stacked.members // n_agents:
+        raise ValueError(f"{run}: team {team}, but the run has teams 0..{stacked.members // n_agents - 1}")
+    return {f"seat{s}": stacked.member(team * n_agents + s) for s in range(n_agents)}
 
 
 def policy_meta(method: str, layout: Layout, *, preset: str, env_steps: int | None, wall_time_s: float | None,
-                seeds: dict[str, int], trained_horizons: list[int], **extra: Any) -> dict[str, Any]:
+                seeds: dict[str, int], trained_horizons: list[int], loader: str = "mlp",
+                **extra: Any) -> dict[str, Any]:
     """A policy directory's meta.json, less the evaluation (and the actors and digests `save_policy` adds).
 
-    `extra` entries (the training config, a bundle's predictor, ...) go before "trained_horizons".
+    `loader` is the `agents.specs` loader that plays it. `extra` entries (the training config, a bundle's
+    predictor, ...) go before "trained_horizons".
     """
-    return {"method": method, "layout": layout.name, "n_agents": layout.n_agents,
+    return {"method": method, "loader": loader, "layout": layout.name, "n_agents": layout.n_agents,
             "encoder": {"name": "vector", "version": VECTOR_ENCODER_VERSION, "size": vector_size(layout)},
             "preset": preset, "env_steps": env_steps, "wall_time_s": wall_time_s, "seeds": seeds, **extra,
             "trained_horizons": trained_horizons}
@@ -84,13 +94,13 @@ def export(config: ExportConfig) -> Path:
     done = json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {}
     train_config = info["config"]
     layout = get_layout(train_config.get("layout") or info["layout"])  # best responses store it beside
-    actors = _actors(run, config.method, config.team, layout.n_agents)
+    actors = run_actors(run, config.team, layout.n_agents)
     StackedMLP.from_members(list(actors.values()))  # shape check before anything is written
     meta = policy_meta(config.method, layout, preset=train_config.get("preset", "study"),
                        env_steps=done.get("env_steps"), wall_time_s=done.get("wall_time"),
                        seeds={"train": train_config["seed"], "team": config.team}, trained_horizons=run_horizons(info),
                        git_commit=info.get("git_commit"), train_config=train_config)
-    if config.method == "gamma":
+    if train_config.get("gamma_vae"):  # partners decoded from a GAMMA VAE
         meta["vae"] = _vae_summary(Path(train_config["gamma_vae"]))
     save_policy(out, actors, meta, card="(evaluating)\n")
     meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}

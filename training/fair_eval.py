@@ -21,7 +21,6 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 import torch
@@ -29,12 +28,10 @@ import tyro
 
 from agents.checkpoints import save_policy
 from agents.match import play_games
-from agents.networks import StackedMLP
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import get_layout
-from training.export import policy_meta, run_horizons
+from training.export import policy_meta, run_actors, run_horizons
 
-Method = Literal["sp", "fcp", "mep", "gamma", "ppo_bc", "ibts"]
 HELDOUT_NAME = "sp-heldout-{team}"
 """How a held-out self-play team is named in the results."""
 
@@ -46,8 +43,10 @@ class EvaluationConfig:
     layout: str
     policy: str
     """Run directory (training.mappo or training.best_response), or an IBTS bundle directory (training.distill)."""
-    method: Method = "fcp"
-    """sp (per-seat actors of one team of the run), ibts (a bundle) or the best response's method."""
+    method: str = "fcp"
+    """The method that trained the policy (`training.methods`), the results' label. Which actors of the run are
+    evaluated, its config.json says (a self-play team's or a best response's); a policy directory (an IBTS
+    bundle) is played as it is."""
     team: int = 0
     """Which team (sp) or learner (best response) of the run is evaluated."""
     pool_run: str = ""
@@ -67,18 +66,11 @@ class EvaluationConfig:
 
 
 def write_policy(run: Path, method: str, team: int, out: Path) -> Path:
-    """A policy directory of one team (sp) or learner (best response) of a run, for `load_agent`."""
+    """A policy directory of one team (self-play) or learner (best response) of a run, for `load_agent`."""
     info = json.loads((run / "config.json").read_text())
     config = info["config"]
     layout = get_layout(config.get("layout") or info["layout"])  # best responses store it beside the config
-    stacked = StackedMLP.from_state_dict(torch.load(run / "checkpoint.pt", weights_only=False)["actors"])
-    n_agents = layout.n_agents
-    if method == "sp":
-        if not 0 <= team < stacked.members // n_agents:
-            raise ValueError(f"{run}: team {team}, but the run has teams 0..{stacked.members // n_agents - 1}")
-        actors = {f"seat{s}": stacked.member(team * n_agents + s) for s in range(n_agents)}
-    else:
-        actors = {"any": stacked.member(team)}
+    actors = run_actors(run, team, layout.n_agents)
     meta = policy_meta(method, layout, preset=config.get("preset", "study"), env_steps=None, wall_time_s=None,
                        seeds={"train": config["seed"], "team": team}, trained_horizons=run_horizons(info),
                        train_config=config)
@@ -105,7 +97,7 @@ def evaluate_replicate(config: EvaluationConfig) -> dict:
     layout = get_layout(config.layout)
     out = Path(config.out)
     folder = out.parent / "policies"
-    if config.method == "ibts":
+    if (Path(config.policy) / "meta.json").is_file():  # a policy directory already (a distilled bundle)
         policy = config.policy
     else:
         policy = str(write_policy(Path(config.policy), config.method, config.team, folder / "policy"))

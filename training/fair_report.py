@@ -41,17 +41,9 @@ import numpy as np
 import tyro
 
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Setting, load, scope_id
-from training.stages import BEST_RESPONSE_STAGES
+from training.methods import METHODS
 from training.variants import describe_flags
 
-POOL_OF = {"sp": "sp", "fcp": "sp", "mep": "mep_pool", "gamma": "mep_pool", "ibts": "ibts_pool", "ppo_bc": None}
-"""The pool stage each method trains (sp) or trains against (PPO_BC's partner is the zoo's bc, not a pool)."""
-BR_STAGES = BEST_RESPONSE_STAGES
-"""The stages of each method's best-response stage, whose env-steps are what equal budgets compare."""
-PIPELINE = {"sp": ("sp",), "fcp": ("sp", "fcp"), "mep": ("mep_pool", "mep"),
-            "gamma": ("mep_pool", "gamma_vae", "gamma"), "ibts": ("ibts_pool", "predictor", "teacher", "distill"),
-            "ppo_bc": ("ppo_bc",)}
-"""Every training stage of one seed of a method, from its pool on (the wall time a row reports)."""
 EVALUATION_FILE = "evaluation.json"
 """What an evaluate node writes (`training.fair_eval`): every game's score, by partner and seat."""
 GREEDY = "greedy"
@@ -117,10 +109,11 @@ def method_budgets(experiment: Experiment) -> dict[str, dict[str, MethodBudget]]
             budgets[scope] = {}
             for name in setting.methods:
                 method, variant = _method_of(setting, name)
-                pool_stage = POOL_OF[method]
+                pool_stage = METHODS[method].pool
                 pool = f"{pool_stage}/{scope}" if pool_stage else None
                 stage = {node_id: int(experiment.nodes[node_id].budget_env_steps or 0)
-                         for br in BR_STAGES[method] for node_id in _stage_nodes(experiment, br, scope, variant)}
+                         for br in METHODS[method].best_response
+                         for node_id in _stage_nodes(experiment, br, scope, variant)}
                 budgets[scope][name] = MethodBudget(
                     name, scope, pool, experiment.nodes[pool].budget_env_steps if pool else None, stage)
     return budgets
@@ -183,7 +176,8 @@ def all_greedy(experiment: Experiment, setting: Setting) -> dict[str, Any]:
     """The all-greedy team's scores in the games the evaluate stage plays (its `seed` + e, e < `episodes`)."""
     from overcooked.layouts import get_layout
     from training.evaluate import evaluate
-    from training.stages import STAGES, stage_default
+    from training.methods import STAGES
+    from training.stages import stage_default
 
     node = next(n for n in experiment.nodes.values() if n.stage == "evaluate" and n.setting == setting.name)
     seed, episodes = (int(stage_default(STAGES["evaluate"], node.flags, key)) for key in ("seed", "episodes"))
@@ -210,9 +204,10 @@ def collect(experiment: Experiment, setting: Setting, stored: dict[str, Any] | N
                 if str(seed) in kept:
                     per_seed[str(seed)] = {**kept[str(seed)], "stored": True}
                 continue
-            trained = {node_id: _read(experiment.runs / node_id / RESULT_FILE) or {} for stage in PIPELINE[method]
+            record = METHODS[method]
+            trained = {node_id: _read(experiment.runs / node_id / RESULT_FILE) or {} for stage in record.pipeline
                        for node_id in _stage_nodes(experiment, stage, scope,
-                                                   variant if stage in BR_STAGES[method] else None)}
+                                                   variant if stage in record.best_response else None)}
             budget = budgets[scope][variant or method]
             games = (_read(experiment.runs / f"evaluate/{scope}/{policy}" / EVALUATION_FILE) or {}).get("partners", {})
             per_seed[str(seed)] = {
@@ -328,7 +323,7 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
                 continue
             reached = cell["mean"] >= reference["mean"]
             cells.append(f"**{_cell(cell)}**" if reached else _cell(cell))
-            if row["method"] != "sp":
+            if row["method"] not in METHODS or METHODS[row["method"]].best_response:  # a best response
                 tally = met[policy in summary.get("variants", {})]
                 tally[0] += reached
                 tally[1] += 1
@@ -340,9 +335,9 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
-COLOURS = {"sp": "#7f7f7f", "fcp": "#1f77b4", "mep": "#ff7f0e", "gamma": "#2ca02c", "ibts": "#d62728",
-           "ppo_bc": "#9467bd"}
-"""One colour per method; a named variant has its method's colour, hatched."""
+OTHER_COLOUR = "#17becf"
+"""The colour of a row whose method the registry does not hold (a method's own is `Method.colour`; a named
+variant has its method's, hatched)."""
 
 
 def draw(summary: dict[str, Any]) -> Any:
@@ -372,7 +367,8 @@ def draw(summary: dict[str, Any]) -> Any:
         means = [np.nan if c["mean"] is None else c["mean"] for c in cells]
         errors = [0.0 if c["sem"] is None else c["sem"] for c in cells]
         variant = policy in summary.get("variants", {})
-        ax.bar(xs, means, width, yerr=errors, capsize=1.5, color=COLOURS.get(row["method"], "#17becf"),
+        colour = METHODS[row["method"]].colour if row["method"] in METHODS else OTHER_COLOUR
+        ax.bar(xs, means, width, yerr=errors, capsize=1.5, color=colour,
                hatch="///" if variant else None, edgecolor="white" if variant else None, linewidth=0,
                label=policy, error_kw={"elinewidth": 0.8})
         for x, values in zip(xs, seeds, strict=True):

@@ -22,6 +22,7 @@ import tyro
 
 from overcooked.layouts import get_layout
 from training.evaluate import evaluate
+from training.methods import METHODS
 
 PAPER_SP = {"forced_coordination": 287.8, "asymmetric_advantages": 596.0, "pipeline": 112.8}
 """The paper's 2-agent self-play scores (App. C), the target of the training core."""
@@ -32,7 +33,8 @@ class HeldoutConfig:
     """Evaluate zoo policies with held-out partners."""
 
     layout: tyro.conf.UseAppendAction[list[str]] = field(default_factory=list)
-    methods: tuple[str, ...] = ("sp", "fcp", "mep", "gamma", "ibts", "ppo_bc")
+    methods: tuple[str, ...] = tuple(METHODS)
+    """The zoo policies to evaluate (default every registered method, `training.methods`)."""
     episodes: int = 5
     """Episodes per partner and seat."""
     partners: tuple[str, ...] = ()
@@ -55,8 +57,8 @@ def held_out_partners(folder: Path) -> dict[str, str]:
 
 
 def method_order(method: str) -> int:
-    """Sort key of the methods in tables: SP, FCP, MEP, GAMMA, IBTS, PPO_BC, then anything else."""
-    order = HeldoutConfig.methods
+    """Sort key of the methods in tables: the registry's order (SP, FCP, MEP, GAMMA, IBTS, PPO_BC), then the rest."""
+    order = list(METHODS)
     return order.index(method) if method in order else len(order)
 
 

@@ -13,8 +13,6 @@ from typing import Any
 from training.variants import Variant
 
 RESULT_FILE = "result.json"
-POOL_RUNS = ("sp", "mep_pool", "gamma_vae", "ibts_pool", "predictor")
-"""The stages whose runs the best responses read (pools, GAMMA's VAE, IBTS's predictor)."""
 
 
 @dataclass(frozen=True)

@@ -43,13 +43,14 @@ import tyro
 from scipy import stats
 
 from training.heldout import HUMAN_PROXY, held_out_partners, method_order
+from training.methods import paper_methods
 
 SETTINGS = ("forced_coordination", "pipeline", "asymmetric_advantages",
             "forced_coordination_3", "pipeline_3", "asymmetric_advantages_3")
 """The paper's six study settings (layout and team size)."""
 SHORT = {"forced_coordination": "FC-2", "pipeline": "PL-2", "asymmetric_advantages": "AA-2",
          "forced_coordination_3": "FC-3", "pipeline_3": "PL-3", "asymmetric_advantages_3": "AA-3"}
-METHODS = ("sp", "fcp", "mep", "gamma", "ibts")
+METHODS = paper_methods()
 BASELINES = ("fcp", "mep", "gamma")
 """The methods Figure 4 compares IBTS with."""
 PERSONAS = ("agreeable", "extraverted", "neurotic")

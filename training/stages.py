@@ -1,30 +1,25 @@
 """The stages of an experiment's graph: what each runs, which flags it takes, and what it derives.
 
 A stage is one kind of node (`training.experiment`): the module it runs, the config dataclass its flags
-must be fields of, the fields the graph wires itself, and the file that says it finished. Each method is
-a fixed chain of stages (`METHODS`). In a setting with seeds, every stage's seed is derived from the
-replicate's (`derived_seed`), and IBTS's teachers share the best-response budget with the distillation's
-rollouts (`distill_env_steps`).
+must be fields of, the fields the graph wires itself, and the file that says it finished. Each method's
+own stages are part of its record in `training.methods`; the stages here are the ones every method shares
+(extra pools, exports, evaluations). In a setting with seeds, every stage's seed is derived from the
+replicate's (`training.methods.derived_seed`), and IBTS's teachers share the best-response budget with the
+distillation's rollouts (`distill_env_steps`).
+
+A `Stage` names its config class by module and class name and imports it only when a flag is checked, so
+reading the graph imports no trainer.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
 import re
 import typing
 from dataclasses import dataclass
 from typing import Any
-
-from training.ablation import AblationConfig
-from training.best_response import BestResponseConfig
-from training.distill import DistillConfig
-from training.export import ExportConfig
-from training.fair_eval import EvaluationConfig
-from training.gamma import GammaConfig
-from training.heldout import HeldoutConfig
-from training.mappo import MappoConfig
-from training.predictor import PredictorConfig
 
 HELDOUT_PARTNER = "sp-heldout-"
 """Exported policies whose name starts so are the held-out partners of `training.heldout`, not evaluated."""
@@ -39,8 +34,8 @@ class Stage:
     """One kind of node: the module it runs and what its flags may name."""
 
     module: str
-    options: type
-    """The module's config dataclass: a flag in the file must be one of its scalar fields."""
+    config: str
+    """The name of the module's config dataclass: a flag in the file must be one of its scalar fields."""
     wired: frozenset[str]
     """Fields the graph sets (run directories, pools, seats): not flags of the file."""
     marker: str | None
@@ -49,70 +44,60 @@ class Stage:
     """Takes the setting's `env_steps` as `total_env_steps` unless the file sets it."""
     gpu: bool = False
     """Can train on a GPU (`--device cuda`) when the cluster has one."""
+    seed_offset: int | None = None
+    """A replicate's seed of this stage is REPLICATE_STRIDE * its seed + this (+ the seat, for a teacher); None:
+    the stage takes no derived seed (it runs in settings without seeds only)."""
+    sweep_keys: frozenset[str] = frozenset()
+    """Keys of its tables, beside the sweep's own (`SWEEP_KEYS`), that the sweep reads: `preset`, `exports`, ..."""
+
+    @property
+    def options(self) -> type:
+        """The config dataclass itself (imported on first use)."""
+        return _config_class(self.module, self.config)
 
 
-_POOL = frozenset({"layout", "run_dir", "progress", "device"})
-_BR = frozenset({"pool_run", "method", "run_dir", "progress", "seat", "predictor", "gamma_vae"})
-STAGES: dict[str, Stage] = {
-    "sp": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "fcp": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "mep_pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "mep": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "gamma_vae": Stage("training.gamma", GammaConfig, frozenset({"pool_run", "out"}), "vae.json"),
-    "gamma": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "ibts_pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "predictor": Stage("training.predictor", PredictorConfig, frozenset({"pool_run", "out"}), "predictor.json"),
-    "teacher": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "distill": Stage("training.distill", DistillConfig, frozenset({"teacher", "out", "command"}), None),
-    "ppo_bc": Stage("training.best_response", BestResponseConfig, _BR, "done.json", budget=True),
-    "pool": Stage("training.mappo", MappoConfig, _POOL, "done.json", budget=True, gpu=True),
-    "ablation": Stage("training.ablation", AblationConfig, frozenset({"run", "out"}), "ablation.json"),
-    "export": Stage("training.export", ExportConfig, frozenset({"run", "out", "method", "team", "command"}), None),
-    "heldout": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}), None),
-    "heldout_hproxy": Stage("training.heldout", HeldoutConfig, frozenset({"layout", "methods", "partners", "zoo"}),
-                            None),
-    "evaluate": Stage("training.fair_eval", EvaluationConfig, frozenset(
-        {"layout", "policy", "method", "team", "pool_run", "heldout_team", "partner", "out"}), "evaluation.json"),
+@functools.cache
+def _config_class(module: str, name: str) -> type:
+    return getattr(importlib.import_module(module), name)
+
+
+POOL_WIRED = frozenset({"layout", "run_dir", "progress", "device"})
+"""What the graph sets of a population trainer (`training.mappo`)."""
+BEST_RESPONSE_WIRED = frozenset({"pool_run", "method", "run_dir", "progress", "seat", "predictor", "gamma_vae"})
+"""What the graph sets of a best response (`training.best_response`)."""
+_HELDOUT = frozenset({"layout", "methods", "partners", "zoo"})
+COMMON_STAGES: dict[str, Stage] = {
+    "pool": Stage("training.mappo", "MappoConfig", POOL_WIRED, "done.json", budget=True, gpu=True,
+                  sweep_keys=frozenset({"preset"})),
+    "ablation": Stage("training.ablation", "AblationConfig", frozenset({"run", "out"}), "ablation.json",
+                      sweep_keys=frozenset({"runs"})),
+    "export": Stage("training.export", "ExportConfig", frozenset({"run", "out", "method", "team", "command"}), None),
+    "heldout": Stage("training.heldout", "HeldoutConfig", _HELDOUT, None),
+    "heldout_hproxy": Stage("training.heldout", "HeldoutConfig", _HELDOUT, None),
+    "evaluate": Stage("training.fair_eval", "EvaluationConfig", frozenset(
+        {"layout", "policy", "method", "team", "pool_run", "heldout_team", "partner", "out"}), "evaluation.json",
+        seed_offset=900, sweep_keys=frozenset({"partners"})),
 }
-METHODS: dict[str, tuple[str, ...]] = {
-    "sp": ("sp",), "fcp": ("fcp",), "mep": ("mep_pool", "mep"), "gamma": ("gamma_vae", "gamma"),
-    "ibts": ("ibts_pool", "predictor", "teacher", "distill"), "ppo_bc": ("ppo_bc",)}
-"""Each method's training stages, in order."""
-NEEDS = {"fcp": "sp", "gamma": "mep"}
-"""Methods whose stages read another method's pool."""
-BEST_RESPONSE_STAGES: dict[str, tuple[str, ...]] = {
-    "sp": (), "fcp": ("fcp",), "mep": ("mep",), "gamma": ("gamma",), "ibts": ("teacher", "distill"),
-    "ppo_bc": ("ppo_bc",)}
-"""Each method's best-response stage: what equal budgets compare, and what a named variant may give flags to (its
-other stages are pools, shared with the method)."""
-SWEEP_KEYS = {"cpus", "gpus", "after", "preset", "exports", "partner", "runs", "partners"}
-"""Keys of a stage table that the sweep reads itself (resources, ordering, inputs), never trainer flags."""
-ONLY_FOR = {"preset": {"sp", "mep_pool", "ibts_pool", "pool"}, "exports": {"sp"}, "partner": {"ppo_bc"},
-             "runs": {"ablation"}, "partners": {"evaluate"}}
-"""Sweep keys that mean something for some stages only."""
+"""The stages every method shares; each method's own are in its `training.methods` record."""
+EVALUATION_STAGES = ("export", "heldout", "heldout_hproxy", "ablation", "evaluate")
+GENERAL_SWEEP_KEYS = {"cpus", "gpus", "after"}
+"""Keys of any stage's table that the sweep reads itself (resources, ordering); a stage's `sweep_keys` add more."""
 SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds", "variants"}
 TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets", "variants", "archive"}
 NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 """What the names of experiments, settings, pools, policies and variants may hold (they become paths)."""
 REPLICATE_STRIDE = 1000
-SEED_OFFSETS = {"sp": 0, "fcp": 10, "ppo_bc": 20, "mep_pool": 100, "mep": 110, "gamma_vae": 120, "gamma": 130,
-                "ibts_pool": 200, "teacher": 201, "predictor": 210, "distill": 220, "evaluate": 900}
-"""A replicate's seed of each stage is REPLICATE_STRIDE * its seed + this (+ the seat, for a teacher): replicate 0
-keeps the study's pool seeds (SP 0, MEP 100, IBTS 200, teachers 201 + seat)."""
 PARTNERS = ("greedy", "random", "hproxy")
 """The evaluate stage's partners when the file names none (beside the SP teams exported as sp-heldout-*)."""
 HUMAN_PROXY = "hproxy"
 """The partner standing for the shipped human proxy of the layout (agents/zoo/<layout>/hproxy), where it exists."""
 
 
-def derived_seed(replicate: int, stage: str, seat: int = 0) -> int:
-    """The seed of a stage of a replicate (docs/experiments.md): distinct across stages, seats and replicates.
-
-    Examples:
-        >>> derived_seed(0, "sp"), derived_seed(1, "sp"), derived_seed(2, "teacher", seat=1), derived_seed(1, "distill")
-        (0, 1000, 2202, 1220)
-    """
-    return REPLICATE_STRIDE * replicate + SEED_OFFSETS[stage] + seat
+def table_of(where: str, value: Any) -> dict[str, Any]:
+    """A table of the file, or an error naming where a table was expected."""
+    if not isinstance(value, dict):
+        raise ExperimentError(f"{where}: expected a table, got {value!r}")
+    return value
 
 
 def distill_env_steps(teacher_games: list[int], episodes: int, horizon: int) -> int:

@@ -16,19 +16,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from training.stages import (
-    BEST_RESPONSE_STAGES,
-    HELDOUT_PARTNER,
-    METHODS,
-    NAME,
-    STAGES,
-    SWEEP_KEYS,
-    ExperimentError,
-    check_flag,
-)
+from training.methods import METHODS, STAGES, sweep_keys
+from training.stages import HELDOUT_PARTNER, NAME, ExperimentError, check_flag
 
-VARIED_STAGES = {method: stages for method, stages in BEST_RESPONSE_STAGES.items() if stages}
-"""The stages a variant of each method may give flags to (SP has no best-response stage, so no variant)."""
+
+def varied_stages() -> dict[str, tuple[str, ...]]:
+    """The stages a variant of each method may give flags to (SP has no best-response stage, so no variant)."""
+    return {name: method.best_response for name, method in METHODS.items() if method.best_response}
+
+
 VARIANT_KEYS = {"method", "description"}
 
 
@@ -73,9 +69,9 @@ def stage_flags(where: str, method: str, table: dict[str, Any], keys: set[str]) 
     for stage, values in table.items():
         if stage in keys:
             continue
-        if stage not in VARIED_STAGES[method]:
-            varied = ", ".join(VARIED_STAGES[method])
-            if stage in METHODS[method]:
+        if stage not in varied_stages()[method]:
+            varied = ", ".join(varied_stages()[method])
+            if stage in METHODS[method].stages:
                 raise ExperimentError(f"{where}: {stage!r} is a pool stage of {method}, which a variant shares and "
                                       f"never varies: a variant of {method} sets flags of {varied} only")
             if stage in STAGES:
@@ -87,7 +83,7 @@ def stage_flags(where: str, method: str, table: dict[str, Any], keys: set[str]) 
             raise ExperimentError(f"{where}: {stage} = {values!r}, expected a table of flags such as "
                                   f"{stage} = {{ warmup_env_steps = 1_000_000 }}")
         for key, flag in values.items():
-            if key in SWEEP_KEYS:
+            if key in sweep_keys():
                 raise ExperimentError(f"{where}.{stage}: {key!r} is read by the sweep, not a trainer flag; a "
                                       "variant's nodes take the setting's (a variant differs only in flags)")
             check_flag(f"{where}.{stage}", STAGES[stage], key, flag)
@@ -115,10 +111,10 @@ def parse_variants(file: Path, value: Any) -> dict[str, Variant]:
             raise ExperimentError(f"{where}: a variant needs a name of its own, not a method's or a held-out "
                                   f"partner's ({', '.join(METHODS)}, {HELDOUT_PARTNER}*)")
         method = table.get("method")
-        if method not in VARIED_STAGES:
+        if method not in varied_stages():
             hint = " (SP has no best-response stage to vary)" if method == "sp" else ""
             raise ExperimentError(f"{where}: method = {method!r}: a variant varies one of the paper's methods with "
-                                  f"a best-response stage ({', '.join(VARIED_STAGES)}){hint}")
+                                  f"a best-response stage ({', '.join(varied_stages())}){hint}")
         description = table.get("description", "")
         if not isinstance(description, str):
             raise ExperimentError(f"{where}: description = {description!r}, expected a string")
@@ -136,11 +132,11 @@ def in_setting(variant: Variant, where: str, table: dict[str, Any]) -> Variant:
             train its method a second time).
     """
     own = stage_flags(where, variant.method, table, set())
-    flags = {stage: {**variant.table(stage), **own.get(stage, {})} for stage in VARIED_STAGES[variant.method]}
+    flags = {stage: {**variant.table(stage), **own.get(stage, {})} for stage in varied_stages()[variant.method]}
     flags = {stage: values for stage, values in flags.items() if values}
     if not flags:
         raise ExperimentError(f"{where}: variant {variant.name!r} sets no flag of "
-                              f"{', '.join(VARIED_STAGES[variant.method])} here: it would train {variant.method} "
+                              f"{', '.join(varied_stages()[variant.method])} here: it would train {variant.method} "
                               "itself a second time")
     return dataclasses.replace(variant, flags=flags)
 

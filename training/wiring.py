@@ -1,13 +1,11 @@
-"""The wiring of each method's chain of stages: how a setting's tables become `Node`s.
+"""The wiring of an experiments file: how a setting's tables become `Node`s.
 
-Each method is a fixed chain of stages (the wiring is code, the numbers are data):
-* `sp`: the self-play pool `sp/<s>` (`training.mappo`); its teams export as `sp`, `sp-heldout-3`, ...;
-* `fcp`: a best response `fcp/<s>` to the SP pool's first teams (needs `sp`);
-* `mep`: the MEP pool `mep_pool/<s>`, then its best response `mep/<s>`;
-* `gamma`: the VAE `gamma_vae/<s>` on the MEP pool, then the best response `gamma/<s>` (needs `mep`);
-* `ibts`: the pool `ibts_pool/<s>`, the predictor `predictor/<s>`, one teacher `teacher/<s>/seat<i>` per
-  seat, the student bundle `distill/<s>`;
-* `ppo_bc`: a best response `ppo_bc/<s>` to the behaviour-cloned human model in the zoo.
+Each method is a fixed chain of stages, and its record in `training.methods` wires them (the wiring is
+code, the numbers are data): SP's pool `sp/<s>`, whose teams export as `sp`, `sp-heldout-3`, ...; FCP's
+best response `fcp/<s>` on it; MEP's pool and best response; GAMMA's VAE and best response on MEP's pool;
+IBTS's pool, predictor, one teacher per seat and the student bundle `distill/<s>`; PPO_BC's best response
+to the zoo's behaviour-cloned model. `Builder` holds what every method's wiring uses: a stage's flags
+resolved from the file (`resolve`), a node added (`add`, `stage`), a pool's run directory (`run_of`).
 Every policy then gets `export/<s>/<name>` (into the zoo) and `heldout/<s>/<name>` (`training.heldout`).
 Extra pools (`pool/<s>/<name>`) and a population comparison (`ablation/<s>`) serve ablations.
 
@@ -28,37 +26,25 @@ from typing import Any
 
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import get_layout
-from overcooked.rules import RulesConfig
 from training.mappo import PRESETS as MAPPO_PRESETS
-from training.mappo import MappoConfig
-from training.nodes import POOL_RUNS, Node, Setting, scope_id
+from training.methods import METHODS, STAGES, Policy, derived_seed, stages_with_key, sweep_keys
+from training.nodes import Node, Setting, scope_id
 from training.stages import (
+    EVALUATION_STAGES,
+    GENERAL_SWEEP_KEYS,
     HELDOUT_PARTNER,
     HUMAN_PROXY,
-    METHODS,
     NAME,
-    NEEDS,
-    ONLY_FOR,
     PARTNERS,
     REPLICATE_STRIDE,
-    SEED_OFFSETS,
     SETTING_KEYS,
-    STAGES,
-    SWEEP_KEYS,
     ExperimentError,
     check_flag,
-    derived_seed,
-    distill_env_steps,
     stage_default,
+    table_of,
     to_flags,
 )
 from training.variants import Variant, parse_variants, setting_variants
-
-
-def table_of(where: str, value: Any) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise ExperimentError(f"{where}: expected a table, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -112,10 +98,10 @@ class Builder:
             sources.append((f"[variants.{variant.name}.{stage}]", variant.table(stage)))
         for source, values in sources:
             for key, value in values.items():
-                if key in SWEEP_KEYS:
-                    if stage not in ONLY_FOR.get(key, {stage}):
+                if key in sweep_keys():
+                    if key not in GENERAL_SWEEP_KEYS and key not in spec.sweep_keys:
                         raise ExperimentError(f"{self.file}: {source}: {key!r} is for the stages "
-                                              f"{sorted(ONLY_FOR[key])} only")
+                                              f"{sorted(stages_with_key(key))} only")
                     sweep[key] = value
                 else:
                     check_flag(f"{self.file}: {source}", spec, key, value)
@@ -125,7 +111,7 @@ class Builder:
                 if "seed" in values:
                     raise ExperimentError(f"{self.file}: {source}: seed = {values['seed']!r}, but the setting has "
                                           f"seeds = [...]: every stage's seed is derived from the replicate's "
-                                          f"({REPLICATE_STRIDE} * seed + {SEED_OFFSETS[stage]} for {stage}); "
+                                          f"({REPLICATE_STRIDE} * seed + {spec.seed_offset} for {stage}); "
                                           "remove it")
             flags["seed"] = derived_seed(scope.replicate, stage)
         return flags, sweep
@@ -147,7 +133,7 @@ class Builder:
         run_dir = self.runs / node_id
         fields = {f.name for f in dataclasses.fields(spec.options)}
         prefix = []
-        if spec.options is MappoConfig:
+        if spec.module == "training.mappo":
             preset = sweep.get("preset", "study")
             if preset not in MAPPO_PRESETS:
                 raise ExperimentError(f"{self.file}: {node_id}: preset {preset!r}, expected one of "
@@ -202,9 +188,10 @@ class Builder:
             if method not in METHODS:
                 known = f"; variants of the file: {', '.join(self.variants)}" if self.variants else ""
                 raise ExperimentError(f"{where}: unknown method {method!r} (methods: {', '.join(METHODS)}{known})")
-            if method in NEEDS and NEEDS[method] not in methods:
+            needs = METHODS[method].needs
+            if needs is not None and needs not in methods:
                 raise ExperimentError(f"{where}: missing dependency: method {method!r} trains on the pool of "
-                                      f"{NEEDS[method]!r}; add {NEEDS[method]!r} to methods")
+                                      f"{needs!r}; add {needs!r} to methods")
         if not isinstance(table.get("human_proxy", False), bool):
             raise ExperimentError(f"{where}: human_proxy = {table['human_proxy']!r}, expected true or false")
         seeds = self.seeds(where, table)
@@ -216,9 +203,10 @@ class Builder:
                                   "holds the paper's methods only")
         evaluation_stages = ("evaluate",) if seeds else ("export", "heldout", "heldout_hproxy", "ablation")
         for stage in STAGES:
-            if stage in table and not any(stage in METHODS[m] for m in methods) and stage not in evaluation_stages:
+            if stage in table and not any(stage in METHODS[m].stages for m in methods) and \
+                    stage not in evaluation_stages:
                 hint = ""
-                if stage in ("evaluate", "export", "heldout", "heldout_hproxy", "ablation"):
+                if stage in EVALUATION_STAGES:
                     hint = (" (a setting with seeds is evaluated by the evaluate stage, without exports)" if seeds
                             else " (the evaluate stage is for settings with seeds)")
                 raise ExperimentError(f"{where}: [settings.{name}.{stage}] is not a stage of the setting's methods "
@@ -271,44 +259,17 @@ class Builder:
         return seeds
 
     def methods(self, scope: Scope, methods: list[str], table: dict[str, Any],
-                budget: int | None) -> dict[str, tuple[Node, str, int]]:
-        """The training nodes of a setting's methods; returns {policy name: (node, export method, team)}."""
-        name, s = scope.setting, scope.id
-        run = self.pool_runs(scope)
-        policies: dict[str, tuple[Node, str, int]] = {}
-        if "sp" in methods:
-            sp = self.stage(scope, "sp", table, budget, wiring={}, deps=[])
-            _, sweep = self.resolve(scope, "sp", table.get("sp", {}), budget, f"[settings.{name}.sp]")
-            exports = sweep.get("exports", {"sp": 0})
-            for policy, team in table_of(f"{self.file}: sp exports", exports).items():
-                if not NAME.match(policy):
-                    raise ExperimentError(f"{self.file}: {sp.id}: exports {policy!r}: a policy's name may hold "
-                                          "letters, digits and _ . + - only")
-                if not isinstance(team, int) or not 0 <= team < int(sp.flags.get("teams", 1)):
-                    raise ExperimentError(f"{self.file}: {sp.id}: exports {policy} = {team!r}, but the pool has "
-                                          f"teams 0..{int(sp.flags.get('teams', 1)) - 1}")
-                policies[policy] = (sp, "sp", team)
-        if "fcp" in methods:
-            policies["fcp"] = (self.best_response(scope, "fcp", table, budget), "fcp", 0)
-        if "mep" in methods:
-            self.stage(scope, "mep_pool", table, budget, wiring={}, deps=[])
-            policies["mep"] = (self.best_response(scope, "mep", table, budget), "mep", 0)
-        if "gamma" in methods:
-            self.stage(scope, "gamma_vae", table, budget, wiring={"pool_run": run["mep_pool"], "out": run["gamma_vae"]},
-                       deps=[f"mep_pool/{s}"])
-            policies["gamma"] = (self.best_response(scope, "gamma", table, budget), "gamma", 0)
-        if "ibts" in methods:
-            self.stage(scope, "ibts_pool", table, budget, wiring={}, deps=[])
-            self.stage(scope, "predictor", table, budget, deps=[f"ibts_pool/{s}"],
-                       wiring={"pool_run": run["ibts_pool"], "out": run["predictor"]})
-            policies["ibts"] = (self.best_response(scope, "ibts", table, budget), "ibts", 0)
-        if "ppo_bc" in methods:
-            policies["ppo_bc"] = (self.best_response(scope, "ppo_bc", table, budget), "ppo_bc", 0)
+                budget: int | None) -> dict[str, Policy]:
+        """The training nodes of a setting's methods, in registry order; returns {policy name: policy}."""
+        policies: dict[str, Policy] = {}
+        for name, method in METHODS.items():
+            if name in methods:
+                policies.update(method.build(self, scope, table, budget))
         return policies
 
-    def pool_runs(self, scope: Scope) -> dict[str, str]:
-        """{stage: run directory} of the scope's pools, VAE and predictor (a variant reads its method's)."""
-        return {stage: str(self.runs / f"{stage}/{scope.id}") for stage in POOL_RUNS}
+    def run_of(self, scope: Scope, stage: str) -> str:
+        """The run directory of one of the scope's pools, VAEs or predictors (a variant reads its method's)."""
+        return str(self.runs / f"{stage}/{scope.id}")
 
     def best_response(self, scope: Scope, method: str, table: dict[str, Any], budget: int | None,
                       variant: Variant | None = None) -> Node:
@@ -317,66 +278,10 @@ class Builder:
         A variant's nodes are its method's, with the variant's flags added and its name in their ids
         (`fcp/<s>/<variant>`); they read the method's pools, in the same scope.
         """
-        s, run = scope.id, self.pool_runs(scope)
-        if method == "fcp":
-            return self.stage(scope, "fcp", table, budget, wiring={"pool_run": run["sp"], "method": "fcp"},
-                              deps=[f"sp/{s}"], variant=variant)
-        if method == "mep":
-            return self.stage(scope, "mep", table, budget, wiring={"pool_run": run["mep_pool"], "method": "mep"},
-                              deps=[f"mep_pool/{s}"], variant=variant)
-        if method == "gamma":
-            return self.stage(scope, "gamma", table, budget, wiring={
-                "pool_run": run["mep_pool"], "method": "gamma", "gamma_vae": run["gamma_vae"]},
-                deps=[f"mep_pool/{s}", f"gamma_vae/{s}"], variant=variant)
-        if method == "ibts":
-            return self.ibts(scope, table, budget, run, variant)
-        _, sweep = self.resolve(scope, "ppo_bc", table.get("ppo_bc", {}), budget, f"[settings.{scope.setting}.ppo_bc]",
-                                variant)
-        partner = self.path(str(sweep.get("partner", "{zoo}/{layout}/bc")), scope.layout)
-        return self.stage(scope, "ppo_bc", table, budget, wiring={"pool_run": str(partner), "method": "bc"}, deps=[],
-                          variant=variant)
-
-    def ibts(self, scope: Scope, table: dict[str, Any], budget: int | None, run: dict[str, str],
-             variant: Variant | None = None) -> Node:
-        """One steering teacher per seat (on the pool and predictor) -> the distilled student bundle.
-
-        IBTS's best-response stage is its teachers and the distillation's rollouts together: a teacher whose
-        `total_env_steps` the file does not set gets an equal share of the setting's `env_steps` less those
-        rollouts (the first seats one env-step more where it does not divide).
-        """
-        name, s = scope.setting, scope.id
-        teacher_table, distill_table = table.get("teacher", {}), table.get("distill", {})
-        flags, _ = self.resolve(scope, "teacher", teacher_table, budget, f"[settings.{name}.teacher]", variant)
-        distill_flags, _ = self.resolve(scope, "distill", distill_table, budget, f"[settings.{name}.distill]", variant)
-        teacher = STAGES["teacher"]
-        games = stage_default(teacher, flags, "pool_teams") * stage_default(teacher, flags, "games_per_slot")
-        episodes = stage_default(STAGES["distill"], distill_flags, "episodes")
-        rollouts = distill_env_steps([games] * scope.n_agents, episodes, RulesConfig().horizon)
-        shares: list[dict[str, Any]] = [{} for _ in range(scope.n_agents)]
-        if budget is not None and not self.sets("teacher", teacher_table, "total_env_steps", variant):
-            if rollouts >= budget:
-                raise ExperimentError(f"{self.file}: [settings.{name}]: env_steps = {budget:,}, but IBTS's "
-                                      f"distillation alone plays {rollouts:,} env-steps (give the teachers "
-                                      "total_env_steps, or fewer distill episodes)")
-            share, extra = divmod(budget - rollouts, scope.n_agents)
-            shares = [{"total_env_steps": share + (seat < extra)} for seat in range(scope.n_agents)]
-        teachers = []
-        for seat in range(scope.n_agents):
-            teachers.append(self.stage(scope, "teacher", table, budget, suffix=f"seat{seat}", variant=variant,
-                                       deps=[f"ibts_pool/{s}", f"predictor/{s}"],
-                                       wiring={"pool_run": run["ibts_pool"], "method": "mep", "seat": seat,
-                                               "predictor": run["predictor"]},
-                                       flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat]}))
-        distill = "/".join(["distill", s, *([variant.name] if variant else [])])
-        bundle = self.runs / distill / "bundle"
-        # the bundle's card is what the zoo ships (its export copies it): it names the node that rebuilds the
-        # zoo's copy; a replicate's bundle stays in its run folder, and its own node rebuilds it
-        rebuilt_by = distill if scope.replicate is not None else f"export/{name}/ibts"
-        node = self.stage(scope, "distill", table, budget, deps=[t.id for t in teachers], variant=variant,
-                          wiring={"teacher": [str(t.run_dir) for t in teachers], "out": str(bundle),
-                                  "command": f"{self.sweep_command} --only {rebuilt_by}"})
-        self.nodes[-1] = node = dataclasses.replace(node, budget_env_steps=rollouts)
-        return node
+        wire = METHODS[method].wire
+        if wire is None:
+            raise ExperimentError(f"{self.file}: method {method!r} has no best-response stage")
+        return wire(self, scope, table, budget, variant)
 
     def ablation(self, scope: Scope, table: dict[str, Any]) -> None:
         """Self-play scores of every team of some pools (`training.ablation`): `runs = {NAME = "node id"}`."""
@@ -390,17 +295,17 @@ class Builder:
                  wiring={"run": arguments, "out": str(self.runs / f"ablation/{name}/ablation.json")},
                  where=f"[settings.{name}.ablation]")
 
-    def evaluations(self, scope: Scope, table: dict[str, Any], policies: dict[str, tuple[Node, str, int]]) -> None:
+    def evaluations(self, scope: Scope, table: dict[str, Any], policies: dict[str, Policy]) -> None:
         """Export every policy into the zoo, then evaluate it with the held-out partners."""
         name, layout = scope.setting, scope.layout
         exports = {}
         for policy, (trained, method, team) in policies.items():
             target = self.zoo / layout / policy
             node_table = table_of(f"[settings.{name}.export]", table.get("export", {}))
-            if method == "ibts":
+            if METHODS[method].exports == "bundle":  # already a policy directory: the export copies it
                 node = self.add(scope, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={})
-                node = dataclasses.replace(node, copy_from=trained.run_dir / "bundle", zoo=self.zoo,
-                                           zoo_target=target, argv=())
+                node = dataclasses.replace(node, copy_from=METHODS[method].policy_dir(trained.run_dir),
+                                           zoo=self.zoo, zoo_target=target, argv=())
             else:
                 node = self.add(scope, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={
                     "run": str(trained.run_dir), "out": str(target), "method": method, "team": team,
@@ -424,7 +329,7 @@ class Builder:
                                                      lock=lock)
 
     def replicate_evaluations(self, scope: Scope, table: dict[str, Any],
-                              policies: dict[str, tuple[Node, str, int]]) -> tuple[str, ...]:
+                              policies: dict[str, Policy]) -> tuple[str, ...]:
         """One evaluate node per policy of a replicate, straight from its run; returns the partner names.
 
         The partners are the SP teams named `sp-heldout-*` in the SP stage's `exports` (of this replicate's own
@@ -438,14 +343,15 @@ class Builder:
             if policy != f"{HELDOUT_PARTNER}{team}":
                 raise ExperimentError(f"{self.file}: [stages.sp] exports: {policy} = {team}: in a setting with seeds "
                                       f"a held-out team is named {HELDOUT_PARTNER}<team> ({HELDOUT_PARTNER}{team})")
-        for trainer, (fcp, method, _) in policies.items():  # FCP and its variants
-            if method != "fcp":
+        for trainer, (trained, method, _) in policies.items():  # best responses to SP teams (FCP, its variants)
+            if METHODS[method].pool != "sp" or method == "sp":
                 continue
-            trained_with = int(stage_default(STAGES["fcp"], fcp.flags, "pool_teams"))
+            trained_with = int(stage_default(STAGES[trained.stage], trained.flags, "pool_teams"))
             for policy, (_, team) in heldout.items():
                 if team < trained_with:
+                    label = METHODS[method].label if trainer == method else trainer
                     raise ExperimentError(f"{self.file}: [settings.{scope.setting}]: {policy} is team {team} of the "
-                                          f"SP pool, which {'FCP' if trainer == 'fcp' else trainer} trains with "
+                                          f"SP pool, which {label} trains with "
                                           f"(pool_teams = {trained_with}): not a held-out partner")
         for policy, (_, method, team) in policies.items():
             if method == "sp" and policy not in heldout and team in {t for _, t in heldout.values()}:
@@ -475,7 +381,7 @@ class Builder:
         for policy, (trained, method, team) in policies.items():
             if policy in heldout:
                 continue
-            run = trained.run_dir / "bundle" if method == "ibts" else trained.run_dir
+            run = METHODS[method].policy_dir(trained.run_dir)
             wiring: dict[str, Any] = {"layout": scope.layout, "policy": str(run), "method": method, "team": team}
             if pool is not None:
                 wiring.update(pool_run=str(pool.run_dir), heldout_team=[team for _, team in heldout.values()])

@@ -21,7 +21,8 @@ from training.fair_eval import EvaluationConfig
 from training.fair_report import ReportConfig, budget_problems, collect, draw, method_budgets, render
 from training.fair_report import main as report_main
 from training.mappo import PRESETS, MappoConfig
-from training.stages import REPLICATE_STRIDE, SEED_OFFSETS, derived_seed, distill_env_steps
+from training.methods import STAGES, derived_seed
+from training.stages import REPLICATE_STRIDE, distill_env_steps
 from training.sweep import main as sweep_main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -94,7 +95,7 @@ def test_every_stage_of_every_replicate_has_its_own_derived_seed(fair):
         assert len(set(seeds)) == len(seeds) == 3 * (9 + get_layout(setting).n_agents)
     for node in trained:  # what the trainer runs with is the derivation
         seat = int(node.id.rsplit("seat", 1)[1]) if node.stage == "teacher" else 0
-        assert seed_of(node) == REPLICATE_STRIDE * node.replicate + SEED_OFFSETS[node.stage] + seat
+        assert seed_of(node) == REPLICATE_STRIDE * node.replicate + STAGES[node.stage].seed_offset + seat
         assert parsed(node) is None or parsed(node).seed == seed_of(node)
     # replicate 0's pools and teachers have the study's seeds
     study = load(ROOT / "experiments" / "study.toml", runs=fair.runs)

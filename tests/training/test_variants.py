@@ -15,7 +15,7 @@ from training.distill import DistillConfig
 from training.experiment import ExperimentError, load, parse, select
 from training.fair_eval import EvaluationConfig
 from training.fair_report import budget_problems, budget_table, collect, method_budgets, render
-from training.stages import derived_seed
+from training.methods import derived_seed
 from training.variants import describe_flags
 
 ROOT = Path(__file__).resolve().parents[2]
