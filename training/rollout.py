@@ -134,7 +134,7 @@ class Learner(Protocol):
     """Who acts at which seats in a rollout, what it sees, how its critic values that, and what it earns."""
 
     actors: StackedMLP
-    """M members: member m acts at the cells `cells()[.][m]`."""
+    """M members, each acting at one seat of each of its Bm games (`place` says where)."""
     members: int
     games: int
     """Bm, games per member."""
@@ -142,9 +142,6 @@ class Learner(Protocol):
     critics: int
     critic_size: int
     """0 for a learner without a critic (a data collector)."""
-
-    def cells(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """(games, seats), each (M, Bm) int64: member m's action for its b-th game goes to `joint[games, seats]`."""
 
     def actor_inputs(self, obs: torch.Tensor) -> torch.Tensor:
         """(M, Bm, F) actor inputs from every seat's ego observation (B, A, F) of the current state."""
@@ -158,19 +155,18 @@ class Learner(Protocol):
     def rewards(self, out: Transition, team: torch.Tensor) -> torch.Tensor:
         """(M, Bm) float32 rewards of the step; `team` (B,) is every game's team reward."""
 
+    def spread(self, per_game: torch.Tensor) -> torch.Tensor:
+        """(M, Bm): each member's view of a per-game quantity (B,), game by game as it plays them."""
+
+    def place(self, actions: torch.Tensor, joint: torch.Tensor | None) -> torch.Tensor:
+        """The joint actions (B, A): the learner's (M, Bm) at its cells of the partners' `joint` (None: no partners)."""
+
 
 class Observer(Protocol):
     """Something that sees every step of a rollout: the steering predictor, a dataset's features."""
 
     def observe(self, before: State, joint: np.ndarray, out: Transition) -> None:
         """See the pre-step state, the joint actions (B, A) and the step's transition."""
-
-
-def _team_cells(teams: int, n_agents: int, games: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """(games, seats) of a team-major population: member k*A + a plays seat a of team k's `games` games."""
-    team = torch.arange(teams).repeat_interleave(n_agents)[:, None]
-    seat = torch.arange(n_agents).repeat(teams)[:, None]
-    return team * games + torch.arange(games)[None], seat.expand(-1, games).contiguous()
 
 
 class TeamPlay:
@@ -188,13 +184,14 @@ class TeamPlay:
         self.members = teams * n_agents
         self.actor_size = obs_size
         self.critics, self.critic_size = (teams, global_size) if pop is not None else (0, 0)
-        self._cells = _team_cells(teams, n_agents, games)
-
-    def cells(self) -> tuple[torch.Tensor, torch.Tensor]:
-        return self._cells
 
     def actor_inputs(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs[self._cells].to(self.device)
+        return self._by_member(obs).to(self.device)
+
+    def _by_member(self, x: torch.Tensor) -> torch.Tensor:
+        """(K*Bm, A, ...) -> (K*A, Bm, ...): member k*A + a's row b is game k*Bm + b's seat a."""
+        k, a = self.teams, self.n_agents
+        return x.reshape(k, -1, a, *x.shape[2:]).transpose(1, 2).reshape(k * a, -1, *x.shape[2:])
 
     def critic_inputs(self, env: VectorEnv) -> torch.Tensor | None:
         if self.pop is None:
@@ -210,7 +207,17 @@ class TeamPlay:
         return self.pop.value_norm.denormalize(critic_values(self.pop, critic_inputs, self.n_agents))
 
     def rewards(self, out: Transition, team: torch.Tensor) -> torch.Tensor:
-        return team[self._cells[0]].to(self.device)
+        return self.spread(team)
+
+    def spread(self, per_game: torch.Tensor) -> torch.Tensor:
+        k, a = self.teams, self.n_agents
+        return per_game.reshape(k, 1, -1).expand(k, a, -1).reshape(k * a, -1).to(self.device)
+
+    def place(self, actions: torch.Tensor, joint: torch.Tensor | None) -> torch.Tensor:
+        if joint is not None:
+            raise ValueError("a TeamPlay population plays every seat: it takes no partners")
+        k, a = self.teams, self.n_agents
+        return actions.cpu().reshape(k, a, -1).transpose(1, 2).reshape(-1, a)
 
 
 class Context(Protocol):
@@ -242,9 +249,6 @@ class SeatPlay:
         self.critics, self.critic_size = (1, global_size + n_agents + extra) if pop is not None else (0, 0)
         self._games = torch.arange(games)[None]
 
-    def cells(self) -> tuple[torch.Tensor, torch.Tensor]:
-        return self._games, self.partners.seat[None]
-
     def actor_inputs(self, obs: torch.Tensor) -> torch.Tensor:
         own = obs[self._games[0], self.partners.seat]
         return (torch.cat([own, self.context.context], dim=1) if self.context is not None else own)[None]
@@ -265,6 +269,15 @@ class SeatPlay:
         if self.reward == "team":
             return team[None]
         return torch.from_numpy(learner_reward(out.rewards, self.partners.seat.numpy()))[None]
+
+    def spread(self, per_game: torch.Tensor) -> torch.Tensor:
+        return per_game[None]
+
+    def place(self, actions: torch.Tensor, joint: torch.Tensor | None) -> torch.Tensor:
+        if joint is None:
+            raise ValueError("a SeatPlay learner plays one seat of every game: it needs partners at the others")
+        joint[self._games[0], self.partners.seat] = actions[0]
+        return joint
 
 
 def learner_reward(rewards: Rewards, seat: np.ndarray) -> np.ndarray:
@@ -308,7 +321,6 @@ def play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generato
         if partners is not None:
             rollout.warming[t] = partners.warming
         obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
-        cell_games, cell_seats = learner.cells()
         inputs = learner.actor_inputs(obs)
         critic_inputs = learner.critic_inputs(env)
         mid = time.perf_counter()
@@ -318,8 +330,7 @@ def play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generato
             actions = actions.reshape(logits.shape[:2])  # (M, Bm)
             logp = torch.log_softmax(logits, -1).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
             values = learner.values(critic_inputs)
-            joint = partners.act(obs, generator) if partners is not None else torch.empty((b, a), dtype=torch.long)
-        joint[cell_games, cell_seats] = actions.cpu()
+            joint = learner.place(actions, partners.act(obs, generator) if partners is not None else None)
         after = time.perf_counter()
         before, joint_np = env.state, joint.numpy()
         out = env.step(joint_np)
@@ -333,7 +344,7 @@ def play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generato
         rollout.scores.extend(scores.tolist())
         rollout.deliveries.extend(deliveries.tolist())
         rollout.score_games.extend(np.flatnonzero(out.truncated).tolist())
-        dones = torch.from_numpy(out.truncated.astype(np.float32))[cell_games].to(device)
+        dones = learner.spread(torch.from_numpy(out.truncated.astype(np.float32))).to(device)
         rollout.store(t, obs=inputs, global_obs=critic_inputs, actions=actions, logp=logp, values=values,
                       rewards=learner.rewards(out, torch.from_numpy(team)), dones=dones)
         rollout.effective[t] = out.events.effective_interact
