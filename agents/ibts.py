@@ -135,10 +135,9 @@ class IBTSAgent(MLPPolicyAgent):
         states = [agent.advance(history, None if new_tokens is None else new_tokens[bounds[i]:bounds[i + 1]],
                                 unseen[i]) for i, (agent, history) in enumerate(pairs)]
         tokens = torch.cat([agent.online.tokens for agent in agents])  # (N, window, d_model)
-        token_qkv = torch.cat([agent.online.token_qkv for agent in agents])  # (N, window, 3 d_model)
         valid = torch.cat([agent.online.valid for agent in agents])  # (N, window)
         with torch.no_grad():
-            c, _ = first.predictor.encode_projected(tokens, token_qkv, valid)  # (N, d_model)
+            c, _ = first.predictor.encode(tokens, valid)  # (N, d_model)
             obs = torch.from_numpy(encode_seats(agents, states))
             logits = first.actor(torch.cat([obs, c], dim=1)[None])[0]  # (1, N, F + d_model) -> (N, 6)
         return [agent.choose(row) for agent, row in zip(agents, logits, strict=True)]

@@ -88,87 +88,29 @@ class TrajectoryPredictor(nn.Module):
         return self.project(joined.reshape(*joined.shape[:-2], -1))
 
     def encode(self, tokens: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(c, logits) of windows of step tokens (N, window, d_model).
-
-        In eval mode the fast path computes it (`encode_projected`): the same function, to float rounding.
-        """
-        if not self.training:
-            return self.encode_projected(tokens, self.project_tokens(tokens), valid)
+        """(c, logits) of windows of step tokens (N, window, d_model)."""
         n = tokens.shape[0]
         tokens = torch.cat([self.summary.expand(n, -1, -1), tokens], dim=1) + self.position
+        # Full windows (all but the first 20 steps of an episode) need no mask: the unmasked softmax is
+        # several times faster on CPU than the masked one, and the result is the same.
         padding = None if bool(valid.all()) else \
             torch.cat([torch.zeros(n, 1, dtype=torch.bool, device=valid.device), ~valid], dim=1)
-        return self._pooled(self.encoder(tokens, src_key_padding_mask=padding)[:, 0])
-
-    def _pooled(self, c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.training:
+            c = self.encoder(tokens, src_key_padding_mask=padding)[:, 0]
+        else:  # the same function; the last layer computes only the summary token's output
+            for layer in self.encoder.layers[:-1]:
+                tokens = layer(tokens, src_key_padding_mask=padding)
+            c = _summary_output(self.encoder.layers[-1], tokens, padding)
         return c, self.head(c)
 
-    def project_tokens(self, tokens: torch.Tensor) -> torch.Tensor:
-        """The first layer's query, key and value projections (..., 3 d_model) of step tokens (..., d_model).
 
-        Without bias or position: a token's part of the projection is the same wherever in the window it
-        stands, so `OnlinePredictor` computes it once, when its step is pushed.
-        """
-        return tokens @ self.encoder.layers[0].self_attn.in_proj_weight.T
-
-    def encode_projected(self, tokens: torch.Tensor, token_qkv: torch.Tensor,
-                         valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(c, logits) in eval mode, from the window's tokens (N, window, D) and their `project_tokens`.
-
-        Layer 0's input at window position i is token + position[i], and its projections are linear in it:
-        (token + position) W + b = token W + (position W + b). So only the summary's and the positions' part
-        is projected here; the tokens' part comes in. Every layer but the last runs whole (post-norm:
-        attention, residual, norm, feed-forward, residual, norm); the last computes only the summary token's
-        output, which is c. Full windows (all but the first steps of an episode) need no mask.
-        """
-        n = tokens.shape[0]
-        x = torch.cat([self.summary.expand(n, -1, -1), tokens], dim=1) + self.position  # (N, S, D)
-        first = self.encoder.layers[0].self_attn
-        fixed = torch.cat([self.summary, torch.zeros_like(self.position[:, 1:])], dim=1) + self.position
-        qkv = torch.nn.functional.linear(fixed, first.in_proj_weight, first.in_proj_bias).repeat(n, 1, 1)
-        qkv[:, 1:] += token_qkv  # (N, S, 3D)
-        mask = None if bool(valid.all()) else \
-            torch.cat([torch.ones(n, 1, dtype=torch.bool, device=valid.device), valid], dim=1)[:, None, None]
-        layers = self.encoder.layers
-        for index, layer in enumerate(layers):
-            if index == len(layers) - 1:
-                return self._pooled(_layer_output(layer, x, qkv if index == 0 else None, mask, summary_only=True))
-            if index > 0:
-                qkv = torch.nn.functional.linear(x, layer.self_attn.in_proj_weight, layer.self_attn.in_proj_bias)
-            x = _layer_output(layer, x, qkv, mask, summary_only=False)
-        raise AssertionError("a predictor has at least one layer")
-
-
-def _layer_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, qkv: torch.Tensor | None,
-                  mask: torch.Tensor | None, *, summary_only: bool) -> torch.Tensor:
-    """A post-norm encoder layer in eval mode on x (N, S, D), given its projections (N, S, 3D) or None.
-
-    `summary_only`: the output at position 0 alone, (N, D); else the whole output (N, S, D). `mask` (N, 1, 1,
-    S) is True where a key may be attended to.
-    """
-    attention = layer.self_attn
-    n, s, d = x.shape
-    heads = attention.num_heads
-    if qkv is None:  # only the summary's query is needed, and every position's key and value
-        w, b = attention.in_proj_weight, attention.in_proj_bias
-        q = torch.nn.functional.linear(x[:, :1], w[:d], b[:d])
-        k, v = torch.nn.functional.linear(x, w[d:], b[d:]).split(d, dim=-1)
-    else:
-        q, k, v = qkv.split(d, dim=-1)
-        if summary_only:
-            q = q[:, :1]
-    rows = q.shape[1]
-
-    def split_heads(t: torch.Tensor) -> torch.Tensor:
-        return t.reshape(n, -1, heads, d // heads).transpose(1, 2)  # (N, H, S, D / H)
-
-    attended = torch.nn.functional.scaled_dot_product_attention(split_heads(q), split_heads(k), split_heads(v),
-                                                                attn_mask=mask)
-    attended = torch.nn.functional.linear(attended.transpose(1, 2).reshape(n, rows, d), attention.out_proj.weight,
-                                          attention.out_proj.bias)
-    y = layer.norm1((x[:, :1] if summary_only else x) + attended)
-    y = layer.norm2(y + layer.linear2(layer.activation(layer.linear1(y))))
-    return y[:, 0] if summary_only else y
+def _summary_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
+    """Output of a (post-norm) encoder layer at position 0 only: attention with the one query, then feed-forward."""
+    query = x[:, :1]
+    attended = layer.self_attn(query, x, x, key_padding_mask=padding, need_weights=False)[0]
+    y = layer.norm1(query + layer.dropout1(attended))
+    y = layer.norm2(y + layer.dropout2(layer.linear2(layer.dropout(layer.activation(layer.linear1(y))))))
+    return y[:, 0]
 
 
 class OnlinePredictor:
@@ -191,9 +133,8 @@ class OnlinePredictor:
 
     @torch.no_grad()
     def sync(self) -> None:
-        """Recompute the cached step tokens and their projections from `features` (after it was set directly)."""
+        """Recompute the cached step tokens from `features` (after `features` was set directly)."""
         self.tokens = self.model.tokens(self.features)
-        self.token_qkv = self.model.project_tokens(self.tokens)
 
     def reset(self, games: np.ndarray | None = None) -> None:
         """Empty the window of some games (all when None), e.g. at an episode start."""
@@ -213,12 +154,11 @@ class OnlinePredictor:
         self.valid = torch.cat([self.valid[:, 1:], torch.ones_like(self.valid[:, :1])], dim=1)
         token = self.model.tokens(new) if tokens is None else tokens
         self.tokens = torch.cat([self.tokens[:, 1:], token[:, None]], dim=1)
-        self.token_qkv = torch.cat([self.token_qkv[:, 1:], self.model.project_tokens(token)[:, None]], dim=1)
 
     @torch.no_grad()
     def current(self) -> tuple[torch.Tensor, torch.Tensor]:
         """(c_t (B, d_model), p_t (B, M)) for the window as it stands."""
-        c, logits = self.model.encode_projected(self.tokens, self.token_qkv, self.valid)
+        c, logits = self.model.encode(self.tokens, self.valid)
         return c, torch.softmax(logits, dim=-1)
 
 

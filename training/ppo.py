@@ -45,8 +45,10 @@ class PPOSettings:
     """Updates between training checkpoints."""
     device: str = "cpu"
     """cpu or cuda."""
-    threads: int = 2
-    """torch CPU threads."""
+    threads: int = 1
+    """torch CPU threads of the update (rollouts always run on one, `training.rollout.one_thread`). 2 is about
+    10% faster on an otherwise idle 2-core machine and 2-4x slower when anything else runs beside it
+    (benchmarks.training)."""
     progress: bool = True
     """Show a tqdm progress bar."""
 

@@ -16,6 +16,8 @@ Bm games per member, F actor inputs, G critic inputs.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, Protocol
 
@@ -292,6 +294,22 @@ def learner_reward(rewards: Rewards, seat: np.ndarray) -> np.ndarray:
     return (rewards.sparse.sum(axis=1) + rewards.shaped[games, seat]).astype(np.float32)
 
 
+@contextmanager
+def one_thread() -> Iterator[None]:
+    """Run torch's CPU ops on one intra-op thread inside the block, then restore the thread count.
+
+    A rollout's forward passes are a few thousand rows each: a second thread saves almost nothing on a
+    quiet machine and, spinning while it waits, costs a machine that runs anything else most of its speed
+    (benchmarks.training, docs/methods.md).
+    """
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
 def play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generator, episodes: EpisodeTracker, *,
          partners: Partners | None = None, observers: tuple[Observer, ...] = (),
          timing: dict[str, float] | None = None) -> Rollout:
@@ -303,8 +321,15 @@ def play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generato
     the partners record the scores and draw the next episode's partners and seats. `timing` gets the
     seconds spent in the env (`env`) and in the forward passes (`inference`).
 
-    Without partners the learner must act at every seat (`TeamPlay`).
+    Without partners the learner must act at every seat (`TeamPlay`). It runs on one torch thread
+    (`one_thread`), whatever the trainer's `threads`.
     """
+    with one_thread():
+        return _play(env, learner, steps, generator, episodes, partners, observers, timing)
+
+
+def _play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generator, episodes: EpisodeTracker,
+          partners: Partners | None, observers: tuple[Observer, ...], timing: dict[str, float] | None) -> Rollout:
     layout, b, a = env.layout, env.num_games, env.layout.n_agents
     m, games = learner.members, learner.games
     device = learner.actors.weights[0].device

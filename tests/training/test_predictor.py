@@ -88,26 +88,3 @@ def test_the_inference_path_equals_the_full_encoder():
         reference = [model(x, v)[0] for v in (valid, full)]
     for got, expected in zip(fast, reference, strict=True):
         torch.testing.assert_close(got, expected, atol=1e-5, rtol=1e-5)
-
-
-def test_the_fast_path_equals_the_layers_own_forward_on_recorded_windows():
-    """The shipped FC-3 predictor on windows of a played game: cached token projections give the same c_t."""
-    from pathlib import Path
-
-    from agents.ibts import load_bundle
-
-    _, _, model = load_bundle(Path(__file__).resolve().parents[2] / "agents" / "zoo" / "forced_coordination_3" / "ibts")
-    layout = LAYOUTS["forced_coordination_3"]
-    game = play_game(layout, [GreedyAgent(), RandomAgent(), GreedyAgent()], seed=3, rules=RulesConfig(horizon=60))
-    steps = [predictor_features(layout, from_snapshot(layout, game.history.snapshots[t], RulesConfig(horizon=60)),
-                                np.array([game.history.actions[t]]))[0] for t in range(60)]
-    w, valid = windows(np.stack(steps))  # every window of the game: the first 20 padded, the rest full
-    x, v = torch.as_tensor(w), torch.as_tensor(valid)
-    with torch.no_grad():
-        tokens = model.tokens(x)
-        fast, logits = model.encode_projected(tokens, model.project_tokens(tokens), v)
-        inputs = torch.cat([model.summary.expand(len(x), -1, -1), tokens], dim=1) + model.position
-        padding = torch.cat([torch.zeros(len(x), 1, dtype=torch.bool), ~v], dim=1)
-        reference = model.encoder(inputs, src_key_padding_mask=padding)[:, 0]
-    torch.testing.assert_close(fast, reference, atol=1e-6, rtol=1e-6)
-    torch.testing.assert_close(logits, model.head(reference), atol=2e-6, rtol=1e-6)
