@@ -40,6 +40,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 JAXMARL_PYTHON = ROOT / ".venv-jaxmarl" / "bin" / "python"
 BUSY = "while True: pass"
+RUN_FILE = "import runpy, sys; path = sys.argv[1]; sys.argv = sys.argv[1:]; runpy.run_path(path, run_name='__main__')"
+"""`python -c RUN_FILE FILE ARGS`: run FILE as a script with the working directory first on sys.path."""
 
 
 def update_only(config, layout_name: str) -> float:
@@ -159,8 +161,8 @@ def worktree(ref: str) -> Path:
     return path
 
 
-def run_lines(command: list[str], env: dict[str, str]) -> list[dict]:
-    out = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+def run_lines(command: list[str], env: dict[str, str], cwd: Path = ROOT) -> list[dict]:
+    out = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
     if out.returncode != 0:
         sys.stderr.write(out.stderr[-3000:])
         raise SystemExit(f"benchmark failed: {' '.join(command)}")
@@ -179,11 +181,13 @@ def orchestrate(args: argparse.Namespace) -> None:
             time.sleep(1.0 if load else 0.0)
             for name, tree, commit in trees:
                 env = {**os.environ, "PYTHONPATH": str(tree)}
-                command = [sys.executable, str(Path(__file__).resolve()), "--inner", "--updates", str(args.updates)]
+                # this file, run from the tree's root so that `training` is the tree's (not this file)
+                command = [sys.executable, "-c", RUN_FILE, str(Path(__file__).resolve()), "--inner", "--updates",
+                           str(args.updates)]
                 command += (["--threads", str(args.threads)] if args.threads else []) + \
                     (["--skip-ibts"] if args.skip_ibts else [])
                 before = os.getloadavg()[0]
-                for row in run_lines(command, env):
+                for row in run_lines(command, env, cwd=tree):
                     rows.append({"tree": name, "commit": commit + ("+dirty" if name == "current" and dirty else ""),
                                  **row, "busy_processes": load, "load_avg_1m_before": round(before, 2)})
                     print(json.dumps(rows[-1]), flush=True)
