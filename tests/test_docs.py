@@ -28,7 +28,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 OUR_PACKAGES = {"overcooked", "agents", "training", "server", "study", "benchmarks"}
-SKIPPED_DIRS = {".git", ".venv", ".venv-ref", "node_modules", "data", "runs", "artifacts", "build",
+SKIPPED_DIRS = {".git", ".venv", ".venv-ref", ".venv-jaxmarl", "node_modules", "data", "runs", "artifacts", "build",
                 "__pycache__", ".pytest_cache", ".mypy_cache", ".ruff_cache", ".hypothesis"}
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".ini", ".cfg", ".txt", ".sh", ".js", ".html", ".css", ".json", ".yml",
                  ".yaml"}

@@ -93,6 +93,10 @@ def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_s
     return Population(actors, critics, optimizer, ValueNorm(members, device=config.device))
 
 
+MEP_CHUNK_ROWS = 4096
+"""Rows of one team's games per pass of `apply_mep_bonus` (each pass runs every member on every team's rows)."""
+
+
 def mep_bonus(pop: Population, obs: torch.Tensor, actions: torch.Tensor, teams: int, n_agents: int,
               eps: float) -> torch.Tensor:
     """-log max(mean_k pi_k(a|o), eps) with pi_k the seat's actor of every team k, per member: (M, N).
@@ -117,10 +121,16 @@ def apply_mep_bonus(config: MappoConfig, pop: Population, rollout: Rollout, n_ag
     `shaped` (K,) bool: the teams that earn it (default all). The actors are those that played the rollout.
     """
     t, m, b = rollout.actions.shape
-    obs = rollout.obs.transpose(0, 1).reshape(m, t * b, -1)
-    actions = rollout.actions.transpose(0, 1).reshape(m, t * b)
+    chunk = max(1, MEP_CHUNK_ROWS // (config.teams * b))  # steps per pass: every member reads every team's games
+    parts = []
     with torch.no_grad():
-        bonus = mep_bonus(pop, obs, actions, config.teams, n_agents, config.mep_eps).reshape(m, t, b).transpose(0, 1)
+        for start in range(0, t, chunk):
+            obs, actions = rollout.obs[start:start + chunk], rollout.actions[start:start + chunk]
+            steps = obs.shape[0]
+            flat = mep_bonus(pop, obs.transpose(0, 1).reshape(m, steps * b, -1),
+                             actions.transpose(0, 1).reshape(m, steps * b), config.teams, n_agents, config.mep_eps)
+            parts.append(flat.reshape(m, steps, b).transpose(0, 1))
+    bonus = torch.cat(parts)
     if shaped is not None:
         bonus = bonus * shaped.to(torch.float32).repeat_interleave(n_agents)[:, None].to(bonus.device)
     rollout.rewards += config.mep_lambda * bonus

@@ -46,9 +46,9 @@ class PPOSettings:
     device: str = "cpu"
     """cpu or cuda."""
     threads: int = 1
-    """torch CPU threads of the update (rollouts always run on one, `training.rollout.one_thread`). 2 is about
-    10% faster on an otherwise idle 2-core machine and 2-4x slower when anything else runs beside it
-    (benchmarks.training)."""
+    """torch CPU threads of the update (rollouts always run on one, `training.rollout.one_thread`). On an idle
+    2-core machine 2 is 5% faster for one team and about 35% for five; with one busy process beside it, one
+    thread is 2.5x faster (docs/speed.md)."""
     progress: bool = True
     """Show a tqdm progress bar."""
 
