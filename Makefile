@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test lint pytest bench bench-training bench-server simulate-study human-data check-traces sweep clean
+.PHONY: serve test test-pg-restart lint pytest bench bench-training bench-server simulate-study human-data check-traces sweep clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,8 +22,12 @@ serve: $(STAMP)
 test: lint pytest
 
 pytest: $(STAMP)
-	$(PY) -m pytest -q -rfEs -n 2 --durations=15
+	$(PY) -m pytest -q -rfEs -n 2 --durations=15 -m "not pg_restart"
 	cd web && node --test test/
+
+# A PostgreSQL server restarted mid-game loses no acknowledged step: it restarts the local cluster, so it runs alone.
+test-pg-restart: $(STAMP)
+	$(PY) -m pytest -q -rfEs -m pg_restart tests/server/test_store_faults.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

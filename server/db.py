@@ -13,7 +13,9 @@ def make_engine(url: str) -> Engine:
     """An engine for `url`; for SQLite the directory is created and WAL + foreign keys are switched on."""
     if url.startswith("sqlite:///") and not url.endswith(":memory:"):
         Path(url.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(url, connect_args={"check_same_thread": False} if url.startswith("sqlite") else {})
+    # pre-ping: a connection the database server dropped (a restart) is replaced before use, not failed on
+    engine = create_engine(url, connect_args={"check_same_thread": False} if url.startswith("sqlite") else {},
+                           pool_pre_ping=not url.startswith("sqlite"))
     if url.startswith("sqlite"):
         event.listen(engine, "connect", _sqlite_pragmas)
     return engine

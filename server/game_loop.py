@@ -76,6 +76,12 @@ class RoomConfig:
     """After the grace period: pause the game until the seat returns, or fill it with STAY."""
     heartbeat_s: float = 5.0
     """Clients ping at least this often; a socket silent for three intervals is closed as dead [s]."""
+    store_retry_s: float = 1.0
+    """After the store refused a step's write: the first wait before writing it again; it doubles up to 30 s [s]."""
+
+
+STORE_DOWN = "the game's moves cannot be saved right now; it waits and tries again"
+"""The pause reason participants and the monitor see while the store refuses a step's write."""
 
 
 @dataclass
@@ -115,17 +121,27 @@ class GameRoom:
         self._timers: dict[str, asyncio.Task[None]] = {}
         self._last_open = 0.0
         self.finished = asyncio.Event()
-        self.log = log or _no_log
+        self._write_event = log or _no_log
         self.act = act
         """None: agents act inline, on the event loop (plain asyncio tests); else awaited off the loop."""
         self.sleep = sleep
         """Waits out the grace periods and step deadlines (the pacing of `min_period_s` sleeps for real)."""
         self._warned: set[int] = set()
         """ids of the agents whose rules warning (a horizon outside their training) has been logged."""
+        self.store_error = ""
+        """Why the store refused the open step's write ("" while it accepts them): the game is paused meanwhile."""
 
     @property
     def t(self) -> int:
         return int(self.state.t[0])
+
+    async def log(self, kind: str, seat: int | None, detail: str) -> None:
+        """Store an event of the game; one the store refuses is logged here and dropped (the game goes on)."""
+        try:
+            await self._write_event(kind, seat, detail)
+        except Exception:  # noqa: BLE001 - an event lost to a failing store must not stop the game's lifecycle
+            log.warning("game %d: the store refused the event %s (seat %s): %s", self.game_id, kind, seat, detail,
+                        exc_info=True)
 
     @property
     def is_over(self) -> bool:
@@ -169,7 +185,11 @@ class GameRoom:
     def pause_message(self) -> messages.Paused:
         """The `paused` message for the game as it stands: its reason, and the absent people it waits for."""
         waiting = [] if self.is_held else [seat for seat in sorted(self.absent) if not self._is_filled(seat)]
-        return messages.Paused(reason=self.pause_reason, waiting_for=waiting)
+        return messages.Paused(reason=STORE_DOWN if self.store_error else self.pause_reason, waiting_for=waiting)
+
+    def may_resume(self) -> bool:
+        """Whether nothing keeps a paused game paused: no hold, no absent person, and a store that takes writes."""
+        return not self.is_held and not self.store_error and not (self.absent & set(self.humans()))
 
     def seen(self, seat: int, send: Send) -> None:
         """A frame arrived from `send`'s socket: the seat is alive (when that socket still holds it)."""
@@ -212,7 +232,7 @@ class GameRoom:
             was_absent = seat in self.absent
             self.absent.discard(seat)
             self.played_without.discard(seat)  # if it leaves again, the dropout rule applies again
-            if self.paused and was_absent and not self.is_held and not (self.absent & set(self.humans())):
+            if self.paused and was_absent and self.may_resume():
                 await self._resume(seat, "the seat is back")
             elif self.paused:  # a reloaded page learns at once that the game waits (and for whom)
                 await _quietly(send, self.pause_message())
@@ -303,11 +323,18 @@ class GameRoom:
             await self.log("paused", None, f"experimenter: {reason}")
 
     async def release(self) -> None:
-        """The experimenter resumes the game; seats still absent are filled with STAY from now on."""
+        """The experimenter resumes the game; seats still absent are filled with STAY from now on.
+
+        A store that still refuses writes keeps it paused: the step is written, and the game goes on, once it
+        takes them again.
+        """
         async with self._lock:
             if self.is_over:
                 return
             self.is_held = False
+            if self.store_error:
+                await self._broadcast(self.pause_message())
+                return
             self.played_without |= self.absent
             if self.open:
                 for seat in self.absent:
@@ -328,7 +355,7 @@ class GameRoom:
             await self.log("replaced", seat, f"experimenter: seat taken by agent {spec}")
             if self.open and seat not in self.open.actions:
                 self.open.actions[seat] = await self._agent_action(seat, agent, self.open.opened_at)
-            if self.paused and not self.is_held and not (self.absent & set(self.humans())):
+            if self.paused and self.may_resume():
                 await self._resume(seat, "the seat is played by an agent")
             if not self.paused:
                 await self._maybe_close()
@@ -399,9 +426,17 @@ class GameRoom:
         """Close the open step once every seat has acted and the game is not paused (call with the lock held)."""
         if self.paused or self.open is None or len(self.open.actions) < len(self.seat_kinds):
             return
+        await self._close()
+
+    async def _close(self) -> bool:
+        """Store the open step, then show its result and open the next (lock held); False if the store refused it.
+
+        A refused write leaves the step open with every action it has (the acknowledged ones too), pauses the
+        game for everyone (`STORE_DOWN`) and writes it again later (`_retry_store`): nothing acknowledged is
+        lost while the server runs, and no state is shown that is not stored.
+        """
+        assert self.open is not None
         opened = self.open
-        self.open = None
-        self._cancel("deadline")
         joint = [opened.actions[seat][0] for seat in range(len(self.seat_kinds))]
         state, events = step(self.layout, self.state, np.array([joint]), self.rules)
         rewards = compute_rewards(events, self.rules)
@@ -415,16 +450,59 @@ class GameRoom:
             sparse=rewards.sparse[0].tolist(), shaped=rewards.shaped[0].tolist(), deliveries=deliveries,
             score=score, snapshot=snapshot, opened_at=opened.opened_at, closed_at=time.monotonic(),
         )
-        await self.commit(record)  # stored before anyone sees the next state
+        try:
+            await self.commit(record)  # stored before anyone sees the next state
+        except Exception as error:  # noqa: BLE001 - any refusal of the store pauses the game; it is retried
+            await self._store_refused(error)
+            return False
+        self.open = None
+        self._cancel("deadline")
+        recovered, self.store_error = bool(self.store_error), ""
         self.state, self.score, self.deliveries = state, score, deliveries
         self.history.append(joint, snapshot)
+        if recovered:
+            log.warning("game %d: the store accepts writes again; step %d is stored", self.game_id, opened.t)
+            await self.log("store_recovered", None, f"step {opened.t} stored after the store refused it")
         if self.is_over:
             self.close()
             await self._broadcast(self.state_message())  # the final kitchen, then the same numbers as the result
             await self._broadcast(self.game_over())
             self.finished.set()
-            return
+            return True
         await self._open_step()
+        if recovered:
+            if self.may_resume():
+                await self._resume(None, "the store accepts writes again")
+                await self._maybe_close()
+            else:  # still paused, now for its other reason (a hold, an absent person)
+                await self._broadcast(self.pause_message())
+        return True
+
+    async def _store_refused(self, error: Exception) -> None:
+        """The open step's write failed: pause the game for everyone (once) and write it again later (lock held)."""
+        first = not self.store_error
+        self.store_error = f"{type(error).__name__}: {error}"[:300] or type(error).__name__
+        self.paused = True
+        if first:
+            log.error("game %d: the store refused step %s: %s", self.game_id, self.open.t if self.open else None,
+                      self.store_error)
+            await self._broadcast(self.pause_message())
+        if "store" not in self._timers:
+            self._timers["store"] = asyncio.create_task(self._retry_store())
+
+    async def _retry_store(self) -> None:
+        """Write the refused step again after `store_retry_s`, doubling the wait up to 30 s, until it is stored."""
+        wait = self.config.store_retry_s
+        while True:
+            await self.sleep(wait)
+            async with self._lock:
+                if not self.store_error or self.open is None:
+                    self._timers.pop("store", None)
+                    return
+                if await self._close():
+                    self._timers.pop("store", None)
+                    return
+            wait = min(wait * 2, 30.0)
 
     async def _broadcast(self, message: messages._Message) -> None:
         for send in list(self.clients.values()):

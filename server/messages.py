@@ -71,6 +71,12 @@ class State(_Message):
 
 
 class Ack(_Message):
+    """The action for step t is taken, not yet stored.
+
+    It is stored with its step, once every seat has acted: `state {t+1}` says the step is stored. Until then a
+    server that restarts has lost it and asks for it again (`state {t}` waiting for the seat).
+    """
+
     type: Literal["ack"] = "ack"
     t: int
 

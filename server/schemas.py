@@ -228,6 +228,8 @@ class GameLine(BaseModel):
     live: bool = True
     waiting_for: list[int]
     paused: bool
+    pause_reason: str = ""
+    """Why a paused game waits, as its players are told (a hold, an absent person, a store refusing writes)."""
     connected: list[int]
     seat_kinds: list[str]
     seats: list[SeatLiveness]

@@ -186,6 +186,7 @@ def _game_line(game_id: int, layout: str, partner: str, games: dict[int, Game],
     return GameLine(game_id=game_id, layout=layout, partner=partner, status=game.status, score=room.score,
                     points=live["points"], t=room.t,
                     waiting_for=room.people_awaited() if is_running else [], paused=room.paused and is_running,
+                    pause_reason=room.pause_message().reason if room.paused and is_running else "",
                     connected=sorted(room.clients), seat_kinds=list(room.seat_kinds),
                     seats=[SeatLiveness(**seat) for seat in live["seats"]])
 

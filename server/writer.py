@@ -47,6 +47,8 @@ class Writer:
         self._thread: threading.Thread | None = None
         self.commits = 0
         self.jobs = 0
+        self.refusal: str | None = None
+        """What the store said when it last refused a write; None once a write succeeded after it (`/healthz`)."""
 
     async def write(self, job: Job) -> None:
         """Run `job` in the writer's next transaction; returns once it is committed (raises what it raised)."""
@@ -90,6 +92,7 @@ class Writer:
                 db.commit()
         except Exception as error:  # noqa: BLE001 - retried one by one below, so each caller gets its own outcome
             if len(group) == 1:
+                self.refusal = f"{type(error).__name__}: {error}"[:300]
                 self._finish(group, error)
                 return
             for item in group:
@@ -97,6 +100,7 @@ class Writer:
             return
         self.commits += 1
         self.jobs += len(group)
+        self.refusal = None
         self._finish(group, None)
 
     @staticmethod

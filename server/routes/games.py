@@ -14,12 +14,16 @@ router = APIRouter()
 
 
 @router.get("/healthz")
-def healthz(db: DbSession) -> Health:
+def healthz(db: DbSession, rooms: Rooms) -> Health:
+    """The database answers reads, and took the last write the games asked of it."""
     try:
         db.execute(text("SELECT 1"))
         database = "ok"
     except Exception as error:  # report, do not crash the health check
         database = f"error: {error}"
+    refusal = rooms.writer.refusal if rooms.writer is not None else None
+    if database == "ok" and refusal is not None:
+        database = f"error: the last write was refused ({refusal})"
     return Health(version=VERSION, git_commit=git_commit(), database=database)
 
 

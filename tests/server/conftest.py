@@ -19,7 +19,7 @@ def database_url(request, tmp_path):
             pytest.fail("IBTS_REQUIRE_POSTGRES=1 but IBTS_TEST_POSTGRES_URL is not set")
         pytest.skip("IBTS_TEST_POSTGRES_URL is not set")
     name = "ibts_test_" + uuid.uuid4().hex[:12]
-    admin = create_engine(POSTGRES, isolation_level="AUTOCOMMIT")
+    admin = create_engine(POSTGRES, isolation_level="AUTOCOMMIT", pool_pre_ping=True)  # outlives a restart
     with admin.connect() as connection:
         connection.execute(text(f'CREATE DATABASE "{name}"'))
     yield POSTGRES.rsplit("/", 1)[0] + "/" + name

@@ -9,7 +9,7 @@ from overcooked.layouts import LAYOUTS
 from overcooked.rules import RulesConfig
 from overcooked.trace import first_difference
 from server import messages
-from server.game_loop import GameRoom, RoomConfig
+from server.game_loop import STORE_DOWN, GameRoom, RoomConfig
 
 
 class Client:
@@ -291,5 +291,99 @@ def test_a_seat_whose_participant_left_pauses_at_once():
         await room.seat_left(1, "your teammate left the study")
         assert room.paused and a.last("paused").reason == "your teammate left the study"
         assert b.last("superseded") and 1 not in room.clients
+
+    asyncio.run(scenario())
+
+
+class FlakyStore:
+    """A store whose next `refuse` writes fail (as a full disk or a restarted database would), then take them."""
+
+    def __init__(self, refuse=0):
+        self.refuse, self.stored, self.attempts = refuse, [], 0
+
+    async def commit(self, record):
+        self.attempts += 1
+        if self.refuse:
+            self.refuse -= 1
+            raise OSError("database or disk is full")
+        self.stored.append(record)
+
+
+def flaky_room(store, clock, horizon=4):
+    room, _ = make_room(horizon=horizon, clock=clock, config=RoomConfig(store_retry_s=1.0))
+    room.commit = store.commit
+    return room
+
+
+def test_a_refused_write_pauses_the_game_keeps_every_acked_action_and_goes_on_once_the_store_takes_it():
+    async def scenario():
+        clock, store = FakeClock(), FlakyStore()
+        room = flaky_room(store, clock)
+        a, b = Client(), Client()
+        await room.attach(0, a.send)
+        await room.attach(1, b.send)
+        await room.start()
+        store.refuse = 3  # the step's first write and two retries fail
+        assert (await room.submit(0, 0, 3)).type == "ack"
+        assert (await room.submit(1, 0, 5)).type == "ack"  # the step closes: its write is refused
+        assert room.paused and a.last("paused").reason == STORE_DOWN == b.last("paused").reason
+        assert not store.stored and a.last("state").t == 0  # nobody sees a state that is not stored
+        assert (await room.submit(0, 0, 4)).code == "paused" and room.waiting_for() == []  # the acked ones stay
+        await clock.advance(1.0)  # retry 1: refused; the waits double
+        await clock.advance(1.0)
+        assert store.attempts == 2 and not store.stored
+        await clock.advance(1.0)  # retry 2, 2 s after the first: refused
+        await clock.advance(3.9)
+        assert store.attempts == 3 and not store.stored and room.paused
+        await clock.advance(0.1)  # retry 3, 4 s after the second: stored
+        assert [r.t for r in store.stored] == [0] and store.stored[0].actions[:2] == [3, 5]
+        assert store.stored[0].sources[:2] == ["human", "human"]
+        assert not room.paused and not room.store_error and a.last("resumed") and a.last("state").t == 1
+        await room.submit(0, 1, 4)
+        await room.submit(1, 1, 4)
+        assert [r.t for r in store.stored] == [0, 1]  # the game goes on, every step stored once
+
+    asyncio.run(scenario())
+
+
+def test_a_hold_during_the_outage_keeps_the_game_paused_after_the_store_recovers_until_it_is_released():
+    async def scenario():
+        clock, store = FakeClock(), FlakyStore()
+        room = flaky_room(store, clock)
+        a, b = Client(), Client()
+        await room.attach(0, a.send)
+        await room.attach(1, b.send)
+        await room.start()
+        store.refuse = 1
+        await room.submit(0, 0, 4)
+        await room.submit(1, 0, 4)
+        await room.hold("checking the room")
+        assert a.last("paused").reason == STORE_DOWN  # the store is why it cannot go on, whatever else holds it
+        await room.release()  # the experimenter cannot step past a store that refuses the step
+        assert room.paused and a.last("paused").reason == STORE_DOWN and not store.stored
+        await room.hold("checking the room")
+        await clock.advance(1.0)  # the retry stores the step; the hold still stands
+        assert [r.t for r in store.stored] == [0] and room.paused and a.last("state").t == 1
+        assert a.last("paused").reason == "checking the room"
+        await room.release()
+        assert not room.paused and a.last("resumed")
+
+    asyncio.run(scenario())
+
+
+def test_events_the_store_refuses_do_not_stop_a_seat_from_joining_or_leaving():
+    async def scenario():
+        async def refusing_log(kind, seat, detail):
+            raise OSError("read-only file system")
+
+        room, commits = make_room(horizon=2)
+        room._write_event = refusing_log
+        a = Client()
+        await room.attach(0, a.send)
+        await room.attach(1, Client().send)
+        await room.start()
+        await room.detach(0, a.send)
+        await room.attach(0, a.send)
+        assert a.last("state").t == 0 and not room.paused
 
     asyncio.run(scenario())

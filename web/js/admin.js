@@ -106,7 +106,8 @@ function gameLines(game) {
   const kinds = game.seat_kinds ?? [];
   const waiting = game.waiting_for?.length ? ` · waiting for ${game.waiting_for.map((s) => seatLabel(s, kinds[s])).join(", ")}` : "";
   const seats = (game.seats ?? []).filter((s) => s.kind === "human").map(liveness);
-  return [`${head}${waiting}${game.paused ? " · PAUSED" : ""}`, ...(seats.length ? [seats.join(" · ")] : [])];
+  const paused = game.paused ? ` · PAUSED${game.pause_reason ? `: ${game.pause_reason}` : ""}` : "";
+  return [`${head}${waiting}${paused}`, ...(seats.length ? [seats.join(" · ")] : [])];
 }
 
 function gameCell(game) {

@@ -108,6 +108,9 @@ export function startGame(view, token, hooks = {}) {
     },
     welcome: (msg) => {
       welcome = msg;
+      // a new connection: an action sent before it counts only if the server still has it (its next state says
+      // so by not waiting for this seat); a restarted server that lost it waits for it again, so it may be sent
+      sentFor = -1;
       const others = msg.seat_kinds.map((kind, seat) => seat === msg.seat ? null :
         `${seatName(seat)}: ${kind === "agent" ? "the AI partner" : "your human teammate"}`).filter(Boolean);
       setText(view.who, `You are ${seatName(msg.seat)}, the chef with the black ring${others.length ? ` · ${others.join(" · ")}` : ""}.`);
