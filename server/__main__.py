@@ -106,9 +106,12 @@ def serve(settings: Settings, host: str, port: int) -> None:
     import uvicorn
 
     from server.app import create_app
+    from server.messages import MAX_FRAME_BYTES
 
     app = create_app(settings)
-    server = uvicorn.Server(uvicorn.Config(app, host=host, port=port, timeout_graceful_shutdown=5))
+    # a websocket frame larger than a few of the protocol's own limit is cut off by uvicorn before it is buffered
+    server = uvicorn.Server(uvicorn.Config(app, host=host, port=port, timeout_graceful_shutdown=5,
+                                           ws_max_size=16 * MAX_FRAME_BYTES))
     stop = server.handle_exit
 
     def handle_exit(sig: int, frame: FrameType | None) -> None:

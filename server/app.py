@@ -28,6 +28,7 @@ from server.deps import LoginLimiter
 from server.errors import Conflict, Forbidden, Invalid, NotFound, StudyError
 from server.game_loop import RoomConfig
 from server.inference import Inference
+from server.limits import BodyLimit, SecurityHeaders
 from server.rooms import RoomRegistry
 from server.routes import admin, games, pages, participant
 from server.study_flow import StudyFlow
@@ -125,6 +126,8 @@ def create_app(settings: Settings) -> FastAPI:
     inference = Inference(workers=settings.agent_workers, window_s=settings.agent_batch_window_s)
     app.state.rooms = RoomRegistry(sessions=sessions, config=room_config, grace_for=app.state.study.grace_for,
                                    inference=inference)
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(SecurityHeaders)
     app.add_exception_handler(StudyError, study_error)
     app.add_exception_handler(ConfigError, config_error)
     for router in (games.router, participant.router, admin.router, pages.router):

@@ -41,3 +41,5 @@ class Settings(BaseSettings):
     """How long an admin login lasts [s]."""
     rate_per_s: float = 30.0
     """Frames per second a client may send on average before being throttled."""
+    max_body_bytes: int = Field(default=1_048_576, ge=1024)
+    """The largest HTTP request body taken; larger ones get 413 [bytes]."""

@@ -40,8 +40,8 @@ def is_admin_cookie(secret: str, value: str | None) -> bool:
     if not value or "." not in value:
         return False
     expires = value.split(".", 1)[0]
-    if not expires.isdigit() or int(expires) < time.time():
-        return False
+    if not (expires.isascii() and expires.isdigit() and len(expires) <= 12) or int(expires) < time.time():
+        return False  # a malformed or forged expiry is no session (and no error)
     return secrets.compare_digest(value.encode(), admin_cookie(secret, int(expires)).encode())
 
 

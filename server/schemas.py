@@ -26,7 +26,8 @@ class CreateGame(BaseModel):
     seats: list[str] = Field(min_length=1, max_length=9)
     """"human" or "agent:<spec>" per seat."""
     horizon: int | None = Field(default=None, ge=1, le=10_000)
-    seed: int = 0
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    """The agents' seed (each seat's is derived from it)."""
 
 
 class DemoGame(BaseModel):

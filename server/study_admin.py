@@ -367,6 +367,27 @@ def _pilot_teams(db: Session, run_id: int) -> set[int]:
     return {p.team_id for p in q.participants_of(db=db, study_run_id=run_id) if p.is_pilot and p.team_id}
 
 
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+"""What a spreadsheet reads as the start of a formula: such a text cell is written with a leading apostrophe."""
+
+
+def csv_cell(value: Any) -> Any:
+    """A value as the raw CSV export writes it: lists and dicts as JSON, formula-like text behind an apostrophe.
+
+    Text that a spreadsheet would run as a formula (it starts with = + - @, a tab or a carriage return) gets
+    a leading apostrophe; numbers stay numbers.
+
+    Examples:
+        >>> csv_cell("=SUM(A1)"), csv_cell("-3 points"), csv_cell(-3), csv_cell([1, 2])
+        ("'=SUM(A1)", "'-3 points", -3, '[1, 2]')
+    """
+    if isinstance(value, list | dict):
+        return json.dumps(value)
+    if isinstance(value, str) and value.startswith(FORMULA_STARTS):
+        return "'" + value
+    return value
+
+
 def _csv(rows: Iterable[dict[str, Any]]) -> str:
     rows = list(rows)
     out = io.StringIO()
@@ -374,7 +395,7 @@ def _csv(rows: Iterable[dict[str, Any]]) -> str:
         writer = csv.DictWriter(out, fieldnames=list(rows[0]))
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in row.items()})
+            writer.writerow({k: csv_cell(v) for k, v in row.items()})
     return out.getvalue()
 
 

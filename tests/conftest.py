@@ -23,7 +23,7 @@ _postgres = {"passed": 0, "skipped": 0}
 
 def is_postgres_test(nodeid: str) -> bool:
     """Whether a test id is the PostgreSQL variant of a `database_url` test (`test_x[postgresql]`, `[postgresql-3]`)."""
-    return "[" in nodeid and "postgresql" in nodeid.rsplit("[", 1)[1].split("-")
+    return "[" in nodeid and "postgresql" in nodeid.rsplit("[", 1)[1].rstrip("]").split("-")
 
 
 def pytest_runtest_logreport(report: pytest.TestReport) -> None:

@@ -117,6 +117,11 @@ async def make_codes(run_id: int, body: NewCodes, request: Request, flow: Flow) 
     return Codes(codes=codes, links=[f"{base}/study?code={code}" for code in codes])
 
 
+SHEET_CSP = "default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-hashes' " \
+    "'sha256-MguIPR6qNR8D3B+eAlK+bIRTZe8t3wkOY4B/56Me9FU='; img-src data:; frame-ancestors 'none'; base-uri 'none'"
+"""The link sheet's own policy: its inline style, and its one inline handler (`window.print()`) by hash."""
+
+
 @router.get("/admin/runs/{run_id}/sheet", dependencies=[Admin], include_in_schema=False)
 def sheet(run_id: int, request: Request, flow: Flow) -> HTMLResponse:
     """A printable sheet (A4 or Letter): a card per participant who has not started, with the QR code and the link."""
@@ -145,7 +150,7 @@ body {{ font-family: system-ui, sans-serif; margin: 1rem; color: #000; }}
 </style></head><body><h1>{title}</h1>
 <p class="no-print">Cards for {len(cards)} participants who have not started. Cut along the dashed lines.
 <button type="button" onclick="window.print()">Print</button></p>
-<div class="cards">{''.join(cards)}</div></body></html>""")
+<div class="cards">{''.join(cards)}</div></body></html>""", headers={"Content-Security-Policy": SHEET_CSP})
 
 
 @router.get("/api/admin/runs/{run_id}/monitor", dependencies=[Admin])

@@ -1,0 +1,65 @@
+"""What the server refuses and declares to a hostile client: large bodies, forged cookies, wild seeds, framing."""
+
+import pytest
+from fastapi.testclient import TestClient
+
+from server.__main__ import migrate
+from server.app import create_app
+from server.config import Settings
+from server.study_admin import csv_cell
+from tests.server.test_app import AUTH, SECRET
+
+
+@pytest.fixture
+def client(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET,
+                        max_body_bytes=64 * 1024)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        yield client
+
+
+@pytest.mark.parametrize("path", ["/", "/healthz", "/static/js/net.js", "/admin"])
+def test_every_response_forbids_framing_and_foreign_sources(client, path):
+    response = client.get(path)
+    assert response.status_code == 200
+    policy = response.headers["content-security-policy"]
+    assert "frame-ancestors 'none'" in policy and "script-src 'self'" in policy and "default-src 'self'" in policy
+    assert response.headers["x-frame-options"] == "DENY"
+    assert response.headers["x-content-type-options"] == "nosniff"
+
+
+def test_a_body_over_the_limit_is_refused_with_413_declared_or_streamed(client):
+    big = b'{"layout": "cramped_room", "seats": ["human"], "x": "' + b"a" * (100 * 1024) + b'"}'
+    response = client.post("/api/games", content=big, headers={**AUTH, "content-type": "application/json"})
+    assert response.status_code == 413 and "larger than 65536 bytes" in response.json()["detail"]
+
+    def chunks():  # no Content-Length: the server counts what it reads
+        for _ in range(10):
+            yield b"a" * 16 * 1024
+
+    streamed = client.post("/api/games", content=chunks(), headers={**AUTH, "content-type": "application/json"})
+    assert streamed.status_code == 413
+    small = client.post("/api/games", json={"layout": "cramped_room", "seats": ["human", "agent:greedy"]},
+                        headers=AUTH)
+    assert small.status_code == 200  # the server goes on
+
+
+@pytest.mark.parametrize("cookie", [b"\xb2\xb2\xb2.abc", b"99999999999999999999999999.abc", b"1.", b".", b"x" * 5000])
+def test_a_forged_or_malformed_admin_cookie_is_no_session_and_no_error(client, cookie):
+    # \xb2 is "²" in Latin-1, the cookie header's charset: str.isdigit() says yes, int() says no
+    assert client.get("/api/games", headers={"cookie": b"ibts_admin=" + cookie}).status_code == 401
+
+
+@pytest.mark.parametrize("seed", [-1, 2**31, 10**30])
+def test_an_out_of_range_seed_is_refused_not_a_server_error(client, seed):
+    response = client.post("/api/games", json={"layout": "cramped_room", "seats": ["human", "agent:greedy"],
+                                               "seed": seed}, headers=AUTH)
+    assert response.status_code == 422
+
+
+def test_raw_csv_cells_that_a_spreadsheet_would_run_are_defused():
+    for text in ("=HYPERLINK(\"http://x\")", "+1+1", "-2+3", "@SUM(A1)", "\tx", "\rx"):
+        assert csv_cell(text) == "'" + text
+    assert csv_cell("fine answer") == "fine answer" and csv_cell(-3) == -3 and csv_cell(2.5) == 2.5
+    assert csv_cell(["a", 1]) == '["a", 1]' and csv_cell(None) is None
