@@ -29,6 +29,7 @@ from server.errors import Conflict, Forbidden, Invalid, NotFound, StudyError
 from server.game_loop import RoomConfig
 from server.inference import Inference
 from server.limits import BodyLimit, SecurityHeaders
+from server.release import sweep_partial_releases
 from server.rooms import RoomRegistry
 from server.routes import admin, games, pages, participant
 from server.study_flow import StudyFlow
@@ -73,6 +74,8 @@ def warm_up() -> list[str]:
 
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    for stray in await asyncio.to_thread(sweep_partial_releases):  # a server killed during "Download release"
+        log.warning("removed the partial release %s", stray)
     app.state.warmed = await asyncio.to_thread(warm_up)
     settings: Settings = app.state.settings
     if settings.study_config is not None:  # e.g. `make serve`: the demo study is open at once

@@ -30,19 +30,65 @@ def db_session(request: Request) -> Iterator[Session]:
 ADMIN_COOKIE = "ibts_admin"
 
 
-def admin_cookie(secret: str, expires: int) -> str:
-    """A session cookie value `<expiry>.<HMAC>`, signed with a key derived from the admin secret."""
+class AdminSessions:
+    """The admin sessions this process handed out: a login adds one, a logout deletes it (thread-safe).
+
+    The cookie names its session, so a copy of it stops working at logout; a restarted server knows none,
+    and every experimenter logs in again.
+    """
+
+    def __init__(self) -> None:
+        self._live: dict[str, int] = {}
+        self._lock = threading.Lock()
+
+    def open(self, expires: int) -> str:
+        session = secrets.token_urlsafe(18)
+        with self._lock:
+            now = time.time()
+            self._live = {s: e for s, e in self._live.items() if e >= now}  # forget the expired ones
+            self._live[session] = expires
+        return session
+
+    def is_live(self, session: str) -> bool:
+        with self._lock:
+            return self._live.get(session, 0) >= time.time()
+
+    def close(self, session: str) -> None:
+        with self._lock:
+            self._live.pop(session, None)
+
+
+def admin_cookie(secret: str, expires: int, session: str) -> str:
+    """A session cookie value `<expiry>.<session>.<HMAC>`, signed with a key derived from the admin secret."""
     key = hashlib.sha256(b"ibts-admin-session:" + secret.encode()).digest()
-    return f"{expires}.{hmac.new(key, str(expires).encode(), hashlib.sha256).hexdigest()}"
+    signed = f"{expires}.{session}"
+    return f"{signed}.{hmac.new(key, signed.encode(), hashlib.sha256).hexdigest()}"
 
 
-def is_admin_cookie(secret: str, value: str | None) -> bool:
-    if not value or "." not in value:
-        return False
-    expires = value.split(".", 1)[0]
+def cookie_session(secret: str, value: str | None) -> str | None:
+    """The session a well-signed, unexpired cookie names (None for anything else: no session, and no error)."""
+    parts = (value or "").split(".")
+    if len(parts) != 3:
+        return None
+    expires, session, _ = parts
     if not (expires.isascii() and expires.isdigit() and len(expires) <= 12) or int(expires) < time.time():
-        return False  # a malformed or forged expiry is no session (and no error)
-    return secrets.compare_digest(value.encode(), admin_cookie(secret, int(expires)).encode())
+        return None  # a malformed or forged expiry
+    expected = admin_cookie(secret, int(expires), session)
+    return session if secrets.compare_digest(str(value).encode(), expected.encode()) else None
+
+
+def is_admin_cookie(secret: str, value: str | None, sessions: AdminSessions) -> bool:
+    session = cookie_session(secret, value)
+    return session is not None and sessions.is_live(session)
+
+
+def admin_sessions(request: HTTPConnection) -> AdminSessions:
+    """The app's admin sessions (made on first use when `create_app` did not make them)."""
+    state = request.app.state
+    sessions: AdminSessions | None = getattr(state, "admin_sessions", None)
+    if sessions is None:
+        sessions = state.admin_sessions = AdminSessions()
+    return sessions
 
 
 class LoginLimiter:
@@ -124,7 +170,7 @@ def require_admin(request: Request, authorization: Annotated[str | None, Header(
     settings: Settings = request.app.state.settings
     if settings.admin_secret is None:
         raise HTTPException(503, "the admin API is disabled: set IBTS_ADMIN_SECRET")
-    if is_admin_cookie(settings.admin_secret, request.cookies.get(ADMIN_COOKIE)):
+    if is_admin_cookie(settings.admin_secret, request.cookies.get(ADMIN_COOKIE), admin_sessions(request)):
         return
     if authorization is None:
         raise HTTPException(401, "missing or wrong admin secret (log in, or Authorization: Bearer <secret>)")

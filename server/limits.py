@@ -1,8 +1,9 @@
 """What every HTTP response says about framing and sources, and how large a request body may be.
 
 `SecurityHeaders` adds to every HTTP response:
-* a Content-Security-Policy: scripts, styles, fonts and connections from this origin only, images also as
-  `data:` URLs, no framing (`frame-ancestors 'none'`), no `<base>`;
+* a Content-Security-Policy: scripts (no inline script, no eval), fonts and connections from this origin only,
+  styles also inline (the pages set a few style attributes; a style cannot run code), images also as `data:`
+  URLs, no framing (`frame-ancestors 'none'`), no `<base>`;
 * `X-Frame-Options: DENY`, `X-Content-Type-Options: nosniff`, `Referrer-Policy: same-origin`.
 A response that sets its own policy (the printable link sheet, which has an inline style and button) keeps it.
 
@@ -29,8 +30,8 @@ def _replay(first: list[Message], receive: Receive) -> Receive:
 
     return replayed
 
-CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; font-src 'self'; "
-       "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'self'")
+CSP = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data:; "
+       "font-src 'self'; connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'self'")
 HEADERS = [(b"x-frame-options", b"DENY"), (b"x-content-type-options", b"nosniff"),
            (b"referrer-policy", b"same-origin")]
 

@@ -232,14 +232,35 @@ def _people_tables(db: Session, units: list[_Unit], names: dict[int, str],
             "phase_events": phase_events, "exclusions": exclusions}
 
 
+def sweep_partial_releases(older_than_s: float = 3600.0, root: Path | None = None) -> list[Path]:
+    """Remove the temporary folders of web releases that a killed server left behind; returns what it removed.
+
+    Only folders untouched for `older_than_s`: another server on the same machine may be writing one now.
+    """
+    import shutil
+    import time
+
+    folder = Path(root or tempfile.gettempdir())
+    removed = []
+    for path in folder.glob(f"{PARTIAL_PREFIX}*"):
+        if path.is_dir() and time.time() - path.stat().st_mtime > older_than_s:
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
 def release(db: Session, run_id: int, out: str | Path, options: ReleaseOptions = ReleaseOptions()) -> Path:
     """Write the release of `run_id` into the new directory `out`."""
     return write_release(build_records(db, run_id, options), out)
 
 
+PARTIAL_PREFIX = "ibts-release-"
+"""The prefix of the temporary folder a web release is written in (`sweep_partial_releases` finds strays by it)."""
+
+
 def release_zip(db: Session, run_id: int, options: ReleaseOptions = ReleaseOptions()) -> bytes:
     """The release as a zip (its directory `release/`), for the admin page's download."""
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory(prefix=PARTIAL_PREFIX) as tmp:
         root = release(db, run_id, Path(tmp) / "release", options)
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:

@@ -48,3 +48,27 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
             f"IBTS_REQUIRE_POSTGRES=1 but {_postgres['passed']} PostgreSQL tests passed and {_postgres['skipped']} "
             "were skipped: the PostgreSQL leg did not run (is IBTS_TEST_POSTGRES_URL set and the server up?)",
             red=True)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _browser_tests_bypass_the_pages_csp():
+    """Browser contexts of the tests bypass the pages' Content-Security-Policy by default.
+
+    Playwright evaluates the tests' own `wait_for_function` strings in the page, which the server's policy
+    (`script-src 'self'`, no eval) rightly refuses. `tests/study/test_browser_csp.py` opens the pages under
+    the policy itself (`bypass_csp=False`) and checks that nothing of theirs is refused.
+    """
+    try:
+        from playwright.sync_api import Browser
+    except ImportError:
+        yield
+        return
+    original = Browser.new_context
+
+    def new_context(self, *args, **kwargs):
+        kwargs.setdefault("bypass_csp", True)
+        return original(self, *args, **kwargs)
+
+    Browser.new_context = new_context
+    yield
+    Browser.new_context = original

@@ -25,8 +25,10 @@ from server.deps import (
     Flow,
     Rooms,
     admin_cookie,
+    admin_sessions,
     check_login_rate,
     client_address,
+    cookie_session,
     login_limiter,
 )
 from server.release import ReleaseOptions
@@ -75,14 +77,21 @@ async def login(body: Login, request: Request, response: Response, flow: Flow, s
                                     {"tries": limiter.tries, "window_s": limiter.window_s})
         raise HTTPException(401, "wrong admin secret")
     expires = int(time.time() + settings.admin_session_s)
-    response.set_cookie(ADMIN_COOKIE, admin_cookie(settings.admin_secret, expires), max_age=int(
-        settings.admin_session_s), httponly=True, samesite="strict", path="/")
+    # Secure behind TLS (the request's scheme, https also behind a proxy that says so: docs/deployment.md)
+    session = admin_sessions(request).open(expires)
+    response.set_cookie(ADMIN_COOKIE, admin_cookie(settings.admin_secret, expires, session), max_age=int(
+        settings.admin_session_s), httponly=True, samesite="strict", path="/", secure=request.url.scheme == "https")
     await asyncio.to_thread(study_admin.audit, flow, None, "login", "", {})
     return Ok(ok=True)
 
 
 @router.post("/api/admin/logout")
-def logout(response: Response) -> Ok:
+def logout(request: Request, response: Response, settings: AppSettings) -> Ok:
+    """End the session: the cookie (and any copy of it) is no longer accepted."""
+    if settings.admin_secret is not None:
+        session = cookie_session(settings.admin_secret, request.cookies.get(ADMIN_COOKIE))
+        if session is not None:
+            admin_sessions(request).close(session)
     response.delete_cookie(ADMIN_COOKIE, path="/")
     return Ok(ok=True)
 

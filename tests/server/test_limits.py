@@ -63,3 +63,45 @@ def test_raw_csv_cells_that_a_spreadsheet_would_run_are_defused():
         assert csv_cell(text) == "'" + text
     assert csv_cell("fine answer") == "fine answer" and csv_cell(-3) == -3 and csv_cell(2.5) == 2.5
     assert csv_cell(["a", 1]) == '["a", 1]' and csv_cell(None) is None
+
+
+def test_the_partial_release_a_killed_server_left_is_swept_but_a_fresh_one_is_kept(tmp_path):
+    import os
+    import time
+
+    from server.release import PARTIAL_PREFIX, sweep_partial_releases
+
+    stale, fresh, other = tmp_path / f"{PARTIAL_PREFIX}a", tmp_path / f"{PARTIAL_PREFIX}b", tmp_path / "someone-else"
+    for folder in (stale, fresh, other):
+        (folder / "release").mkdir(parents=True)
+        (folder / "release" / "games.parquet").write_bytes(b"x")
+    hours_ago = time.time() - 2 * 3600
+    os.utime(stale, (hours_ago, hours_ago))
+    os.utime(other, (hours_ago, hours_ago))
+    assert sweep_partial_releases(root=tmp_path) == [stale]
+    assert not stale.exists() and fresh.exists() and other.exists()
+
+
+@pytest.mark.parametrize("scheme, secure", [("https", True), ("http", False)])
+def test_the_admin_cookie_is_secure_behind_tls(tmp_path, scheme, secure):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET)
+    migrate(settings)
+    with TestClient(create_app(settings), base_url=f"{scheme}://testserver") as client:
+        response = client.post("/api/admin/login", json={"secret": SECRET})
+        assert response.status_code == 200
+        cookie = response.headers["set-cookie"].lower()
+        assert "httponly" in cookie and "samesite=strict" in cookie and ("secure" in cookie) == secure
+
+
+def test_logout_revokes_the_session_and_every_copy_of_its_cookie(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        assert client.post("/api/admin/login", json={"secret": SECRET}).status_code == 200
+        copied = client.cookies.get("ibts_admin")
+        assert client.get("/api/games").status_code == 200  # the session works
+        assert client.post("/api/admin/logout").status_code == 200
+        stolen = {"cookie": f"ibts_admin={copied}"}
+        assert client.get("/api/games", headers=stolen).status_code == 401  # the copy died with the session
+        assert client.post("/api/admin/login", json={"secret": SECRET}).status_code == 200
+        assert client.get("/api/games").status_code == 200 and client.cookies.get("ibts_admin") != copied
