@@ -84,10 +84,9 @@ def is_admin_cookie(secret: str, value: str | None, sessions: AdminSessions) -> 
 
 def admin_sessions(request: HTTPConnection) -> AdminSessions:
     """The app's admin sessions (made on first use when `create_app` did not make them)."""
-    state = request.app.state
-    sessions: AdminSessions | None = getattr(state, "admin_sessions", None)
-    if sessions is None:
-        sessions = state.admin_sessions = AdminSessions()
+    sessions = getattr(request.app.state, "admin_sessions", None)
+    if not isinstance(sessions, AdminSessions):
+        sessions = request.app.state.admin_sessions = AdminSessions()
     return sessions
 
 

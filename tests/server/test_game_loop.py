@@ -309,20 +309,21 @@ class FlakyStore:
         self.stored.append(record)
 
 
-def flaky_room(store, clock, horizon=4):
+async def flaky_game(store, clock, horizon=4):
+    """A started room on `store` with both humans connected: (room, client of seat 0, client of seat 1)."""
     room, _ = make_room(horizon=horizon, clock=clock, config=RoomConfig(store_retry_s=1.0))
     room.commit = store.commit
-    return room
+    a, b = Client(), Client()
+    await room.attach(0, a.send)
+    await room.attach(1, b.send)
+    await room.start()
+    return room, a, b
 
 
 def test_a_refused_write_pauses_the_game_keeps_every_acked_action_and_goes_on_once_the_store_takes_it():
     async def scenario():
         clock, store = FakeClock(), FlakyStore()
-        room = flaky_room(store, clock)
-        a, b = Client(), Client()
-        await room.attach(0, a.send)
-        await room.attach(1, b.send)
-        await room.start()
+        room, a, b = await flaky_game(store, clock)
         store.refuse = 3  # the step's first write and two retries fail
         assert (await room.submit(0, 0, 3)).type == "ack"
         assert (await room.submit(1, 0, 5)).type == "ack"  # the step closes: its write is refused
@@ -349,11 +350,7 @@ def test_a_refused_write_pauses_the_game_keeps_every_acked_action_and_goes_on_on
 def test_a_hold_during_the_outage_keeps_the_game_paused_after_the_store_recovers_until_it_is_released():
     async def scenario():
         clock, store = FakeClock(), FlakyStore()
-        room = flaky_room(store, clock)
-        a, b = Client(), Client()
-        await room.attach(0, a.send)
-        await room.attach(1, b.send)
-        await room.start()
+        room, a, b = await flaky_game(store, clock)
         store.refuse = 1
         await room.submit(0, 0, 4)
         await room.submit(1, 0, 4)
