@@ -188,8 +188,12 @@ class GameRoom:
         return messages.Paused(reason=STORE_DOWN if self.store_error else self.pause_reason, waiting_for=waiting)
 
     def may_resume(self) -> bool:
-        """Whether nothing keeps a paused game paused: no hold, no absent person, and a store that takes writes."""
-        return not self.is_held and not self.store_error and not (self.absent & set(self.humans()))
+        """Whether nothing keeps a paused game paused: no hold, no store refusing writes, no unfilled absent person.
+
+        An absent seat the experimenter released the game without plays STAY, so it no longer holds the game.
+        """
+        missing = {seat for seat in self.absent & set(self.humans()) if not self._is_filled(seat)}
+        return not self.is_held and not self.store_error and not missing
 
     def seen(self, seat: int, send: Send) -> None:
         """A frame arrived from `send`'s socket: the seat is alive (when that socket still holds it)."""
@@ -332,13 +336,13 @@ class GameRoom:
             if self.is_over:
                 return
             self.is_held = False
-            if self.store_error:
-                await self._broadcast(self.pause_message())
-                return
             self.played_without |= self.absent
             if self.open:
                 for seat in self.absent:
                     self.open.actions.setdefault(seat, (int(Action.STAY), "absent_fill", None))
+            if self.store_error:  # released, but the refused step comes first: the retry resumes the game
+                await self._broadcast(self.pause_message())
+                return
             await self._resume(None, "experimenter; absent seats get STAY")
             await self._maybe_close()
 

@@ -384,3 +384,23 @@ def test_events_the_store_refuses_do_not_stop_a_seat_from_joining_or_leaving():
         assert a.last("state").t == 0 and not room.paused
 
     asyncio.run(scenario())
+
+
+def test_a_release_during_the_outage_plays_the_absent_seat_with_stay_once_the_store_recovers():
+    async def scenario():
+        clock, store = FakeClock(), FlakyStore()
+        room, a, b = await flaky_game(store, clock)
+        room.config.grace_s = 0.5
+        store.refuse = 1
+        await room.submit(0, 0, 4)
+        await room.submit(1, 0, 4)  # refused: paused for the store
+        await room.detach(1, b.send)
+        await clock.advance(0.5)  # seat 1 is absent now too
+        await room.release()  # the experimenter plays on without seat 1
+        assert room.paused and a.last("paused").reason == STORE_DOWN
+        await clock.advance(0.5)  # the retry (1 s after the refusal) stores step 0
+        assert [r.t for r in store.stored] == [0] and not room.paused and a.last("resumed")
+        await room.submit(0, 1, 4)  # seat 1 plays STAY: the step closes on seat 0's action alone
+        assert [r.t for r in store.stored] == [0, 1] and store.stored[1].sources[1] == "absent_fill"
+
+    asyncio.run(scenario())
