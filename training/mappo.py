@@ -16,6 +16,7 @@ bootstrapping from the (reset) next state would leak value across episodes.
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +35,8 @@ from overcooked.state import State
 from training.influence import InfluenceConfig, InfluenceModel, labels_for
 from training.loop import Iteration, LoopPlan, train_loop
 from training.ppo import Population, PPOSettings, ValueNorm, update
-from training.rollout import N_ACTIONS, EpisodeTracker, Rollout, TeamPlay, play, team_scores
+from training.hidden_utility import HiddenUtility, add_hidden_utility, event_names, sample_weights
+from training.rollout import N_ACTIONS, EpisodeTracker, Observer, Rollout, TeamPlay, play, team_scores
 from training.tracking import write_config
 
 
@@ -68,6 +70,10 @@ class MappoConfig(PPOSettings):
     """Hold each team's intrinsic rewards (λ_inf r_inf and λ_div r_div) at 0 until a rollout's finished
     episodes of that team average this score (sparse + shaped: one soup, onions to delivery, is 37), then keep
     them on; ω and q train from the start either way. 0: always on, the paper (docs/ibts.md, PL-3)."""
+    hidden_utility: float = 0.0
+    """HSP-style hidden utilities (`training.hidden_utility`): every team draws weights over the engine's events
+    (the soup chain's steps, hand-offs by item, put-downs by counter cell) from the seed, at this scale, and each
+    agent earns r_env plus its own events weighted so; 0 disables them (every pool of the paper's methods)."""
     reward_sharing: Literal["agent", "team"] = "agent"
     """Who earns an agent's intrinsic rewards (influence, diversity): agent (itself; every shipped pool)
     or team (every agent trains on its team's mean reward, the paper's reading in
@@ -137,12 +143,12 @@ def apply_mep_bonus(config: MappoConfig, pop: Population, rollout: Rollout, n_ag
 
 
 def collect(config: MappoConfig, env: VectorEnv, pop: Population, generator: torch.Generator,
-            episodes: EpisodeTracker, timing: dict[str, float]) -> Rollout:
+            episodes: EpisodeTracker, timing: dict[str, float], observers: tuple[Observer, ...] = ()) -> Rollout:
     """Play `rollout_steps` steps of every team's games with the current actors (`training.rollout.play`)."""
     layout = env.layout
     learner = TeamPlay(pop.actors, config.teams, layout.n_agents, env.num_games // config.teams, pop=pop,
                        obs_size=vector_size(layout), global_size=global_vector_size(layout), device=config.device)
-    rollout = play(env, learner, config.rollout_steps, generator, episodes, timing=timing)
+    rollout = play(env, learner, config.rollout_steps, generator, episodes, observers=observers, timing=timing)
     rollout.team_scores = team_scores(rollout, config.teams)
     return rollout
 
@@ -181,6 +187,11 @@ def open_shaping_gate(gate: torch.Tensor, team_scores: list[list[float]], thresh
     """`gate` (K,) or-ed with the teams whose finished episodes in this rollout average at least `threshold`."""
     reached = [bool(scores) and float(np.mean(scores)) >= threshold for scores in team_scores]
     return gate | torch.tensor(reached, dtype=torch.bool)
+
+
+def team_columns(scores: list[list[float]]) -> dict[str, float]:
+    """{score_team<k>: team k's mean finished-episode score in the rollout (nan if none finished)}, for metrics.csv."""
+    return {f"score_team{k}": float(np.mean(team)) if team else float("nan") for k, team in enumerate(scores)}
 
 
 def share_team_reward(rollout: Rollout, teams: int, n_agents: int) -> None:
@@ -226,19 +237,33 @@ class SelfPlay:
         """(K,) the teams whose intrinsic rewards are on (with `shaping_after_score`)."""
         self.team_scores: list[list[float]] = []
         """Each team's finished-episode scores in the last rollout (for its snapshot)."""
+        self.hidden_weights = (sample_weights(env.layout, config.teams, config.seed, config.hidden_utility)
+                               if config.hidden_utility else None)
+        """(K, E) each team's weights over the events, with `hidden_utility` (`training.hidden_utility`)."""
 
     def begin_run(self) -> None:
         layout = self.env.layout
         write_config(self.run_dir, self.config, seed=self.config.seed, layout_agents=layout.n_agents,
                      obs_encoder="vector", obs_size=vector_size(layout), rules=self.env.rules.to_dict())
         save_snapshot(self.run_dir, self.pop, 0, float("nan"))
+        if self.hidden_weights is not None:
+            names = event_names(layout)
+            weights = [dict(zip(names, team.tolist(), strict=True)) for team in self.hidden_weights]
+            (self.run_dir / "hidden_utility.json").write_text(json.dumps({"teams": weights}, indent=1) + "\n")
 
     def iterate(self, env_steps: int, entropy: float) -> Iteration:
         config, gated, n_agents = self.config, self.gated, self.env.layout.n_agents
         timing = {"env": 0.0, "inference": 0.0}
         diversity = env_steps >= config.mep_start and (not gated or bool(self.gate.any()))
-        rollout = collect(config, self.env, self.pop, self.generator, self.episodes, timing)
+        hidden = (HiddenUtility(self.env.layout, self.hidden_weights, config.rollout_steps, self.env.num_games)
+                  if self.hidden_weights is not None else None)
+        rollout = collect(config, self.env, self.pop, self.generator, self.episodes, timing,
+                          observers=(hidden,) if hidden is not None else ())
         mid = time.perf_counter()
+        hidden_columns = {}
+        if hidden is not None:
+            add_hidden_utility(rollout.rewards, hidden.rewards, config.teams)
+            hidden_columns = {"hidden_reward": float(hidden.rewards.mean())}
         if config.mep_lambda and diversity:  # the gate as it stood while the rollout was played
             apply_mep_bonus(config, self.pop, rollout, n_agents, self.gate if gated else None)
         assert rollout.team_scores is not None
@@ -257,7 +282,8 @@ class SelfPlay:
         timing["update"] = time.perf_counter() - mid
         shaped = float(self.gate.sum()) if gated else float(config.teams)
         return Iteration(scores=rollout.scores, deliveries=rollout.deliveries,
-                         columns={"entropy_coef": entropy, **stats, "shaped_teams": shaped}, seconds=timing,
+                         columns={"entropy_coef": entropy, **stats, "shaped_teams": shaped, **hidden_columns,
+                                  **team_columns(rollout.team_scores)}, seconds=timing,
                          counters=counters)
 
     def after_update(self, update_index: int, row: dict[str, float], is_last: bool) -> None:

@@ -40,19 +40,30 @@ class MetricsLog:
         elif keep_updates is None and path.exists():
             path.unlink()
 
-    def _rewrite(self, rows: list[dict[str, str]]) -> None:
-        if not rows:
+    def _rewrite(self, rows: list[dict[str, str]], fieldnames: list[str] | None = None) -> None:
+        if not rows and fieldnames is None:
             self.path.unlink(missing_ok=True)
             return
         with self.path.open("w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer = csv.DictWriter(handle, fieldnames=fieldnames or list(rows[0]), restval="")
             writer.writeheader()
             writer.writerows(rows)
 
     def append(self, row: dict[str, float | int]) -> None:
-        is_new = not self.path.exists()
+        """Add one row. A row with columns the file lacks (a run resumed by a newer trainer) widens the file;
+        a column a row lacks stays empty, and reads as nan."""
+        fields, is_new = list(row), not self.path.exists()
+        if not is_new:
+            with self.path.open() as handle:
+                reader = csv.DictReader(handle)
+                header = list(reader.fieldnames or [])
+                old = list(reader) if any(name not in header for name in fields) else None
+            if old is not None:
+                header += [name for name in fields if name not in header]
+                self._rewrite(old, header)
+            fields = header
         with self.path.open("a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(row))
+            writer = csv.DictWriter(handle, fieldnames=fields, restval="")
             if is_new:
                 writer.writeheader()
             writer.writerow(row)
@@ -61,4 +72,5 @@ class MetricsLog:
 def read_metrics(path: Path) -> list[dict[str, float]]:
     """The metrics CSV as rows of floats."""
     with path.open() as handle:
-        return [{key: float(value) for key, value in row.items()} for row in csv.DictReader(handle)]
+        return [{key: float(value) if value != "" else float("nan") for key, value in row.items()}
+                for row in csv.DictReader(handle)]

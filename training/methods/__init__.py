@@ -78,9 +78,10 @@ def paper_methods() -> tuple[str, ...]:
     return tuple(name for name, method in METHODS.items() if method.in_paper)
 
 
-from training.methods import fcp, gamma, ibts, mep, ppo_bc, sp  # noqa: E402 (each module's record needs the types)
+from training.methods import fcp, gamma, hsp, ibts, mep, ppo_bc, sp  # noqa: E402 (each module's record needs the types)
 
-REGISTRY: tuple[Method, ...] = (sp.METHOD, fcp.METHOD, mep.METHOD, gamma.METHOD, ibts.METHOD, ppo_bc.METHOD)
+REGISTRY: tuple[Method, ...] = (sp.METHOD, fcp.METHOD, mep.METHOD, gamma.METHOD, ibts.METHOD, ppo_bc.METHOD,
+                                hsp.METHOD)
 """The shipped methods, in the order a setting builds their nodes and a report lists them."""
 for _method in REGISTRY:
     register(_method)

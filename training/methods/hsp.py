@@ -1,0 +1,40 @@
+"""HSP (hidden-utility self-play, Yu et al., ICLR 2023): a pool of teams that each value the engine's events by
+weights of their own (`training.hidden_utility`), then a best response to the pool's final teams.
+
+A named method outside the paper (docs/partners.md). Where HSP's biased partners earn their hidden utility
+alone, ours earn it on top of the task reward; and the best response meets the biased pool only, not an MEP
+pool beside it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from training.methods.base import Method
+from training.stages import BEST_RESPONSE_WIRED, POOL_WIRED, Stage
+
+if TYPE_CHECKING:
+    from training.nodes import Node
+    from training.variants import Variant
+    from training.wiring import Builder, Scope
+
+
+def pools(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None) -> None:
+    """The hidden-utility pool `hsp_pool/<s>`."""
+    builder.stage(scope, "hsp_pool", table, budget, wiring={}, deps=[])
+
+
+def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None,
+                  variant: Variant | None) -> Node:
+    """`hsp/<s>` on the final teams of the hidden-utility pool."""
+    return builder.stage(scope, "hsp", table, budget, deps=[f"hsp_pool/{scope.id}"], variant=variant,
+                         wiring={"pool_run": builder.run_of(scope, "hsp_pool"), "method": "mep"})
+
+
+METHOD = Method(
+    name="hsp", label="HSP", colour="#8c564b", pool="hsp_pool", best_response=("hsp",), pools=pools,
+    wire=best_response, in_paper=False,
+    stages={"hsp_pool": Stage("training.mappo", "MappoConfig", POOL_WIRED, "done.json", budget=True, gpu=True,
+                              seed_offset=300, sweep_keys=frozenset({"preset"})),
+            "hsp": Stage("training.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
+                         budget=True, seed_offset=310)})
