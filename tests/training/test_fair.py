@@ -29,6 +29,8 @@ ROOT = Path(__file__).resolve().parents[2]
 FAIR = ROOT / "experiments" / "fair.toml"
 SETTINGS = {"pipeline": 5_000_000, "forced_coordination_3": 3_000_000}
 METHODS = ["sp", "fcp", "mep", "gamma", "ibts"]
+OUTSIDE = {"pipeline": [], "forced_coordination_3": ["hsp"]}
+"""Methods outside the paper that a setting trains beside the paper's (training.methods.hsp)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
 
@@ -60,7 +62,8 @@ def test_seeds_expand_into_one_whole_pipeline_per_seed(fair):
             expected = {f"{stage}/{scope}" for stage in ("sp", "fcp", "mep_pool", "mep", "gamma_vae", "gamma",
                                                          "ibts_pool", "predictor", "distill")}
             expected |= {f"teacher/{scope}/seat{s}" for s in range(n_agents)}
-            expected |= {f"evaluate/{scope}/{policy}" for policy in METHODS}
+            expected |= {f"evaluate/{scope}/{policy}" for policy in METHODS + OUTSIDE[setting]}
+            expected |= {f"{stage}/{scope}" for method in OUTSIDE[setting] for stage in (f"{method}_pool", method)}
             paper = {n for n, node in nodes.items() if node.scope == scope and node.variant is None}
             assert paper == expected  # the named variants (tests/training/test_variants.py) come beside these
             for node_id in expected:  # a replicate depends on nothing of another
@@ -70,7 +73,7 @@ def test_seeds_expand_into_one_whole_pipeline_per_seed(fair):
             assert nodes[f"distill/{scope}"].deps == tuple(f"teacher/{scope}/seat{s}" for s in range(n_agents))
             # every policy is evaluated with the held-out SP teams of its own replicate's pool, and no zoo
             sp_run = str(fair.runs / f"sp/{scope}")
-            for policy in METHODS:
+            for policy in METHODS + OUTSIDE[setting]:
                 evaluation = parsed(nodes[f"evaluate/{scope}/{policy}"])
                 assert evaluation.pool_run == sp_run and evaluation.heldout_team == [3, 4]
                 assert evaluation.partner == ["greedy", "random", "persona:agreeable", "persona:extraverted",
@@ -92,7 +95,7 @@ def test_every_stage_of_every_replicate_has_its_own_derived_seed(fair):
     trained = [node for node in fair.nodes.values() if node.stage != "evaluate" and node.variant is None]
     for setting in SETTINGS:  # distinct across stages, seats and replicates (replicate k of each layout alike)
         seeds = [seed_of(node) for node in trained if node.setting == setting]
-        assert len(set(seeds)) == len(seeds) == 3 * (9 + get_layout(setting).n_agents)
+        assert len(set(seeds)) == len(seeds) == 3 * (9 + get_layout(setting).n_agents + 2 * len(OUTSIDE[setting]))
     for node in trained:  # what the trainer runs with is the derivation
         seat = int(node.id.rsplit("seat", 1)[1]) if node.stage == "teacher" else 0
         assert seed_of(node) == REPLICATE_STRIDE * node.replicate + STAGES[node.stage].seed_offset + seat
@@ -119,7 +122,7 @@ def test_the_fair_file_gives_every_method_the_same_budget(fair):
             by_method = budgets[scope]
             assert {m: b.total for m, b in by_method.items()} == {"sp": None, "fcp": env_steps, "mep": env_steps,
                                                                  "gamma": env_steps, "ibts": env_steps,
-                                                                 **{v: env_steps for v in VARIANTS}}
+                                                                 **{v: env_steps for v in VARIANTS + OUTSIDE[setting]}}
             assert {b.pool_env_steps for b in by_method.values()} == {env_steps}
             assert by_method["gamma"].pool == f"mep_pool/{scope}" and by_method["fcp"].pool == f"sp/{scope}"
             # IBTS: the teachers (as their commands say) and the distillation's rollouts make up the stage

@@ -12,7 +12,7 @@ from overcooked.rules import RulesConfig
 from tests.training import toy_method
 from training.experiment import ExperimentError, load, parse
 from training.fair_report import collect, draw, render
-from training.methods import METHODS, REGISTRY, STAGES, Method, derived_seed, register, unregister
+from training.methods import paper_methods, METHODS, REGISTRY, STAGES, Method, derived_seed, register, unregister
 from training.sweep import main as sweep_main
 from training.sweep import run_node
 
@@ -67,7 +67,9 @@ def toy():
 
 
 def test_the_shipped_registry_holds_the_paper_s_methods_and_their_stages():
-    assert list(METHODS) == ["sp", "fcp", "mep", "gamma", "ibts", "ppo_bc"] == [m.name for m in REGISTRY]
+    assert list(METHODS) == ["sp", "fcp", "mep", "gamma", "ibts", "ppo_bc", "hsp"] == [m.name for m in REGISTRY]
+    assert paper_methods() == ("sp", "fcp", "mep", "gamma", "ibts")  # PPO_BC and HSP are not the paper's methods
+    assert METHODS["hsp"].pipeline == ("hsp_pool", "hsp") and METHODS["hsp"].needs is None
     assert METHODS["ibts"].chain == ("ibts_pool", "predictor", "teacher", "distill")
     assert METHODS["gamma"].pipeline == ("mep_pool", "gamma_vae", "gamma") and METHODS["gamma"].needs == "mep"
     assert METHODS["sp"].best_response == () and METHODS["ibts"].exports == "bundle"

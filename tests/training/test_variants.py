@@ -59,6 +59,8 @@ def paper_only() -> str:
     text = FAIR.read_text()
     start, end = text.index("# ---- named variants"), text.index("# ---- the settings where")
     text = text[:start] + text[end:]
+    start, end = text.index("# ---- HSP"), text.index("[stages.evaluate]")  # a method outside the paper
+    text = (text[:start] + text[end:]).replace(', "hsp"]', "]")
     text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
     assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
     return text.replace(f"methods = {WITH_VARIANTS}", f"methods = {METHODS}")
@@ -76,10 +78,13 @@ def fair(tmp_path):
 def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, varied):
     """experiments/fair.toml's variants are the ones these tests describe (WARMUP), node for node."""
     shipped = load(FAIR, runs=tmp_path)
-    assert list(shipped.nodes) == list(varied.nodes)
-    for node_id, node in shipped.nodes.items():
-        assert (node.command, node.deps, node.flags) == (varied.nodes[node_id].command, varied.nodes[node_id].deps,
-                                                         varied.nodes[node_id].flags), node_id
+    hsp = {node_id for node_id, node in shipped.nodes.items() if node.stage in ("hsp_pool", "hsp")
+           or node_id.endswith("/hsp")}  # HSP, a method of its own outside the paper (tests/training/test_fair.py)
+    assert [n for n in shipped.nodes if n not in hsp] == list(varied.nodes)
+    for node_id, node in varied.nodes.items():
+        assert (node.command, node.deps, node.flags) == (shipped.nodes[node_id].command,
+                                                         shipped.nodes[node_id].deps,
+                                                         shipped.nodes[node_id].flags), node_id
 
 
 @pytest.fixture
