@@ -1,5 +1,6 @@
-"""Hidden-utility partners in the style of HSP (Yu et al., ICLR 2023): teams that each value the engine's events
-by weights of their own, so that a pool of them holds many conventions of *where* and *how* the work is done.
+"""Hidden-utility partners in the style of HSP (Yu et al., ICLR 2023): each team values the events its own way.
+
+A pool of such teams holds many conventions of *where* and *how* the work is done.
 
 Every agent's step is described by event counts φ (E,): the soup chain's sub-steps (onions and dishes taken
 from a dispenser, onions potted, soups taken from a pot and delivered), hand-offs by item (onions, dishes and

@@ -32,10 +32,10 @@ from overcooked.layouts import get_layout
 from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
 from overcooked.state import State
+from training.hidden_utility import HiddenUtility, add_hidden_utility, event_names, sample_weights
 from training.influence import InfluenceConfig, InfluenceModel, labels_for
 from training.loop import Iteration, LoopPlan, train_loop
 from training.ppo import Population, PPOSettings, ValueNorm, update
-from training.hidden_utility import HiddenUtility, add_hidden_utility, event_names, sample_weights
 from training.rollout import N_ACTIONS, EpisodeTracker, Observer, Rollout, TeamPlay, play, team_scores
 from training.tracking import write_config
 

@@ -50,8 +50,7 @@ class MetricsLog:
             writer.writerows(rows)
 
     def append(self, row: dict[str, float | int]) -> None:
-        """Add one row. A row with columns the file lacks (a run resumed by a newer trainer) widens the file;
-        a column a row lacks stays empty, and reads as nan."""
+        """Add one row; new columns (a run resumed by a newer trainer) widen the file, a missing one reads as nan."""
         fields, is_new = list(row), not self.path.exists()
         if not is_new:
             with self.path.open() as handle:

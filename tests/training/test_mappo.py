@@ -28,8 +28,8 @@ def test_smoke_run_writes_config_metrics_and_checkpoints(tmp_path):
     assert set(payload) == {"actors", "critics", "optimizer", "value_norm", "generator", "env_state", "episodes",
                             "counters", "influence"}
     assert list(rows[0]) == ["update", "env_steps", "score", "deliveries", "entropy_coef", "policy_loss", "value_loss",
-                             "entropy", "approx_kl", "epochs", "shaped_teams", "score_team0", "env_steps_per_s", "share_env",
-                             "share_inference", "share_update", "wall_time"]
+                             "entropy", "approx_kl", "epochs", "shaped_teams", "score_team0", "env_steps_per_s",
+                             "share_env", "share_inference", "share_update", "wall_time"]
     assert {"updates", "env_steps", "wall_time"} <= set(json.loads((run / "done.json").read_text()))
 
 

@@ -12,7 +12,7 @@ from overcooked.rules import RulesConfig
 from tests.training import toy_method
 from training.experiment import ExperimentError, load, parse
 from training.fair_report import collect, draw, render
-from training.methods import paper_methods, METHODS, REGISTRY, STAGES, Method, derived_seed, register, unregister
+from training.methods import METHODS, REGISTRY, STAGES, Method, derived_seed, paper_methods, register, unregister
 from training.sweep import main as sweep_main
 from training.sweep import run_node
 

@@ -1,5 +1,7 @@
-"""HSP (hidden-utility self-play, Yu et al., ICLR 2023): a pool of teams that each value the engine's events by
-weights of their own (`training.hidden_utility`), then a best response to the pool's final teams.
+"""HSP (hidden-utility self-play, Yu et al., ICLR 2023): a best response to a pool of hidden-utility teams.
+
+Each team of the pool values the engine's events by weights of its own (`training.hidden_utility`); the best
+response plays the pool's final teams.
 
 A named method outside the paper (docs/partners.md). Where HSP's biased partners earn their hidden utility
 alone, ours earn it on top of the task reward; and the best response meets the biased pool only, not an MEP
