@@ -16,6 +16,7 @@ bootstrapping from the (reset) next state would leak value across episodes.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -74,6 +75,11 @@ class MappoConfig(PPOSettings):
     """HSP-style hidden utilities (`training.hidden_utility`): every team draws weights over the engine's events
     (the soup chain's steps, hand-offs by item, put-downs by counter cell) from the seed, at this scale, and each
     agent earns r_env plus its own events weighted so; 0 disables them (every pool of the paper's methods)."""
+    reseed_dead_at: float = 0.0
+    """Pool health: once this share of the budget is spent, every team whose last rollout's episodes average below
+    `reseed_below` starts again from fresh weights (a new seed) for the rest of it, once; 0: never (the paper)."""
+    reseed_below: float = 20.0
+    """The score a team must reach by `reseed_dead_at` to keep its weights (20: one soup delivered)."""
     reward_sharing: Literal["agent", "team"] = "agent"
     """Who earns an agent's intrinsic rewards (influence, diversity): agent (itself; every shipped pool)
     or team (every agent trains on its team's mean reward, the paper's reading in
@@ -97,6 +103,44 @@ def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_s
     critics.to(config.device)
     optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
     return Population(actors, critics, optimizer, ValueNorm(members, device=config.device))
+
+
+RESEED_SEED_OFFSET = 7919
+"""A re-seeded team's fresh weights come from the run's seed plus this (`reseed_teams`)."""
+
+
+def reseed_teams(config: MappoConfig, pop: Population, teams: list[int], n_agents: int) -> None:
+    """Give `teams` fresh weights: their actors' and critic's rows, Adam moments and value statistics.
+
+    The fresh weights are those of a population built from `config.seed + RESEED_SEED_OFFSET`; the global torch
+    generator is left as it was.
+    """
+    if not teams:
+        return
+    with torch.random.fork_rng(devices=[]):
+        fresh = build_population(dataclasses.replace(config, seed=config.seed + RESEED_SEED_OFFSET), n_agents,
+                                 pop.actors.sizes[0], pop.critics.sizes[0])
+    members = [k * n_agents + a for k in teams for a in range(n_agents)]
+    for net, new, rows in ((pop.actors, fresh.actors, members), (pop.critics, fresh.critics, teams)):
+        for param, value in zip(net.parameters(), new.parameters(), strict=True):
+            with torch.no_grad():
+                param[rows] = value[rows]
+            state = pop.optimizer.state.get(param, {})
+            for moment in ("exp_avg", "exp_avg_sq"):
+                if moment in state:
+                    state[moment][rows] = 0.0
+    for stat in (pop.value_norm.mean, pop.value_norm.mean_sq, pop.value_norm.debias):
+        stat[members] = 0.0
+
+
+def dead_teams(team_scores: list[list[float]], below: float) -> list[int]:
+    """The teams whose finished episodes of the last rollout average below `below` (a team with none counts as dead).
+
+    Examples:
+        >>> dead_teams([[0.0, 3.0], [40.0], []], below=20.0)
+        [0, 2]
+    """
+    return [k for k, scores in enumerate(team_scores) if not scores or float(np.mean(scores)) < below]
 
 
 MEP_CHUNK_ROWS = 4096
@@ -240,6 +284,8 @@ class SelfPlay:
         self.hidden_weights = (sample_weights(env.layout, config.teams, config.seed, config.hidden_utility)
                                if config.hidden_utility else None)
         """(K, E) each team's weights over the events, with `hidden_utility` (`training.hidden_utility`)."""
+        self.reseeded = False
+        """Whether `reseed_dead_at` has been acted on (kept in the checkpoint's counters)."""
 
     def begin_run(self) -> None:
         layout = self.env.layout
@@ -254,6 +300,10 @@ class SelfPlay:
     def iterate(self, env_steps: int, entropy: float) -> Iteration:
         config, gated, n_agents = self.config, self.gated, self.env.layout.n_agents
         timing = {"env": 0.0, "inference": 0.0}
+        counters: dict[str, float] = {}
+        reseeded = self.reseed(env_steps)
+        if reseeded is not None:
+            counters["reseeded"] = 1.0
         diversity = env_steps >= config.mep_start and (not gated or bool(self.gate.any()))
         hidden = (HiddenUtility(self.env.layout, self.hidden_weights, config.rollout_steps, self.env.num_games)
                   if self.hidden_weights is not None else None)
@@ -268,10 +318,9 @@ class SelfPlay:
             apply_mep_bonus(config, self.pop, rollout, n_agents, self.gate if gated else None)
         assert rollout.team_scores is not None
         self.team_scores = rollout.team_scores
-        counters: dict[str, float] = {}
         if gated:
             self.gate = open_shaping_gate(self.gate, rollout.team_scores, config.shaping_after_score)
-            counters = {f"shaping_on_{k}": float(on) for k, on in enumerate(self.gate.tolist())}
+            counters.update({f"shaping_on_{k}": float(on) for k, on in enumerate(self.gate.tolist())})
         shaping: dict[str, float] = {}
         if self.influence is not None:
             shaping = apply_influence(config, self.influence, rollout, n_agents, self.generator, self.pop,
@@ -283,8 +332,30 @@ class SelfPlay:
         shaped = float(self.gate.sum()) if gated else float(config.teams)
         return Iteration(scores=rollout.scores, deliveries=rollout.deliveries,
                          columns={"entropy_coef": entropy, **stats, "shaped_teams": shaped, **hidden_columns,
-                                  **team_columns(rollout.team_scores)}, seconds=timing,
+                                  **team_columns(rollout.team_scores),
+                                  **({"reseeded_teams": float(len(reseeded or []))} if config.reseed_dead_at else {})},
+                         seconds=timing,
                          counters=counters)
+
+    def reseed(self, env_steps: int) -> list[int] | None:
+        """Once `reseed_dead_at` of the budget is spent, re-seed the teams that have not cooked (`dead_teams`).
+
+        Returns the re-seeded teams (possibly none) at the update that decides, else None. The decision needs a
+        finished episode of every team in the last rollout, so it waits for one (and a resumed run for a rollout).
+        `reseed.json` records it.
+        """
+        config = self.config
+        due = config.reseed_dead_at and env_steps >= config.reseed_dead_at * config.total_env_steps
+        if not due or self.reseeded or not self.team_scores or not all(self.team_scores):
+            return None
+        dead = dead_teams(self.team_scores, config.reseed_below)
+        reseed_teams(config, self.pop, dead, self.env.layout.n_agents)
+        self.gate[dead] = False  # a fresh team earns its intrinsic rewards again only once it cooks
+        self.reseeded = True
+        means = [float(np.mean(t)) if t else None for t in self.team_scores]
+        (self.run_dir / "reseed.json").write_text(json.dumps(
+            {"env_steps": env_steps, "teams": dead, "scores": means, "below": config.reseed_below}) + "\n")
+        return dead
 
     def after_update(self, update_index: int, row: dict[str, float], is_last: bool) -> None:
         if is_last or update_index % self.config.snapshot_every == 0:
@@ -302,6 +373,7 @@ class SelfPlay:
         if self.influence is not None and payload.get("influence"):
             self.influence.load_state_dict(payload["influence"])
         counters = payload["counters"]
+        self.reseeded = bool(counters.get("reseeded", 0))
         self.gate = torch.tensor([bool(counters.get(f"shaping_on_{k}", 0)) for k in range(self.config.teams)])
 
 
@@ -310,6 +382,8 @@ def train(config: MappoConfig) -> Result:
     torch.set_num_threads(config.threads)
     if config.reward_sharing not in ("agent", "team"):
         raise ValueError(f"--reward-sharing {config.reward_sharing!r}: use agent or team")
+    if not 0 <= config.reseed_dead_at < 1:
+        raise ValueError(f"--reseed-dead-at {config.reseed_dead_at}: a share of the budget, 0 <= share < 1")
     if config.shaping_after_score < 0 or config.mep_start < 0:
         raise ValueError(f"--shaping-after-score {config.shaping_after_score} / --mep-start {config.mep_start}: "
                          "must be >= 0")
