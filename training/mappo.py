@@ -68,13 +68,14 @@ class MappoConfig(PPOSettings):
     influence_k: int = 4
     """Look-ahead K of the collaborative event label [steps]."""
     shaping_after_score: float = 0.0
-    """Hold each team's intrinsic rewards (λ_inf r_inf and λ_div r_div) at 0 until a rollout's finished
+    """Hold each team's intrinsic rewards (λ_inf r_inf, λ_div r_div, the hidden utility) at 0 until a rollout's finished
     episodes of that team average this score (sparse + shaped: one soup, onions to delivery, is 37), then keep
     them on; ω and q train from the start either way. 0: always on, the paper (docs/ibts.md, PL-3)."""
     hidden_utility: float = 0.0
     """HSP-style hidden utilities (`training.hidden_utility`): every team draws weights over the engine's events
-    (the soup chain's steps, hand-offs by item, put-downs by counter cell) from the seed, at this scale, and each
-    agent earns r_env plus its own events weighted so; 0 disables them (every pool of the paper's methods)."""
+    (the soup chain's steps, hand-offs by item and by counter cell) from the seed, at this scale, and each agent
+    earns r_env plus its own events weighted so, gated by `shaping_after_score` as the other intrinsic rewards
+    are; 0 disables them (every pool of the paper's methods)."""
     reseed_dead_at: float = 0.0
     """Pool health: once this share of the budget is spent, every team whose last rollout's episodes average below
     `reseed_below` starts again from fresh weights (a new seed) for the rest of it, once; 0: never (the paper)."""
@@ -281,9 +282,10 @@ class SelfPlay:
         """(K,) the teams whose intrinsic rewards are on (with `shaping_after_score`)."""
         self.team_scores: list[list[float]] = []
         """Each team's finished-episode scores in the last rollout (for its snapshot)."""
-        self.hidden_weights = (sample_weights(env.layout, config.teams, config.seed, config.hidden_utility)
-                               if config.hidden_utility else None)
-        """(K, E) each team's weights over the events, with `hidden_utility` (`training.hidden_utility`)."""
+        self.hidden = (HiddenUtility(env.layout, sample_weights(env.layout, config.teams, config.seed,
+                                                                config.hidden_utility), env.num_games)
+                       if config.hidden_utility else None)
+        """Each team's weights over the events and every game's hand-offs, with `hidden_utility`."""
         self.reseeded = False
         """Whether `reseed_dead_at` has been acted on (kept in the checkpoint's counters)."""
 
@@ -292,9 +294,9 @@ class SelfPlay:
         write_config(self.run_dir, self.config, seed=self.config.seed, layout_agents=layout.n_agents,
                      obs_encoder="vector", obs_size=vector_size(layout), rules=self.env.rules.to_dict())
         save_snapshot(self.run_dir, self.pop, 0, float("nan"))
-        if self.hidden_weights is not None:
+        if self.hidden is not None:
             names = event_names(layout)
-            weights = [dict(zip(names, team.tolist(), strict=True)) for team in self.hidden_weights]
+            weights = [dict(zip(names, team.tolist(), strict=True)) for team in self.hidden.weights]
             (self.run_dir / "hidden_utility.json").write_text(json.dumps({"teams": weights}, indent=1) + "\n")
 
     def iterate(self, env_steps: int, entropy: float) -> Iteration:
@@ -305,8 +307,9 @@ class SelfPlay:
         if reseeded is not None:
             counters["reseeded"] = 1.0
         diversity = env_steps >= config.mep_start and (not gated or bool(self.gate.any()))
-        hidden = (HiddenUtility(self.env.layout, self.hidden_weights, config.rollout_steps, self.env.num_games)
-                  if self.hidden_weights is not None else None)
+        hidden = self.hidden
+        if hidden is not None:  # its weights are intrinsic rewards: gated as MEP's and IBTS's are
+            hidden.begin(config.rollout_steps, self.gate.numpy() if gated else None)
         rollout = collect(config, self.env, self.pop, self.generator, self.episodes, timing,
                           observers=(hidden,) if hidden is not None else ())
         mid = time.perf_counter()
@@ -365,11 +368,14 @@ class SelfPlay:
     def state_dict(self) -> dict[str, Any]:
         return {"env_state": {name: getattr(self.env.state, name) for name in _ENV_STATE},
                 "episodes": (self.episodes.score, self.episodes.deliveries),
+                "hand_offs": None if self.hidden is None else self.hidden.hand_offs.putter,
                 "influence": None if self.influence is None else self.influence.state_dict()}
 
     def load_state_dict(self, payload: dict[str, Any]) -> None:
         self.env.state = State(**payload["env_state"])
         self.episodes.score, self.episodes.deliveries = payload["episodes"]
+        if self.hidden is not None and payload.get("hand_offs") is not None:
+            self.hidden.hand_offs.putter = payload["hand_offs"]
         if self.influence is not None and payload.get("influence"):
             self.influence.load_state_dict(payload["influence"])
         counters = payload["counters"]

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import re
 from collections import Counter
 
 import numpy as np
@@ -15,7 +14,7 @@ from agents.match import play_game
 from agents.networks import StackedMLP
 from agents.specs import load_agent
 from overcooked.dynamics import step
-from overcooked.enums import Action
+from overcooked.enums import Action, Interaction
 from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
@@ -33,54 +32,73 @@ SMOKE = PRESETS["smoke"][1]
 def replayed_counts(layout, result, rules) -> np.ndarray:
     """(A, E) event counts of one played game, replayed step by step through the engine."""
     state, total = reset(layout, 1), np.zeros((layout.n_agents, len(hidden_utility.event_names(layout))))
+    hand_offs = hidden_utility.HandOffs(layout, 1)
     for joint in result.history.actions:
         after, events = step(layout, state, np.array([joint]), rules)
-        total += hidden_utility.event_counts(layout, state, events)[0]
+        total += hand_offs.step(state, events)[0]
         state = after
     return total
 
 
-def test_a_scripted_put_down_is_counted_on_the_cell_it_was_put_on():
+def counted(layout, result, rules) -> dict[tuple[int, str], float]:
+    counts = replayed_counts(layout, result, rules)
+    names = hidden_utility.event_names(layout)
+    return {(seat, name): counts[seat, e] for seat in range(layout.n_agents) for e, name in enumerate(names)
+            if counts[seat, e]}
+
+
+def test_putting_an_item_down_and_taking_it_back_is_no_hand_off():
     layout, rules = get_layout("cramped_room"), RulesConfig()
     e, n, i = Action.EAST, Action.NORTH, Action.INTERACT
-    result = play_game(layout, [Idle(), Script([e, i, n, i, e, i, n])], rules=rules, seed=0)
-    counts = dict(zip(hidden_utility.event_names(layout), replayed_counts(layout, result, rules)[1], strict=True))
-    # seat 1 takes an onion, puts it on the counter north of it and takes a second one, which it holds while
-    # its INTERACTs at the full counter change nothing
-    assert {name: value for name, value in counts.items() if value} == {
-        "onion from dispenser": 2, "onion to counter": 1, "put down on (3, 0)": 1}
-    assert not replayed_counts(layout, result, rules)[0].any()  # the idle seat did nothing
+    # seat 1 takes an onion, puts it on the counter north of it, then takes it back and puts it down, and so on
+    result = play_game(layout, [Idle(), Script([e, i, n])], rules=rules, seed=0)
+    assert diagnose.put_spots(layout, result, rules)[1, "onion on (3, 0)"] > 100
+    assert counted(layout, result, rules) == {(1, "onion from dispenser"): 1.0}
+
+
+def oracle_hand_offs(layout, result, rules) -> Counter:
+    """{(giver, 'onion handed off' / 'hand-off at (x, y)'): n} by a plain replay, one dict of owners per cell."""
+    state, owner, found = reset(layout, 1), {}, Counter()
+    item_of = {Interaction.ONION_FROM_COUNTER: "onion", Interaction.DISH_FROM_COUNTER: "dish",
+               Interaction.SOUP_FROM_COUNTER: "soup"}
+    for joint in result.history.actions:
+        after, events = step(layout, state, np.array([joint]), rules)
+        for seat, code in enumerate(events.interaction[0].tolist()):
+            cell = int(state.cell[0, seat]) + int(layout.move_offset[int(state.facing[0, seat])])
+            if code in item_of:
+                giver = owner.pop(cell, None)
+                if giver is not None and giver != seat:
+                    found[giver, f"{item_of[code]} handed off"] += 1
+                    found[giver, f"hand-off at ({cell % layout.width}, {cell // layout.width})"] += 1
+            elif code in diagnose.PUT_DOWN:
+                owner[cell] = seat
+        state = after
+    return found
 
 
 @pytest.mark.parametrize("layout_name", ["forced_coordination", "forced_coordination_3"])
-def test_put_downs_by_cell_agree_with_the_diagnosis_on_a_busy_game(layout_name):
-    """Random and greedy cooks put many things down; every (seat, cell) count matches `training.diagnose`."""
+def test_hand_offs_are_credited_to_the_giver_by_item_and_cell_on_a_busy_game(layout_name):
+    """Greedy cooks hand things over the counters; every (giver, item) and (giver, cell) count matches a replay."""
     layout, rules = get_layout(layout_name), RulesConfig()
-    agents = [load_agent("greedy" if seat % 2 else "random") for seat in range(layout.n_agents)]
-    result = play_game(layout, agents, rules=rules, seed=5)
-    expected = Counter[tuple[int, str]]()
-    for (seat, what), times in diagnose.put_spots(layout, result, rules).items():
-        expected[seat, "put down on " + re.sub(r"^\w+ on ", "", what)] += times
-    names = hidden_utility.event_names(layout)
-    counts = replayed_counts(layout, result, rules)
-    ours = {(seat, name): counts[seat, e] for seat in range(layout.n_agents) for e, name in enumerate(names)
-            if name.startswith("put down on") and counts[seat, e]}
-    assert ours == dict(expected) and sum(expected.values()) > 5
+    result = play_game(layout, [load_agent("greedy") for _ in range(layout.n_agents)], rules=rules, seed=5)
+    ours = {key: value for key, value in counted(layout, result, rules).items() if "hand" in key[1]}
+    expected = oracle_hand_offs(layout, result, rules)
+    assert ours == dict(expected) and sum(v for (_, name), v in expected.items() if "at" in name) > 10
+    substeps = counted(layout, result, rules)
+    served = sum(v for (_, name), v in substeps.items() if name == "soup delivered")
+    assert served == result.deliveries
 
 
-def test_no_team_earns_by_putting_an_item_down_and_taking_it_back():
+def test_weights_value_the_chain_or_ignore_it_and_differ_by_team():
     for layout_name in ("forced_coordination_3", "pipeline", "cramped_room"):
         layout = get_layout(layout_name)
         names = hidden_utility.event_names(layout)
-        weights = hidden_utility.sample_weights(layout, 40, seed=3, scale=1.0)
-        cells = [e for e, name in enumerate(names) if name.startswith("put down on")]
-        for item in ("onion", "dish", "soup"):
-            cycle = (weights[:, names.index(f"{item} to counter")] + weights[:, cells].max(axis=1)
-                     + weights[:, names.index(f"{item} from counter")])
-            assert (cycle <= 0).all()
+        weights = hidden_utility.sample_weights(layout, 40, seed=3, scale=2.0)
         steps = [names.index(name) for name in hidden_utility.SUB_STEPS]
-        assert set(np.unique(weights[:, steps])) == {0.0, 1.0}  # the chain is valued or ignored, never shunned
+        assert set(np.unique(weights[:, steps])) == {0.0, 2.0}  # the chain is valued or ignored, never shunned
+        assert set(np.unique(np.delete(weights, steps, axis=1))) == {-2.0, 0.0, 2.0}
         assert len({tuple(w) for w in weights}) == 40  # every team has a convention of its own
+        assert weights.shape[1] == len(names) == 5 + 3 + len(hidden_utility.reachable_counters(layout))
     assert (hidden_utility.sample_weights(layout, 5, 7, 3.0) == hidden_utility.sample_weights(layout, 5, 7, 3.0)).all()
 
 
@@ -91,13 +109,15 @@ def test_each_member_earns_its_own_team_s_weights_over_its_own_events():
     env = VectorEnv(layout, teams * per_team, RulesConfig(), encoding="none")
     actors = StackedMLP(teams * layout.n_agents, [vector_size(layout), 8, len(Action)])
     learner = TeamPlay(actors, teams, layout.n_agents, per_team, obs_size=vector_size(layout))
-    hidden = hidden_utility.HiddenUtility(layout, weights, steps, env.num_games)
+    hidden = hidden_utility.HiddenUtility(layout, weights, env.num_games)
+    hidden.begin(steps)
+    replay = hidden_utility.HandOffs(layout, env.num_games)
 
     class Events:
         seen: list = []
 
         def observe(self, before, joint, out):
-            self.seen.append(hidden_utility.event_counts(layout, before, out.events))
+            self.seen.append(replay.step(before, out.events, out.truncated))
 
     log = Events()
     rollout = play(env, learner, steps, torch.Generator().manual_seed(0), EpisodeTracker.zeros(env.num_games),

@@ -26,7 +26,7 @@ def test_smoke_run_writes_config_metrics_and_checkpoints(tmp_path):
     # the on-disk run format that export, the pools and shipped runs read
     payload = torch.load(run / "checkpoint.pt", weights_only=False)
     assert set(payload) == {"actors", "critics", "optimizer", "value_norm", "generator", "env_state", "episodes",
-                            "counters", "influence"}
+                            "counters", "influence", "hand_offs"}
     assert list(rows[0]) == ["update", "env_steps", "score", "deliveries", "entropy_coef", "policy_loss", "value_loss",
                              "entropy", "approx_kl", "epochs", "shaped_teams", "score_team0", "env_steps_per_s",
                              "share_env", "share_inference", "share_update", "wall_time"]
