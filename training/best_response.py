@@ -21,8 +21,9 @@ Steering teachers (IBTS stage 3) are best responses with `--predictor`: a fixed 
 trajectory predictor stepping inside the rollout, the actor's input (o_t, c_t), the critic's (global,
 seat, c_t), and the reward r_env + alpha * r_steer (`training.steering`).
 
-Named extra variants outside the paper (docs/partners.md): `--warmup-env-steps` (random partners first) and
-`--scripted-partners SPEC --scripted-mix F` (scripted agents in a fraction of the slots), on any method.
+Named extra variants outside the paper (docs/partners.md): `--warmup-env-steps` (random partners first),
+`--scripted-partners SPEC --scripted-mix F` (scripted agents in a fraction of the slots) and
+`--mix-pool-run RUN --mix-pool-share F` (another pool's teams in a fraction of the slots), on any method.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from training.gamma import load_decoder
 from training.loop import Iteration, LoopPlan, train_loop
 from training.partners import (
     GammaPartners,
+    MixedPool,
     Partners,
     Pool,
     PoolPartners,
@@ -114,6 +116,14 @@ class BestResponseConfig(PPOSettings):
     scripted_mix: float = 0.0
     """Fraction of the slots that play --scripted-partners instead of the method's partners, drawn per episode
     (rounded half up, at least one slot); needs --scripted-partners."""
+    mix_pool_run: str = ""
+    """A population run (training.mappo) whose final teams play every partner seat of a --mix-pool-share of the
+    slots, such as HSP's hidden-utility pool (a named extra variant outside the paper, `training.partners.MixedPool`;
+    docs/partners.md). Empty: the method's partners only."""
+    mix_pool_share: float = 0.0
+    """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
+    mix_pool_teams: int = 5
+    """How many of --mix-pool-run's teams are partners (its first ones)."""
 
 
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
@@ -208,12 +218,20 @@ def bc_pool(directory: Path, copies: int, n_agents: int) -> Pool:
 def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> Partners:
     """The partners a best response (or a teacher, or a distillation rollout) plays with.
 
-    Wrappers, inside out: the method's partners, the scripted ones in part of the slots, then the warm-up.
+    Wrappers, inside out: the method's partners, a second pool's teams in part of the slots, the scripted ones in
+    part of the slots, then the warm-up.
     """
     check_scripted_flags(config.scripted_partners, config.scripted_mix)  # before any pool is loaded
+    if bool(config.mix_pool_run) != bool(config.mix_pool_share):
+        raise ValueError(f"--mix-pool-run {config.mix_pool_run!r} and --mix-pool-share {config.mix_pool_share} go "
+                         "together: a population run and the fraction of slots its teams play")
     if config.method not in PARTNER_SOURCES:
         raise ValueError(f"--method {config.method!r}: partners come from one of {', '.join(PARTNER_SOURCES)}")
     partners = PARTNER_SOURCES[config.method](config, layout, generator)
+    if config.mix_pool_run:
+        pool = final_pool(Path(config.mix_pool_run), config.mix_pool_teams, layout.n_agents)
+        partners = MixedPool(partners, pool, config.mix_pool_share, n_agents=layout.n_agents,
+                             games_per_slot=config.games_per_slot, generator=generator)
     if config.scripted_partners:  # plays the rules of `train`'s VectorEnv, the defaults
         partners = ScriptedPartners(partners, config.scripted_partners, config.scripted_mix, layout=layout,
                                     rules=RulesConfig(), games_per_slot=config.games_per_slot, generator=generator)

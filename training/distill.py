@@ -101,7 +101,8 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
             raise ValueError(f"{run}: teachers must share the pool and predictor of {runs[0]}")
         layout = get_layout(info["layout"])
         generator = torch.Generator().manual_seed(seed + index)
-        own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0)
+        own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0, mix_pool_run="",
+                                  mix_pool_share=0.0)
         partners = make_partners(own, layout, generator)  # its pool: the method's own partners, no variant's
         env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)

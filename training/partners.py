@@ -9,10 +9,12 @@ the learner takes one seat of every game (`seat`, (B,)). Implementations:
   and optionally pool teams in a fraction of the slots;
 * `ScriptedPartners`: scripted agents (greedy, a persona: an `agents.specs` spec) at the partner seats of a
   fraction of the slots, the others' partners as above (`--scripted-partners`, `--scripted-mix`);
+* `MixedPool`: the final teams of another pool (such as HSP's hidden-utility teams) at the partner seats of a
+  fraction of the slots (`--mix-pool-run`, `--mix-pool-share`);
 * `RandomWarmup`: uniformly random partners for the first env-steps of the budget, then any of the above
   (`--warmup-env-steps`). Warm-up wraps the scripted partners, not the other way round: during warm-up every
   slot plays random partners.
-The last two are named extra variants outside the paper (docs/partners.md). The first two share
+The last three are named extra variants outside the paper (docs/partners.md). The first two share
 `SlotPartners`: the learner's seat draw, the running return of each entry, and the pool's forward pass.
 """
 
@@ -310,6 +312,71 @@ class RandomWarmup(_Wrapper):
         self.inner.load_state_dict(state["inner"])
         self.done = state["warmup_done"]
         self._warming = self.done < self.env_steps  # the resumed run's games start a new episode
+
+
+class MixedPool(_Wrapper):
+    """The teams of a second `pool` at every partner seat of a `share` of the slots, `inner`'s partners elsewhere.
+
+    A named extra variant outside the paper (`--mix-pool-run RUN --mix-pool-share F`, docs/partners.md): a
+    method's learner also meets partners of other conventions, such as HSP's hidden-utility teams. Each episode
+    `scripted_slot_count(share, slots)` slots, drawn uniformly with the training generator, each play one team of
+    the pool, drawn uniformly; the learner keeps the seat `inner` drew. Their scores go into those teams' own
+    running returns, never into the inner partners' (MEP's prioritized sampling ranks the method's entries only).
+    """
+
+    def __init__(self, inner: Partners, pool: Pool, share: float, *, n_agents: int, games_per_slot: int,
+                 generator: torch.Generator) -> None:
+        if not 0 < share <= 1:
+            raise ValueError(f"--mix-pool-share {share}: must be in (0, 1] (the fraction of slots the pool plays)")
+        self.inner, self.pool, self.n_agents, self.generator = inner, pool, n_agents, generator
+        self.games_per_slot = games_per_slot
+        self.count = scripted_slot_count(share, inner.slots)
+        self.returns, self.seen = np.zeros(len(pool.entries)), np.zeros(len(pool.entries))
+        self._start_episode()
+
+    @property
+    def entries(self) -> list[str]:
+        return [*self.inner.entries, *(f"mixed:{entry}" for entry in self.pool.entries)]
+
+    def draw(self) -> None:
+        self.inner.draw()
+        self._start_episode()
+
+    def _start_episode(self) -> None:
+        chosen = torch.randperm(self.slots, generator=self.generator)[: self.count]
+        self.mixed = torch.zeros(self.slots, dtype=torch.bool)
+        """(slots,) bool: the slots playing the second pool's teams this episode."""
+        self.mixed[chosen] = True
+        self.team = torch.randint(0, len(self.pool.entries), (self.count,), generator=self.generator)
+        """The pool team of each mixed slot, in slot order."""
+
+    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        actions = self.inner.act(obs, generator).reshape(self.slots, -1, self.n_agents).clone()
+        by_slot = obs.reshape(self.slots, -1, self.n_agents, obs.shape[-1])
+        slots = torch.nonzero(self.mixed)[:, 0]
+        actions[slots] = pool_actions(self.pool.actors, self.team, by_slot[slots], generator).to(actions.dtype)
+        return actions.reshape(-1, self.n_agents)
+
+    def observe(self, joint: torch.Tensor, state: State) -> None:
+        self.inner.observe(joint, state)
+
+    def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
+        per_slot = np.asarray(scores).reshape(self.slots, -1).mean(axis=1)
+        played = np.ones(self.slots, dtype=bool) if played is None else played
+        for slot, team in zip(torch.nonzero(self.mixed)[:, 0].tolist(), self.team.tolist(), strict=True):
+            if played[slot]:
+                self.returns[team] = running_return(self.returns[team], per_slot[slot], bool(self.seen[team]))
+                self.seen[team] = 1
+        self.inner.record(scores, played & ~self.mixed.numpy())
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"inner": self.inner.state_dict(), "mixed": self.mixed, "mixed_team": self.team,
+                "mixed_returns": self.returns, "mixed_seen": self.seen}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.inner.load_state_dict(state["inner"])
+        self.mixed, self.team = state["mixed"], state["mixed_team"]
+        self.returns, self.seen = state["mixed_returns"], state["mixed_seen"]
 
 
 def check_scripted_flags(spec: str, mix: float) -> None:

@@ -25,7 +25,7 @@ def varied_stages() -> dict[str, tuple[str, ...]]:
     return {name: method.best_response for name, method in METHODS.items() if method.best_response}
 
 
-VARIANT_KEYS = {"method", "description"}
+VARIANT_KEYS = {"method", "description", "partner_pool"}
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,9 @@ class Variant:
     description: str = ""
     flags: dict[str, dict[str, Any]] = field(default_factory=dict)
     """{stage: {flag: value}}: added to (and winning over) what the file gives the method's stage."""
+    partner_pool: str = ""
+    """A method whose pool's final teams also partner the variant's learners (`--mix-pool-run`, in the share its
+    stages' `mix_pool_share` flag gives); the setting must list that method, which trains the pool."""
 
     def table(self, stage: str) -> dict[str, Any]:
         """The variant's own flags of one stage ({} where it sets none)."""
@@ -118,7 +121,14 @@ def parse_variants(file: Path, value: Any) -> dict[str, Variant]:
         description = table.get("description", "")
         if not isinstance(description, str):
             raise ExperimentError(f"{where}: description = {description!r}, expected a string")
-        variants[name] = Variant(name, method, description, stage_flags(where, method, table, VARIANT_KEYS))
+        partner_pool = table.get("partner_pool", "")
+        if partner_pool and (partner_pool not in METHODS or METHODS[partner_pool].pool is None):
+            pooled = ", ".join(m for m, record in METHODS.items() if record.pool is not None)
+            raise ExperimentError(f"{where}: partner_pool = {partner_pool!r}: a method that trains a pool ({pooled})")
+        flags = stage_flags(where, method, table, VARIANT_KEYS)
+        if "mix_pool_run" in {key for values in flags.values() for key in values}:
+            raise ExperimentError(f"{where}: mix_pool_run is wired from partner_pool = \"<method>\", not given")
+        variants[name] = Variant(name, method, description, flags, partner_pool)
     return variants
 
 
@@ -134,6 +144,13 @@ def in_setting(variant: Variant, where: str, table: dict[str, Any]) -> Variant:
     own = stage_flags(where, variant.method, table, set())
     flags = {stage: {**variant.table(stage), **own.get(stage, {})} for stage in varied_stages()[variant.method]}
     flags = {stage: values for stage, values in flags.items() if values}
+    shares = [stage for stage, values in flags.items() if values.get("mix_pool_share")]
+    if variant.partner_pool and not shares:
+        raise ExperimentError(f"{where}: variant {variant.name!r} has partner_pool = {variant.partner_pool!r} but no "
+                              "stage sets mix_pool_share, the fraction of slots its teams play")
+    if shares and not variant.partner_pool:
+        raise ExperimentError(f"{where}: mix_pool_share in {shares} needs partner_pool = \"<method>\" in "
+                              f"[variants.{variant.name}], the method whose pool plays those slots")
     if not flags:
         raise ExperimentError(f"{where}: variant {variant.name!r} sets no flag of "
                               f"{', '.join(varied_stages()[variant.method])} here: it would train {variant.method} "
@@ -159,6 +176,9 @@ def setting_variants(variants: dict[str, Variant], where: str, methods: list[str
         if variant.method not in methods:
             raise ExperimentError(f"{where}: missing dependency: variant {name!r} varies {variant.method!r} and "
                                   f"trains on its pools; add {variant.method!r} to methods")
+        if variant.partner_pool and variant.partner_pool not in methods:
+            raise ExperimentError(f"{where}: missing dependency: variant {name!r} plays the pool of "
+                                  f"{variant.partner_pool!r}; add {variant.partner_pool!r} to methods")
         table = own.get(name, {})
         if not isinstance(table, dict):
             raise ExperimentError(f"{where}.variants.{name}: expected a table, got {table!r}")

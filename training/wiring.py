@@ -132,6 +132,12 @@ class Builder:
         flags.update(flags_extra or {})
         run_dir = self.runs / node_id
         fields = {f.name for f in dataclasses.fields(spec.options)}
+        if variant is not None and variant.partner_pool and "mix_pool_run" in fields and \
+                variant.table(stage).get("mix_pool_share"):
+            pool = METHODS[variant.partner_pool].pool
+            assert pool is not None  # parse_variants refuses a method without one
+            wiring = {**wiring, "mix_pool_run": self.run_of(scope, pool)}
+            deps = [*deps, f"{pool}/{scope.id}"]
         prefix = []
         if spec.module == "training.mappo":
             preset = sweep.get("preset", "study")

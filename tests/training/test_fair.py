@@ -31,6 +31,8 @@ SETTINGS = {"pipeline": 5_000_000, "forced_coordination_3": 3_000_000}
 METHODS = ["sp", "fcp", "mep", "gamma", "ibts"]
 OUTSIDE = {"pipeline": [], "forced_coordination_3": ["hsp"]}
 """Methods outside the paper that a setting trains beside the paper's (training.methods.hsp)."""
+MIXED = {"pipeline": [], "forced_coordination_3": ["mep-hsp", "gamma-hsp", "ibts-hsp"]}
+"""Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
 
@@ -120,9 +122,10 @@ def test_the_fair_file_gives_every_method_the_same_budget(fair):
         for seed in (0, 1, 2):
             scope = f"{setting}/seed{seed}"
             by_method = budgets[scope]
+            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting]
             assert {m: b.total for m, b in by_method.items()} == {"sp": None, "fcp": env_steps, "mep": env_steps,
                                                                  "gamma": env_steps, "ibts": env_steps,
-                                                                 **{v: env_steps for v in VARIANTS + OUTSIDE[setting]}}
+                                                                 **{v: env_steps for v in outside}}
             assert {b.pool_env_steps for b in by_method.values()} == {env_steps}
             assert by_method["gamma"].pool == f"mep_pool/{scope}" and by_method["fcp"].pool == f"sp/{scope}"
             # IBTS: the teachers (as their commands say) and the distillation's rollouts make up the stage

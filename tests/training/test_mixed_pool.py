@@ -1,0 +1,93 @@
+"""A second pool's teams in part of a best response's slots, and the variants that wire HSP's pool into them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from agents.networks import StackedMLP
+from overcooked.enums import Action
+from tests.training.test_variants import FAIR, paper_only
+from training.experiment import ExperimentError, load, parse
+from training.partners import MixedPool, Pool, PoolPartners
+from training.rollout import N_ACTIONS
+
+SLOTS, GAMES, SEATS, FEATURES = 4, 3, 3, 5
+
+
+def always(action: Action, teams: int) -> Pool:
+    """A pool of `teams` teams whose every actor always picks `action`."""
+    actors = StackedMLP(teams * SEATS, [FEATURES, 4, N_ACTIONS])
+    with torch.no_grad():
+        actors.biases[-1][..., int(action)] = 100.0
+    return Pool(actors.requires_grad_(False), [f"team{k}" for k in range(teams)])
+
+
+def test_the_mixed_slots_play_the_second_pool_and_keep_their_returns_apart():
+    generator = torch.Generator().manual_seed(0)
+    inner = PoolPartners(always(Action.NORTH, SLOTS), SEATS, games_per_slot=GAMES, seat=-1, prioritized=True,
+                         priority_alpha=1.0, generator=generator)
+    mixed = MixedPool(inner, always(Action.SOUTH, 2), 0.5, n_agents=SEATS, games_per_slot=GAMES, generator=generator)
+    assert mixed.entries == [f"team{k}" for k in range(SLOTS)] + ["mixed:team0", "mixed:team1"]
+    for _ in range(5):  # every episode: half the slots, drawn anew, play the second pool at every seat
+        mixed.draw()
+        actions = mixed.act(torch.zeros(SLOTS * GAMES, SEATS, FEATURES), generator).reshape(SLOTS, GAMES, SEATS)
+        assert int(mixed.mixed.sum()) == 2
+        assert (actions[mixed.mixed] == Action.SOUTH).all() and (actions[~mixed.mixed] == Action.NORTH).all()
+    scores = np.repeat(np.arange(SLOTS, dtype=float) * 10, GAMES)
+    mixed.record(scores)
+    slots = torch.nonzero(mixed.mixed)[:, 0].tolist()
+    for team in set(mixed.team.tolist()):  # each mixed team holds the mean score of the slot it played
+        assert mixed.returns[team] in {10.0 * slot for slot in slots}
+    kept = set(torch.nonzero(~mixed.mixed)[:, 0].tolist())
+    assert {e for e in range(SLOTS) if inner.seen[e]} == {int(inner.entry[s]) for s in kept}  # only the inner slots
+    state = mixed.state_dict()
+    again = MixedPool(inner, always(Action.SOUTH, 2), 0.5, n_agents=SEATS, games_per_slot=GAMES, generator=generator)
+    again.load_state_dict(state)
+    assert torch.equal(again.mixed, mixed.mixed) and torch.equal(again.team, mixed.team)
+
+
+@pytest.mark.parametrize("share", [0.0, 1.5])
+def test_a_share_outside_the_slots_is_refused(share):
+    inner = PoolPartners(always(Action.NORTH, 2), SEATS, games_per_slot=1, seat=0, prioritized=False,
+                         priority_alpha=1.0, generator=torch.Generator())
+    with pytest.raises(ValueError, match="--mix-pool-share"):
+        MixedPool(inner, always(Action.SOUTH, 1), share, n_agents=SEATS, games_per_slot=1,
+                  generator=torch.Generator())
+
+
+def test_the_hsp_variants_wire_the_hidden_utility_pool_into_their_best_responses(tmp_path):
+    fair = load(FAIR, runs=tmp_path)
+    scope = "forced_coordination_3/seed1"
+    pool = f"hsp_pool/{scope}"
+    for node_id in (f"mep/{scope}/mep-hsp", f"gamma/{scope}/gamma-hsp",
+                    *(f"teacher/{scope}/ibts-hsp/seat{s}" for s in range(3))):
+        node = fair.nodes[node_id]
+        argv = list(node.argv)
+        assert argv[argv.index("--mix-pool-run") + 1] == str(fair.runs / pool) and pool in node.deps, node_id
+        assert argv[argv.index("--mix-pool-share") + 1] == "0.5"
+    distill = fair.nodes[f"distill/{scope}/ibts-hsp"]  # the distillation rolls the teachers out with their own pool
+    assert "--mix-pool-run" not in distill.argv and pool not in distill.deps
+    assert "--mix-pool-run" not in fair.nodes[f"mep/{scope}"].argv  # the paper's MEP is untouched
+
+
+VARIANT = """
+[variants.mep-mix]
+method = "mep"
+{body}
+"""
+
+
+@pytest.mark.parametrize(("body", "methods", "message"), [
+    ('partner_pool = "hsp"', '"sp", "mep", "hsp", "mep-mix"', "no stage sets mix_pool_share"),
+    ("mep = { mix_pool_share = 0.5 }", '"sp", "mep", "hsp", "mep-mix"', "needs partner_pool"),
+    ('partner_pool = "hsp"\nmep = { mix_pool_share = 0.5 }', '"sp", "mep", "mep-mix"', "add 'hsp' to methods"),
+    ('partner_pool = "nope"\nmep = { mix_pool_share = 0.5 }', '"sp", "mep", "mep-mix"', "a method that trains a pool"),
+    ('partner_pool = "hsp"\nmep = { mix_pool_share = 0.5, mix_pool_run = "x" }', '"sp", "mep", "hsp", "mep-mix"',
+     "wired from partner_pool"),
+])
+def test_a_partner_pool_variant_that_does_not_hold_together_is_refused(tmp_path, body, methods, message):
+    text = paper_only().replace('methods = ["sp", "fcp", "mep", "gamma", "ibts"]', f"methods = [{methods}]")
+    with pytest.raises(ExperimentError, match=message):
+        parse(text + VARIANT.format(body=body), FAIR, runs=tmp_path)
