@@ -55,6 +55,9 @@ class PartnerCheckConfig:
     """The human proxy's policy directory; layouts without one get no hproxy column."""
     layouts: tuple[str, ...] = ()
     """Only these layouts of the config (default all)."""
+    replace: tuple[str, ...] = ()
+    """LABEL=SPEC ...: play SPEC (`{layout}` is filled in) in the place of the config's partner LABEL, to check a
+    candidate before the config deploys it; write such a check to another --out."""
     out: str = "results/partners/study_partners"
     """Writes <out>.json and <out>.md."""
     render: bool = False
@@ -86,6 +89,19 @@ def deployed(study: StudyConfig, layouts: tuple[str, ...] = ()) -> list[dict[str
     return rows
 
 
+def replaced(agents: list[dict[str, Any]], replace: tuple[str, ...]) -> list[dict[str, Any]]:
+    """`agents` with the spec of each LABEL=SPEC of `replace` put in the place of that label's."""
+    specs = {}
+    for item in replace:
+        label, sep, spec = item.partition("=")
+        if not sep or not spec or label not in {row["label"] for row in agents}:
+            raise ValueError(f"--replace {item!r}: expected LABEL=SPEC with a partner label of the config "
+                             f"({', '.join(dict.fromkeys(row['label'] for row in agents))})")
+        specs[label] = spec
+    return [{**row, "spec": specs[row["label"]].replace("{layout}", row["layout"])} if row["label"] in specs
+            else row for row in agents]
+
+
 def teammates(layout: str, human_proxy: str) -> dict[str, list[str]]:
     """{kind: [teammate spec, ...]} of one layout: greedy, every persona, and the human proxy if it exists."""
     kinds = {"greedy": ["greedy"], "personas": [f"persona:{name}" for name in PERSONAS]}
@@ -100,7 +116,7 @@ def check(config: PartnerCheckConfig) -> dict[str, Any]:
     if config.episodes < 1:
         raise ValueError(f"--episodes {config.episodes}: play at least one game per cell")
     study = load_config(Path(config.config))
-    agents = deployed(study, config.layouts)
+    agents = replaced(deployed(study, config.layouts), config.replace)
     unknown = sorted(set(config.layouts) - {row["layout"] for row in agents})
     if unknown:
         raise ValueError(f"--layouts {', '.join(unknown)}: not a layout of {config.config}")

@@ -70,7 +70,17 @@ def test_a_digest_changes_with_any_file_of_the_policy(tmp_path):
     assert partner_check.digest(str(tmp_path / "p")) != before
 
 
+def test_a_candidate_is_checked_in_a_partner_s_place(tmp_path):
+    config = partner_check.PartnerCheckConfig(config=str(toy_config(tmp_path)), episodes=1, out=str(tmp_path / "out"),
+                                              replace=("RANDOM=greedy",))
+    assert partner_check.main(config) == 0
+    rows = json.loads((tmp_path / "out.json").read_text())["rows"]
+    assert {row["spec"] for row in rows if row["label"] == "RANDOM"} == {"greedy"}
+    assert all(ok for row in rows if row["label"] == "RANDOM" for _, _, ok in partner_check.verdicts(row).values())
+
+
 @pytest.mark.parametrize(("flags", "message"), [
+    ({"replace": ("NOBODY=greedy",)}, "--replace 'NOBODY=greedy'"),
     ({"layouts": ("cramped_room",)}, "not a layout of"),
     ({"episodes": 0}, "--episodes 0"),
     ({"config": "nowhere.toml"}, "nowhere.toml"),
