@@ -53,11 +53,11 @@ def load_points(points: list[str]) -> list[tuple[float, dict[str, Any]]]:
         loaded.append((value, json.loads(Path(path).read_text())))
     loaded.sort(key=lambda point: point[0])
     first = loaded[0][1]
-    for multiple, evaluation in loaded:
+    for value, evaluation in loaded:
         same = (evaluation["layout"], evaluation["config"]["episodes"], evaluation["config"].get("seed"),
                 list(evaluation["partners"]))
         if same != (first["layout"], first["config"]["episodes"], first["config"].get("seed"), list(first["partners"])):
-            raise ValueError(f"--point {multiple:g}: its evaluation differs from the first in layout, episodes, seed "
+            raise ValueError(f"--point {value:g}: its evaluation differs from the first in layout, episodes, seed "
                              "or partners, so its scores are not comparable")
     return loaded
 
