@@ -29,9 +29,9 @@ ROOT = Path(__file__).resolve().parents[2]
 FAIR = ROOT / "experiments" / "fair.toml"
 SETTINGS = {"pipeline": 5_000_000, "forced_coordination_3": 3_000_000}
 METHODS = ["sp", "fcp", "mep", "gamma", "ibts"]
-OUTSIDE = {"pipeline": [], "forced_coordination_3": ["hsp"]}
+OUTSIDE = {"pipeline": ["hsp"], "forced_coordination_3": ["hsp"]}
 """Methods outside the paper that a setting trains beside the paper's (training.methods.hsp)."""
-MIXED = {"pipeline": [], "forced_coordination_3": ["mep-hsp", "gamma-hsp", "ibts-hsp"]}
+MIXED = {setting: ["mep-hsp", "gamma-hsp", "ibts-hsp"] for setting in SETTINGS}
 """Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
@@ -291,7 +291,8 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     _finish(fair, "pipeline/seed1", "ibts", scores["ibts", 1], wall=36.0)
     summary = collect(fair, fair.settings["pipeline"])
     rows = summary["policies"]
-    assert list(rows) == METHODS + VARIANTS and summary["seeds"] == [0, 1, 2] and summary["partners"] == partners
+    assert list(rows) == METHODS + OUTSIDE["pipeline"] + VARIANTS + MIXED["pipeline"]
+    assert summary["seeds"] == [0, 1, 2] and summary["partners"] == partners
     assert rows["fcp-warmup"]["seeds_finished"] == []  # the variants' rows come after, empty until they finish
     assert rows["sp"]["seeds_finished"] == [0, 1, 2] and rows["fcp"]["seeds_finished"] == [0, 2]
     assert rows["ibts"]["seeds_finished"] == [1] and rows["mep"]["seeds_finished"] == []

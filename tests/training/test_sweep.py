@@ -388,8 +388,8 @@ def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_b
     place = {n.id: i for i, n in enumerate(order)}
     assert all(place[dep] < place[n.id] for n in order for dep in n.deps)  # a valid order to run them in
     seed0 = [n for n in paper if n.scope == "pipeline/seed0"]
-    # the three pools (5 teams x 5M env-steps each) first; the evaluations, which nothing waits for, last
-    assert {n.stage for n in seed0[:3]} == {"sp", "mep_pool", "ibts_pool"} and work(seed0[0]) == 25_000_000
+    # the four pools (5 teams x 5M env-steps each, HSP's too) first; the evaluations, which nothing waits for, last
+    assert {n.stage for n in seed0[:4]} == {"sp", "mep_pool", "ibts_pool", "hsp_pool"} and work(seed0[0]) == 25_000_000
     assert {n.stage for n in seed0[-len([n for n in seed0 if n.stage == "evaluate"]):]} == {"evaluate"}
     assert place["fcp/pipeline/seed0"] < place["predictor/pipeline/seed0"]  # 5M below FCP, 2.6M below it
 
