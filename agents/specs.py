@@ -13,6 +13,10 @@
   arguments and must provide `reset(*, layout, seat, n_agents, seed, rules)` and `act(history)`; a class
   whose `reset` takes no `rules` keyword (written before games passed their rules) is refused at load.
 
+A process that loads specs from people it does not trust (the play server) sets a `SpecPolicy` first
+(`restrict`): then a plug-in class loads only from its allowed modules, and a policy directory only from below
+its allowed roots. Both are checked before anything is imported or read.
+
 Examples:
     >>> type(load_agent("greedy")).__name__
     'GreedyAgent'
@@ -23,6 +27,7 @@ from __future__ import annotations
 import importlib
 import json
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from agents.policy import Agent, takes_rules
@@ -31,6 +36,33 @@ from agents.scripted import GreedyAgent, RandomAgent
 
 class AgentSpecError(ValueError):
     """An agent spec that names nothing loadable; the message names the spec."""
+
+
+@dataclass(frozen=True)
+class SpecPolicy:
+    """What a restricted process may load: plug-in modules by name, policy directories by root."""
+
+    modules: frozenset[str] = frozenset()
+    """Modules whose classes `package.module:ClassName` may name (a module, or any module below a package)."""
+    roots: tuple[Path, ...] = ()
+    """Folders a policy directory must lie below, after resolving links and `..`."""
+
+    def module_allowed(self, module: str) -> bool:
+        return any(module == allowed or module.startswith(allowed + ".") for allowed in self.modules)
+
+    def directory_allowed(self, path: Path) -> bool:
+        resolved = path.resolve()
+        return any(resolved.is_relative_to(root.resolve()) for root in self.roots)
+
+
+_policy: SpecPolicy | None = None
+"""The process's policy (`restrict`); None: every spec loads (CLIs, training, tests)."""
+
+
+def restrict(policy: SpecPolicy | None) -> None:
+    """Set (or with None, lift) the policy every later `load_agent` in this process obeys."""
+    global _policy
+    _policy = policy
 
 
 SCRIPTED: dict[str, Callable[[], Agent]] = {"greedy": GreedyAgent, "random": RandomAgent}
@@ -102,8 +134,17 @@ def load_agent(spec: str) -> Agent:
         except ValueError as error:  # unknown persona, missing settings
             raise AgentSpecError(f"agent spec {spec!r}: {error}") from error
     if ":" in spec and not Path(spec).exists():
+        module = spec.partition(":")[0]
+        if _policy is not None and not _policy.module_allowed(module):
+            allowed = ", ".join(sorted(_policy.modules)) or "none"
+            raise AgentSpecError(f"agent spec {spec!r}: module {module!r} is not an allowed plug-in module "
+                                 f"(allowed: {allowed}; the server's IBTS_AGENT_MODULES)")
         return _load_class(spec)
     path = Path(spec)
+    if _policy is not None and path.exists() and not _policy.directory_allowed(path):
+        roots = ", ".join(str(root) for root in _policy.roots) or "none"
+        raise AgentSpecError(f"agent spec {spec!r}: policy directories load only from below {roots} "
+                             "(the server's IBTS_AGENT_ROOTS)")
     if path.is_dir():
         return _load_directory(spec, path)
     known = ", ".join(sorted(SCRIPTED))

@@ -18,7 +18,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from agents.specs import AgentSpecError, load_agent
+from agents.specs import AgentSpecError, load_agent, restrict
 from overcooked.enums import Action
 from overcooked.rules import RulesConfig
 from server import room_actions
@@ -119,6 +119,7 @@ async def config_error(request: Request, error: Exception) -> JSONResponse:
 def create_app(settings: Settings) -> FastAPI:
     """Build the app for `settings` (tests pass their own)."""
     app = FastAPI(title="ibts play server", version=VERSION, lifespan=lifespan)
+    restrict(settings.spec_policy())  # every agent spec this process loads from now on obeys it
     engine = make_engine(settings.database_url)
     sessions = make_sessions(engine)
     room_config = RoomConfig(deadline_s=settings.deadline_s, min_period_s=settings.min_step_period_s,

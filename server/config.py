@@ -7,6 +7,8 @@ from pathlib import Path
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from agents.specs import SpecPolicy
+
 
 class Settings(BaseSettings):
     """Everything the server reads from outside. Nothing else reads the environment."""
@@ -43,3 +45,13 @@ class Settings(BaseSettings):
     """Frames per second a client may send on average before being throttled."""
     max_body_bytes: int = Field(default=1_048_576, ge=1024)
     """The largest HTTP request body taken; larger ones get 413 [bytes]."""
+    agent_modules: str = ""
+    """Comma-separated modules whose classes an agent spec `package.module:ClassName` may name; empty: none. A
+    plug-in runs code in the server, so list only modules you wrote or trust."""
+    agent_roots: str = "agents/zoo"
+    """Comma-separated folders that policy-directory agent specs must lie below."""
+
+    def spec_policy(self) -> SpecPolicy:
+        """The `agents.specs.SpecPolicy` of these settings."""
+        return SpecPolicy(modules=frozenset(m.strip() for m in self.agent_modules.split(",") if m.strip()),
+                          roots=tuple(Path(r.strip()) for r in self.agent_roots.split(",") if r.strip()))

@@ -50,6 +50,15 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
             red=True)
 
 
+@pytest.fixture(autouse=True)
+def _no_agent_spec_policy_leaks_between_tests():
+    """A server built by a test restricts the process's agent specs (`agents.specs.restrict`); lift it after."""
+    from agents.specs import restrict
+
+    yield
+    restrict(None)
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _browser_tests_bypass_the_pages_csp():
     """Browser contexts of the tests bypass the pages' Content-Security-Policy by default.

@@ -51,7 +51,8 @@ def test_a_study_game_resets_its_partner_with_the_studys_rules(tmp_path, caplog)
 
 def test_a_rest_game_resets_its_agents_with_its_horizon(tmp_path):
     RecordingAgent.resets.clear()
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET)
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET,
+                        agent_modules="tests.agents")  # the recording plug-in, allowed by name
     migrate(settings)
     with TestClient(create_app(settings)) as client:
         game = new_game(client, seats=("human", "agent:tests.agents.test_rules_reach_agents:RecordingAgent"),
