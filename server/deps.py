@@ -11,6 +11,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from typing import Annotated
+from urllib.parse import urlsplit
 
 from fastapi import Depends, Header, HTTPException, Request
 from fastapi.requests import HTTPConnection
@@ -160,16 +161,36 @@ def check_login_rate(request: Request) -> None:
                             headers={"Retry-After": str(seconds)})
 
 
+SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+
+def same_origin(request: Request) -> bool:
+    """Whether a request's `Origin` (or, without one, its `Referer`) names this server's host; none at all passes.
+
+    Browsers send `Origin` with every POST, so a page of another site that makes an experimenter's browser post
+    with its admin cookie is caught here; clients that send neither (scripts, curl) are not browsers riding a
+    cookie. The host is compared, not the scheme, so a TLS proxy in front changes nothing.
+    """
+    claimed = request.headers.get("origin") or request.headers.get("referer")
+    if not claimed:
+        return True
+    return urlsplit(claimed).netloc == request.headers.get("host", "")
+
+
 def require_admin(request: Request, authorization: Annotated[str | None, Header()] = None) -> None:
     """The admin secret as `Authorization: Bearer <secret>`, or the session cookie set by the login form.
 
-    The admin API is off without a configured secret. A wrong bearer secret counts towards the login rate limit
+    A request with the cookie that changes something must come from this server's pages (`same_origin`). The
+    admin API is off without a configured secret. A wrong bearer secret counts towards the login rate limit
     like a wrong login; no credentials at all is a plain 401.
     """
     settings: Settings = request.app.state.settings
     if settings.admin_secret is None:
         raise HTTPException(503, "the admin API is disabled: set IBTS_ADMIN_SECRET")
     if is_admin_cookie(settings.admin_secret, request.cookies.get(ADMIN_COOKIE), admin_sessions(request)):
+        if request.method not in SAFE_METHODS and not same_origin(request):
+            raise HTTPException(403, "a cross-site request to change something is refused (its Origin is not "
+                                     "this server's)")
         return
     if authorization is None:
         raise HTTPException(401, "missing or wrong admin secret (log in, or Authorization: Bearer <secret>)")

@@ -105,3 +105,20 @@ def test_logout_revokes_the_session_and_every_copy_of_its_cookie(tmp_path):
         assert client.get("/api/games", headers=stolen).status_code == 401  # the copy died with the session
         assert client.post("/api/admin/login", json={"secret": SECRET}).status_code == 200
         assert client.get("/api/games").status_code == 200 and client.cookies.get("ibts_admin") != copied
+
+
+def test_a_cross_site_post_riding_the_admin_cookie_is_refused(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        assert client.post("/api/admin/login", json={"secret": SECRET}).status_code == 200
+        game = {"layout": "cramped_room", "seats": ["human", "agent:greedy"], "horizon": 5}
+        for evil in ({"origin": "https://evil.example"}, {"referer": "https://evil.example/page"}):
+            refused = client.post("/api/games", json=game, headers=evil)
+            assert refused.status_code == 403 and "cross-site" in refused.text
+            assert client.get("/api/games", headers=evil).status_code == 200  # reading is not changing
+        assert client.post("/api/games", json=game, headers={"origin": "http://testserver"}).status_code == 200
+        assert client.post("/api/games", json=game).status_code == 200  # no Origin: not a browser riding a cookie
+        # the bearer secret is not a cookie a browser sends by itself: it needs no Origin
+        bearer = {"Authorization": f"Bearer {SECRET}", "origin": "https://evil.example"}
+        assert TestClient(client.app).post("/api/games", json=game, headers=bearer).status_code == 200
