@@ -14,6 +14,7 @@ Everything runs inside the flow's lock and one transaction (`PhaseContext.db`); 
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -347,21 +348,34 @@ def _question(question: QuestionConfig) -> Question:
                     is_required=question.is_required, minimum=question.minimum, maximum=question.maximum)
 
 
+MAX_TEXT = 2000
+"""The most characters a free-text answer may hold (the page's text boxes take no more)."""
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+"""Control characters a typed answer never holds (tab, line feed and carriage return are kept)."""
+
+
 def _check_question(question: QuestionConfig, value: Any) -> Any:
-    """The stored value of a demographics or final answer, or `Invalid` naming what is wrong."""
+    """The stored value of a demographics or final answer, or `Invalid` saying what is wrong by the question's text."""
     if value in (None, "") and not question.is_required:
         return ""
+    label = question.label
     if question.kind == "number":
         if not isinstance(value, int) or isinstance(value, bool):
-            raise Invalid(f"{question.id}: expected a whole number, got {value!r}")
+            raise Invalid(f"{label}: please give a whole number")
         low, high = question.minimum, question.maximum
         if (low is not None and value < low) or (high is not None and value > high):
-            raise Invalid(f"{question.id}: {value} is outside {low}..{high}")
+            wanted = (f"from {low} to {high}" if low is not None and high is not None
+                      else f"of at least {low}" if low is not None else f"of at most {high}")
+            raise Invalid(f"{label}: please give a number {wanted}")
         return value
     if question.kind == "choice":
         if value not in question.options:
-            raise Invalid(f"{question.id}: {value!r} is not one of {list(question.options)}")
+            raise Invalid(f"{label}: please choose one of {', '.join(question.options)}")
         return value
-    if not isinstance(value, str) or len(value) > 2000:
-        raise Invalid(f"{question.id}: expected text of at most 2000 characters")
+    if not isinstance(value, str):
+        raise Invalid(f"{label}: please answer in words")
+    if len(value) > MAX_TEXT:
+        raise Invalid(f"{label}: please shorten your answer to at most {MAX_TEXT} characters (it has {len(value)})")
+    if _CONTROL.search(value):
+        raise Invalid(f"{label}: the answer holds a control character, which cannot be stored")
     return value

@@ -8,7 +8,7 @@ from __future__ import annotations
 import asyncio
 
 from fastapi import APIRouter
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, StrictInt, StrictStr
 
 from server import room_actions
 from server.deps import Flow, Rooms
@@ -20,7 +20,8 @@ router = APIRouter(prefix="/api/study")
 class Answer(BaseModel):
     phase_index: int = Field(ge=0)
     item_id: str = Field(min_length=1, max_length=64)
-    value: int | str | None
+    value: StrictInt | StrictStr | None
+    """A number, a choice or a text as it was given: `true` is not 1, and "3" is not 3."""
 
 
 class Advance(BaseModel):

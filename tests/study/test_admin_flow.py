@@ -66,12 +66,45 @@ def test_phases_refuse_skipping_and_bad_answers_and_resume_after_reload(client):
     view = client.get(f"/api/study/p/{code}").json()
     client.post(f"/api/study/p/{code}/advance", json={"phase_index": 0, "consent_version": view["consent"]["version"]})
     bad = client.post(f"/api/study/p/{code}/answer", json={"phase_index": 1, "item_id": "gender", "value": "Robot"})
-    assert bad.status_code == 422 and "'Robot' is not one of" in bad.json()["detail"]
+    assert bad.status_code == 422 and bad.json()["detail"].startswith("Your gender: please choose one of Woman, Man")
     client.post(f"/api/study/p/{code}/answer", json={"phase_index": 1, "item_id": "age", "value": 40})
     missing = client.post(f"/api/study/p/{code}/advance", json={"phase_index": 1})
     assert missing.status_code == 409 and "gender" in missing.json()["detail"]
     again = client.get(f"/api/study/p/{code}").json()  # a reload keeps the answer given
     assert again["phase"]["kind"] == "demographics" and again["answers"] == {"age": 40}
+
+
+def test_answers_are_taken_as_typed_and_refusals_name_the_question(client):
+    code = client.post(f"/api/admin/runs/{run_id(client)}/codes", json={"condition": "1h1a", "n": 1},
+                       headers=AUTH).json()["codes"][0]
+    view = client.get(f"/api/study/p/{code}").json()
+    client.post(f"/api/study/p/{code}/advance", json={"phase_index": 0, "consent_version": view["consent"]["version"]})
+
+    def answer(item, value):
+        return client.post(f"/api/study/p/{code}/answer", json={"phase_index": 1, "item_id": item, "value": value})
+
+    assert answer("age", True).status_code == 422  # true is not 1
+    assert answer("age", 40.0).status_code == 422 and answer("age", "40").status_code == 422
+    young = answer("age", 5)
+    assert young.status_code == 422
+    assert young.json()["detail"] == "Your age in years: please give a number from 18 to 99"
+    assert client.get(f"/api/study/p/{code}").json()["answers"] == {}  # nothing refused was stored
+    assert answer("age", 40).status_code == 200
+
+
+def test_a_text_answer_is_refused_when_too_long_or_holding_a_control_character(tmp_path):
+    from server.errors import Invalid
+    from server.study_phases import MAX_TEXT, _check_question
+    from study.protocol import QuestionConfig
+
+    question = QuestionConfig(id="strategy", label="Did you use a strategy?", kind="text", is_required=False)
+    assert _check_question(question, "line one\nline two\twith a tab") == "line one\nline two\twith a tab"
+    assert _check_question(question, "x" * MAX_TEXT) == "x" * MAX_TEXT
+    with pytest.raises(Invalid, match=f"at most {MAX_TEXT} characters \\(it has {MAX_TEXT + 1}\\)"):
+        _check_question(question, "x" * (MAX_TEXT + 1))
+    for bad in ("nul\x00here", "bell\x07", "del\x7f"):
+        with pytest.raises(Invalid, match="control character"):
+            _check_question(question, bad)
 
 
 def test_withdrawal_backfills_the_order_and_data_can_be_deleted(client):

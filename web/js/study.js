@@ -92,34 +92,48 @@ function consent(view) {
     actionButton("Continue", () => box.checked ? next(view, { consent_version: view.consent.version }) : showError("Please tick the box to agree, or withdraw.")));
 }
 
-/** Store one answer, after the answers to the same item given before it (see `answerQueue`). */
-function save(view, saves, id, value) {
+/** The most characters a free-text answer may hold (the server's `MAX_TEXT`). */
+const MAX_TEXT = 2000;
+
+/**
+ * Store one answer, after the answers to the same item given before it (see `answerQueue`). An answer the server
+ * refuses is kept in `refused` with its reason until a later one is stored, so Continue can say why it waits.
+ */
+function save(view, saves, id, value, refused = {}) {
   return saves.push(id, async () => {
-    try { showError(""); await api("/answer", { phase_index: view.phase.index, item_id: id, value }); view.answers[id] = value; }
-    catch (error) { showError(error.message); }
+    try {
+      showError("");
+      await api("/answer", { phase_index: view.phase.index, item_id: id, value });
+      view.answers[id] = value;
+      delete refused[id];
+    } catch (error) { refused[id] = error.message; showError(error.message); }
   });
 }
 
 function questions(view) {
   const saves = answerQueue();
+  const refused = {};
+  const keep = (id, value) => save(view, saves, id, value, refused);
   const fields = view.questions.map((q) => {
     const id = `q-${q.id}`;
     const saved = view.answers[q.id];
     let input;
     if (q.kind === "choice") {
-      input = el("select", { id, required: q.is_required, onchange: (e) => save(view, saves, q.id, e.target.value) },
+      input = el("select", { id, required: q.is_required, onchange: (e) => keep(q.id, e.target.value) },
         el("option", { value: "", text: "Choose…" }), ...q.options.map((o) => el("option", { value: o, text: o, selected: saved === o })));
     } else if (q.kind === "number") {
       input = el("input", { id, type: "number", min: q.minimum, max: q.maximum, value: saved ?? "", required: q.is_required,
-        onchange: (e) => e.target.value !== "" && save(view, saves, q.id, Number(e.target.value)) });
+        onchange: (e) => (e.target.value !== "" ? keep(q.id, Number(e.target.value)) : keep(q.id, null)) });
     } else {
-      input = el("textarea", { id, rows: 3, required: q.is_required, onchange: (e) => save(view, saves, q.id, e.target.value) });
+      input = el("textarea", { id, rows: 3, maxlength: MAX_TEXT, required: q.is_required, onchange: (e) => keep(q.id, e.target.value) });
       input.value = saved ?? "";
     }
     return el("p", {}, el("label", { for: id, text: q.label }), el("br"), input);
   });
   screen(phaseTitle(view.phase), ...fields, actionButton("Continue", async () => {
     await saves.idle(); // an answer given just before the click counts
+    const reasons = Object.values(refused);
+    if (reasons.length) { showError(reasons.join(" ")); return; } // what is in a box but was not stored
     const missing = missingItems(view.questions.filter((q) => q.is_required).map((q) => q.id), view.answers);
     if (missing.length) showError(`Please answer: ${view.questions.filter((q) => missing.includes(q.id)).map((q) => q.label).join("; ")}`);
     else await next(view);
