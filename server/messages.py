@@ -107,9 +107,8 @@ class Pong(_Message):
 
 
 ErrorCode = Literal[
-    "malformed", "unknown_type", "frame_too_large", "bad_version", "bad_token", "not_joined", "hello_timeout",
-    "step_not_open",
-    "duplicate_action", "game_over", "rate_limited", "paused",
+    "malformed", "unknown_type", "frame_too_large", "bad_version", "bad_token", "bad_hello", "not_joined",
+    "hello_timeout", "step_not_open", "duplicate_action", "game_over", "rate_limited", "paused",
 ]
 
 

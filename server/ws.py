@@ -142,8 +142,8 @@ async def _join(connection: Connection, sessions: sessionmaker[Session], setting
     if frame is None:
         return None  # gone before saying hello
     hello = messages.parse_client(frame)
-    if isinstance(hello, messages.Error):
-        await connection.send(hello)
+    if isinstance(hello, messages.Error):  # the same frame would be refused again: terminal, unlike after joining
+        await connection.send(messages.Error(code="bad_hello", message=f"the hello was refused: {hello.message}"))
         return None
     if not isinstance(hello, messages.Hello):
         await connection.send(messages.Error(code="not_joined", message="the first frame must be hello"))

@@ -91,7 +91,8 @@ def test_errors_name_the_problem_and_leave_the_game_alone(client):
     assert len(steps) == 1
 
 
-@pytest.mark.parametrize(("token", "version", "code"), [("nope", 1, "bad_token"), ("real", 7, "bad_version")])
+@pytest.mark.parametrize(("token", "version", "code"), [("nope", 1, "bad_token"), ("real", 7, "bad_version"),
+                                                        ("x" * 200, 1, "bad_hello"), ("x" * 5000, 1, "bad_hello")])
 def test_bad_hello_is_refused(client, token, version, code):
     game = new_game(client, seats=("human", "agent:random"), layout="cramped_room")
     token = game["seat_tokens"][0] if token == "real" else token

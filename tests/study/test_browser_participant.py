@@ -240,12 +240,13 @@ def test_a_2h1a_team_hears_of_its_match_and_of_a_teammate_who_left(server, brows
     shot(pages[0], "2h1a_teammate_left")
 
 
-def test_a_bad_link_says_so_and_stops_reconnecting(server, browser):
+@pytest.mark.parametrize("token", ["garbage", "x" * 5000])  # an over-long token is refused as a bad hello
+def test_a_bad_link_says_so_and_stops_reconnecting(server, browser, token):
     from playwright.sync_api import expect
 
     page = new_page(browser)
     sent = record(page)
-    page.goto(f"{server.url}/play?token=garbage")
+    page.goto(f"{server.url}/play?token={token}")
     expect(page.locator("#status")).to_contain_text("This game link is not valid")
     expect(page.locator("#notice")).to_be_hidden()
     page.wait_for_timeout(1200)  # longer than the first reconnect delay (0.5 s): none is tried

@@ -17,7 +17,7 @@
 export const PROTOCOL_VERSION = 1;
 export const MESSAGE_TYPES = ["welcome", "state", "ack", "game_over", "paused", "resumed", "superseded", "pong", "error"];
 /** Error codes after which the server closes the socket and a retry cannot help: the loop stops. */
-export const TERMINAL_ERRORS = ["bad_token", "bad_version", "not_joined"];
+export const TERMINAL_ERRORS = ["bad_token", "bad_hello", "bad_version", "not_joined"];
 /** The ping period used until `welcome` names the server's [s]. */
 export const DEFAULT_HEARTBEAT_S = 5;
 /** A socket that delivered nothing for this many heartbeats is taken as dead (the server uses the same rule). */

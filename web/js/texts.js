@@ -44,6 +44,7 @@ export function chefLabel(seat, mySeat, seatKinds) {
 
 const FATAL = {
   bad_token: "This game link is not valid. Check that you opened the whole link you were given, or start a new game from the home page.",
+  bad_hello: "This game link is not valid. Check that you opened the whole link you were given, or start a new game from the home page.",
   bad_version: "This page is out of date: the server was updated. Reload the page to go on.",
   not_joined: "The game could not be joined. Reload the page to try again.",
 };

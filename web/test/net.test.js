@@ -118,7 +118,7 @@ test("reconnects back off 0.5, 1, 2, 4, 8, 8 s and reset after a welcome", () =>
   assert.equal(made.length, 4, "the welcome reset the backoff");
 });
 
-for (const code of ["bad_token", "bad_version", "not_joined"]) {
+for (const code of ["bad_token", "bad_hello", "bad_version", "not_joined"]) {
   test(`error ${code} is reported once and stops the reconnect loop`, () => {
     const { clock, made, seen } = setup();
     made[0].accept();
