@@ -315,7 +315,8 @@ def replacement(flow: StudyFlow, game_id: int, seat: int) -> tuple[str, Any, int
             for member in q.members(db=db, team_id=team.id):
                 if humans[member.team_seat or 0] == seat and member.status == ParticipantStatus.ACTIVE \
                         and run is not None:
-                    flow.finish(db, run, member, ParticipantStatus.DROPPED, None,
+                    # they played part of the study: the partial code, as a participant whose team was ended
+                    flow.finish(db, run, member, ParticipantStatus.DROPPED, flow.config(run).completion_codes.partial,
                                 f"seat {seat} of game {game_id} given to {spec}")
             left = [m for m in q.members(db=db, team_id=team.id) if m.status == ParticipantStatus.ACTIVE]
             if team.status == TeamStatus.ACTIVE and not left:

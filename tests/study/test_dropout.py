@@ -10,6 +10,7 @@ import asyncio
 import contextlib
 import inspect
 import json
+import shutil
 import signal
 import time
 from collections import defaultdict
@@ -145,6 +146,7 @@ def test_pause_resume_then_replace_a_dropped_seat_and_play_to_the_end(server, mo
     data = tables(server, run_id)
     people = {p["code"]: p for p in data["participant"]}
     assert people[codes[1]]["status"] == "dropped" and people[codes[0]]["status"] == "complete"
+    assert people[codes[1]]["completion_code"] == "DEMO-PARTIAL"  # they played part of it, and are told so
     events = [(e["kind"], e["seat"], e["detail"]) for e in data["game_event"] if e["game_id"] == str(game_id)]
     kinds = [k for k, _, _ in events]
     assert kinds.count("paused") == 2 and "replaced" in kinds
@@ -167,6 +169,21 @@ def test_pause_resume_then_replace_a_dropped_seat_and_play_to_the_end(server, mo
         assert next(g for g in data["game"] if g["id"] == a["game_id"])["status"] == "finished"
     team = data["team"][0]
     assert team["status"] == "complete" and f'"{seat}": "greedy"' in team["replaced_seats"]
+    if shutil.which("chromium"):  # what the participant who left sees on coming back: the partial code, and why
+        from playwright.sync_api import expect, sync_playwright
+
+        from tests.study.browser_helpers import ARTIFACTS, launch
+
+        with sync_playwright() as p:
+            browser = launch(p)
+            page = browser.new_page()
+            page.goto(f"{server.url}/study?code={codes[1]}")
+            expect(page.locator("#completion-code")).to_have_text("DEMO-PARTIAL")
+            expect(page.locator("main")).to_contain_text("handed to a computer partner")
+            expect(page.locator("main")).to_contain_text("you are paid for the part you took")
+            ARTIFACTS.mkdir(exist_ok=True)
+            page.screenshot(path=str(ARTIFACTS / "dropout_dropped_ending.png"))
+            browser.close()
 
 
 def test_a_withdrawal_pauses_the_game_at_once_and_ending_the_team_gives_the_partial_code(server):

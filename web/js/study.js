@@ -336,10 +336,16 @@ function completion(view) {
   const done = view.completion || {};
   const messages = { complete: "You have finished the study. Thank you!", no_match: "We could not find a teammate in time. Thank you for waiting!",
     partial: "The experimenter ended your session early. Thank you!", withdrawn: "You have withdrawn from the study. Nothing more will be recorded.",
-    dropped: "Your seat was handed to a computer partner. Thank you!",
+    dropped: "You left a game, and your chef was handed to a computer partner so that your team could finish. Your session has ended. Thank you!",
     abandoned: "Your session ended after a long time without activity. Thank you for taking part!" };
-  const parts = [el("p", { text: messages[done.status || view.status] || "This participation is over." })];
-  if (done.code) parts.push(el("p", {}, "Your completion code: ", el("strong", { id: "completion-code", text: done.code })));
+  const status = done.status || view.status;
+  const parts = [el("p", { text: messages[status] || "This participation is over." })];
+  if (done.code) {
+    parts.push(el("p", {}, "Your completion code: ", el("strong", { id: "completion-code", text: done.code })));
+    parts.push(el("p", { text: status === "complete"
+      ? "Enter this code on the recruitment site to be paid."
+      : "Enter this code on the recruitment site: it tells the experimenter how far you got, and you are paid for the part you took, as the study's description says." }));
+  }
   if (done.url) {
     parts.push(el("p", {}, el("a", { href: done.url, text: "Return to the recruitment site" })));
     setTimeout(() => { location.href = done.url; }, 8000);
