@@ -173,8 +173,13 @@ def add_admin_action(*, db: Session, study_run_id: int | None, action: str, targ
 
 
 def admin_actions_of(*, db: Session, study_run_id: int) -> Sequence[AdminAction]:
-    return db.scalars(select(AdminAction).where(AdminAction.study_run_id == study_run_id)
-                      .order_by(AdminAction.id)).all()
+    """A run's audit log: its own actions, and the server's (logins, refused ones too) since the run was made."""
+    run = db.get(StudyRun, study_run_id)
+    own = AdminAction.study_run_id == study_run_id
+    server_wide = AdminAction.study_run_id.is_(None)
+    if run is not None:
+        server_wide = server_wide & (AdminAction.at >= run.created_at)
+    return db.scalars(select(AdminAction).where(own | server_wide).order_by(AdminAction.id)).all()
 
 
 def exclusions_of(*, db: Session, participant_ids: list[int]) -> Sequence[Exclusion]:

@@ -1,6 +1,8 @@
 """The admin login's rate limit, the replay list and replay data, and the monitor's view of finished games."""
 
+import io
 import json
+import zipfile
 
 import pytest
 from fastapi.testclient import TestClient
@@ -43,6 +45,14 @@ def test_wrong_secrets_are_limited_per_address_then_429_with_retry_after(client)
     with client.app.state.sessions() as db:
         kinds = [a.action for a in db.scalars(select(AdminAction).order_by(AdminAction.id))]
     assert kinds.count("login_refused") == 5 and kinds.count("login_limited") == 1 and kinds.count("login") == 1
+    # the run's audit log shows them: in the monitor, and in the export (read from the address not locked out)
+    admin = other(client)
+    run = admin.get("/api/admin/runs", headers=AUTH).json()[0]["id"]
+    log = [row["action"] for row in admin.get(f"/api/admin/runs/{run}/monitor", headers=AUTH).json()["log"]]
+    assert log.count("login_refused") == 5 and "login_limited" in log
+    with zipfile.ZipFile(io.BytesIO(admin.get(f"/api/admin/runs/{run}/export", headers=AUTH).content)) as archive:
+        exported = archive.read(next(n for n in archive.namelist() if "admin_action" in n)).decode()
+    assert exported.count("login_refused") == 5
 
 
 def test_the_limit_lifts_after_its_window(client):

@@ -109,6 +109,11 @@ def test_a_2h1a_team_through_one_block_in_the_browser(tmp_path):
                 expect(page.locator("h1")).to_contain_text("Partner B")
             pages[0].screenshot(path=str(ARTIFACTS / "study_block_two.png"))
             expect(admin.locator("#participants")).to_contain_text("game:2:1")  # at the next refresh (every 2 s)
+            # ending a team needs a reason: a blank one says so and ends nothing
+            admin.once("dialog", lambda dialog: dialog.accept("   "))
+            admin.locator("#teams button:has-text('End team')").first.click()
+            expect(admin.locator("#error")).to_have_text("Nothing was done: a reason is needed.")
+            expect(admin.locator("#teams tbody tr").first).to_contain_text("active")
             browser.close()
 
         run_id = server.api("GET", "/api/admin/runs").json()[0]["id"]

@@ -117,6 +117,21 @@ function gameCell(game) {
 
 function button(text, onclick) { return el("button", { type: "button", class: "quiet", text, onclick }); }
 
+/** Ask for a reason and act on it; an empty answer says that a reason is needed (Cancel does nothing). */
+function withReason(question, action) {
+  const reason = prompt(question);
+  if (reason === null) return;
+  if (!reason.trim()) { showError("Nothing was done: a reason is needed."); return; }
+  action(reason.trim());
+}
+
+/** A participant's progress: the phase reached, and for one who left before the end where they stopped. */
+function progressText(p) {
+  const where = `${p.phase_index + 1}/${p.n_phases}`;
+  if (p.status === "active" || p.status === "complete") return `${p.phase} (${where})`;
+  return `stopped at ${p.phase} (${where})`;
+}
+
 async function refresh() {
   if (!state.run) return;
   let data;
@@ -128,8 +143,9 @@ async function refresh() {
     const controls = t.game ? [button("Watch", () => watch(t.game.game_id)), button("Pause", () => act(`/api/admin/games/${t.game.game_id}/pause`)),
       button("Resume", () => act(`/api/admin/games/${t.game.game_id}/resume`)),
       ...t.game.seat_kinds.map((kind, seat) => kind === "human" && !t.game.connected.includes(seat)
-        ? button(`Replace ${seatLabel(seat, kind)} with an agent`, () => act(`/api/admin/games/${t.game.game_id}/replace`, { seat })) : null).filter(Boolean)] : [];
-    if (t.status === "active") controls.push(button("End team", () => { const reason = prompt("Why end this team?"); if (reason) act(`/api/admin/teams/${t.id}/end`, { reason }); }));
+        ? button(`Replace ${seatLabel(seat, kind)} with an agent`, () => confirm(`Give ${seatLabel(seat, kind)}'s seat in game ${t.game.game_id} to an agent for the rest of the study? The participant's session ends.`)
+          && act(`/api/admin/games/${t.game.game_id}/replace`, { seat })) : null).filter(Boolean)] : [];
+    if (t.status === "active") controls.push(button("End team", () => withReason("Why end this team?", (reason) => act(`/api/admin/teams/${t.id}/end`, { reason }))));
     return el("tr", {}, el("td", { text: t.id }), el("td", { text: t.condition }), el("td", { text: `${t.order.join(" → ")} (${t.slot})` }),
       el("td", { text: t.status }), el("td", { text: `${t.games_done} / ${t.n_games}` }), gameCell(t.game), el("td", {}, ...controls));
   }));
@@ -137,14 +153,14 @@ async function refresh() {
     const controls = [
       p.game ? button("Watch", () => watch(p.game.game_id)) : null,
       button(p.is_pilot ? "Unmark pilot" : "Mark pilot", () => act(`/api/admin/participants/${p.id}/pilot`, { is_pilot: !p.is_pilot })),
-      p.excluded ? null : button("Exclude", () => { const reason = prompt(`Why exclude ${p.code}?`); if (reason) act(`/api/admin/participants/${p.id}/exclude`, { reason }); }),
+      p.excluded ? null : button("Exclude", () => withReason(`Why exclude ${p.code}?`, (reason) => act(`/api/admin/participants/${p.id}/exclude`, { reason }))),
       p.status === "withdrawn" ? button("Delete data", () => confirm(`Delete ${p.code}'s data?`) && act(`/api/admin/participants/${p.id}/delete`)) : null,
       button("Note", () => { const text = prompt(`Note about ${p.code}`); if (text) act(`/api/admin/runs/${state.run.id}/notes?target=${encodeURIComponent(p.code)}`, { text }); }),
     ].filter(Boolean);
     const reason = p.excluded?.startsWith(`${p.status}: `) ? p.excluded.slice(p.status.length + 2) : p.excluded;
     const status = p.status + (p.is_pilot ? " · pilot" : "") + (p.excluded ? ` · excluded: ${reason}` : "");
     return el("tr", {}, el("td", { text: p.code }), el("td", { text: p.condition }), el("td", { text: p.team_id ?? "–" }),
-      el("td", { text: `${p.phase} (${p.phase_index + 1}/${p.n_phases})` }), el("td", { text: status }),
+      el("td", { text: progressText(p) }), el("td", { text: status }),
       el("td", { text: p.is_online ? "online" : "offline" }), el("td", { text: p.last_seen_at ? new Date(p.last_seen_at).toLocaleTimeString() : "–" }),
       gameCell(p.game), el("td", {}, ...controls));
   }));
@@ -172,7 +188,7 @@ function watch(gameId) {
       const seats = (live.seats ?? []).filter((s) => s.kind === "human").map(liveness);
       $("watch-info").textContent = `Game ${gameId} · ${live.layout.name} · step ${live.t} / ${live.horizon} · points ${live.points ?? live.score}` +
         (live.waiting_for.length ? ` · waiting for ${live.waiting_for.map((s) => seatLabel(s, live.seat_kinds[s])).join(", ")}` : "") +
-        (live.paused ? " · paused" : "") + ` · ${live.status}` + (seats.length ? ` · ${seats.join(" · ")}` : "");
+        ` · ${live.status === "running" && live.paused ? "paused" : live.status}` + (seats.length ? ` · ${seats.join(" · ")}` : "");
       // poll while the game runs and the tab is visible; `visibilitychange` picks a hidden tab's watch up again
       if (live.status === "running" && !document.hidden) state.watchTimer = setTimeout(tick, 300);
       else state.watchTimer = null;
