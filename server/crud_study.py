@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from datetime import datetime
+from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import and_, func, or_, select
 from sqlalchemy.orm import Session
 
 from server.crud import now
@@ -175,11 +175,10 @@ def add_admin_action(*, db: Session, study_run_id: int | None, action: str, targ
 def admin_actions_of(*, db: Session, study_run_id: int) -> Sequence[AdminAction]:
     """A run's audit log: its own actions, and the server's (logins, refused ones too) since the run was made."""
     run = db.get(StudyRun, study_run_id)
-    own = AdminAction.study_run_id == study_run_id
-    server_wide = AdminAction.study_run_id.is_(None)
-    if run is not None:
-        server_wide = server_wide & (AdminAction.at >= run.created_at)
-    return db.scalars(select(AdminAction).where(own | server_wide).order_by(AdminAction.id)).all()
+    since = run.created_at if run is not None else datetime.min.replace(tzinfo=UTC)
+    server_wide = and_(AdminAction.study_run_id.is_(None), AdminAction.at >= since)
+    return db.scalars(select(AdminAction).where(or_(AdminAction.study_run_id == study_run_id, server_wide))
+                      .order_by(AdminAction.id)).all()
 
 
 def exclusions_of(*, db: Session, participant_ids: list[int]) -> Sequence[Exclusion]:
