@@ -183,6 +183,19 @@ def test_pause_resume_then_replace_a_dropped_seat_and_play_to_the_end(server, mo
             expect(page.locator("main")).to_contain_text("you are paid for the part you took")
             ARTIFACTS.mkdir(exist_ok=True)
             page.screenshot(path=str(ARTIFACTS / "dropout_dropped_ending.png"))
+            # the replay names the person's seat by its person until the agent took it, not "AI" from step 0
+            admin_page = browser.new_page()
+            admin_page.goto(f"{server.url}/admin")
+            admin_page.fill("#secret", "live-secret")
+            admin_page.click("text=Log in")
+            admin_page.click(f"button:has-text('Replay game {game_id}')")
+            events = admin_page.locator("#replay-events")
+            expect(events).to_contain_text(f"P{seat + 1} disconnected")
+            assert "AI disconnected" not in events.inner_text() and "AI connected" not in events.inner_text()
+            admin_page.locator("#replay-scrub").fill(str(t_paused + 1))
+            admin_page.locator("#replay-scrub").dispatch_event("input")
+            expect(admin_page.locator("#replay-action")).to_contain_text(f"P{seat + 1} (an agent since step")
+            admin_page.screenshot(path=str(ARTIFACTS / "dropout_replay.png"), full_page=True)
             browser.close()
 
 

@@ -125,11 +125,10 @@ function withReason(question, action) {
   action(reason.trim());
 }
 
-/** A participant's progress: the phase reached, and for one who left before the end where they stopped. */
+/** A participant's progress: the phase reached; one whose session ended early (their page shows its end) did not finish. */
 function progressText(p) {
-  const where = `${p.phase_index + 1}/${p.n_phases}`;
-  if (p.status === "active" || p.status === "complete") return `${p.phase} (${where})`;
-  return `stopped at ${p.phase} (${where})`;
+  if (p.status === "active" || p.status === "complete") return `${p.phase} (${p.phase_index + 1}/${p.n_phases})`;
+  return "ended early";
 }
 
 async function refresh() {
@@ -204,15 +203,39 @@ document.addEventListener("visibilitychange", () => {
 const ACTIONS = ["↑ north", "↓ south", "→ east", "← west", "stay", "interact"];
 const SOURCES = { human: "human", agent: "agent", timeout_fill: "timeout: STAY", absent_fill: "absent: STAY" };
 
+/**
+ * Who sat where in a replayed game, step by step. The game's seats say who sits there now; a human seat handed to
+ * an agent (a `replaced` event) was a person's until that step, and is named by its person's label throughout.
+ */
+function replaySeats(replay) {
+  const since = {}; // seat -> [step, index of its replaced event]
+  replay.events.forEach((e, index) => {
+    if (e.kind === "replaced" && e.seat !== null && e.seat !== undefined) since[e.seat] ??= [e.t, index];
+  });
+  const original = replay.seat_kinds.map((kind, seat) => (seat in since ? "human" : kind));
+  const name = (seat, isAgent) => {
+    const base = seatLabel(seat, original[seat]);
+    return isAgent ? `${base} (an agent since step ${since[seat][0]})` : base;
+  };
+  return {
+    /** The seat kinds of frame t: a handed-over seat is an agent's from the step it was handed over. */
+    kinds: (t) => original.map((kind, seat) => (seat in since && t >= since[seat][0] ? "agent" : kind)),
+    /** A seat's name in the action that led to frame t. */
+    label: (seat, t) => name(seat, seat in since && t >= since[seat][0]),
+    /** A seat's name in event `index` of the list: the events after its replaced event are the agent's. */
+    eventLabel: (seat, index) => name(seat, seat in since && index > since[seat][1]),
+  };
+}
+
 /** The joint action that led to a frame, seat by seat with its source: "P1 ↑ north (human) · AI interact (agent)". */
-function jointAction(frame, seatKinds) {
-  return frame.actions.map((a, seat) => `${seatLabel(seat, seatKinds[seat])} ${ACTIONS[a] ?? a} ` +
+function jointAction(frame, seats) {
+  return frame.actions.map((a, seat) => `${seats.label(seat, frame.t)} ${ACTIONS[a] ?? a} ` +
     `(${SOURCES[frame.sources?.[seat]] ?? frame.sources?.[seat] ?? "?"})`).join(" · ");
 }
 
 /** An event as a line: "step 12 · P2 disconnected", "step 30 · P1 paused: grace period of 20 s ran out". */
-function eventText(event, seatKinds) {
-  const who = event.seat === null || event.seat === undefined ? "" : `${seatLabel(event.seat, seatKinds[event.seat] ?? "human")} `;
+function eventText(event, seats, index) {
+  const who = event.seat === null || event.seat === undefined ? "" : `${seats.eventLabel(event.seat, index)} `;
   return `step ${event.t} · ${who}${event.kind}${event.detail ? `: ${event.detail}` : ""}`;
 }
 
@@ -237,10 +260,11 @@ async function loadReplay(gameId) {
     stopReplay();
     state.replay = await api(`/api/admin/games/${gameId}/replay`);
     const r = state.replay;
+    r.seats = replaySeats(r);
     $("replay-scrub").max = r.frames.length - 1;
     $("replay-ticks").replaceChildren(...[...new Set(r.events.map((e) => e.t))].map((t) => el("option", { value: t })));
-    $("replay-events").replaceChildren(...r.events.map((e) => el("li", {}, el("button", { type: "button", class: "link",
-      "data-t": e.t, text: eventText(e, r.seat_kinds), onclick: () => showFrame(Math.min(e.t, r.frames.length - 1)) }))));
+    $("replay-events").replaceChildren(...r.events.map((e, index) => el("li", {}, el("button", { type: "button", class: "link",
+      "data-t": e.t, text: eventText(e, r.seats, index), onclick: () => showFrame(Math.min(e.t, r.frames.length - 1)) }))));
     $("replay-events-none").hidden = r.events.length > 0;
     $("replay-title").textContent = `Game ${r.game_id} · ${r.layout.name} · ${r.status} · ${r.frames.length - 1} of ${r.horizon} steps stored`;
     $("replay-view").hidden = false;
@@ -252,11 +276,11 @@ async function loadReplay(gameId) {
 function showFrame(i) {
   const r = state.replay;
   const f = r.frames[i];
-  drawSnapshot($("replay"), r.layout.grid, f.snapshot, -1, r.seat_kinds, 480, 320);
+  drawSnapshot($("replay"), r.layout.grid, f.snapshot, -1, r.seats.kinds(f.t), 480, 320);
   $("replay-info").textContent = `step ${f.t} / ${r.frames.length - 1} · points ${f.points ?? f.score} · score with shaping ${f.score}`;
-  $("replay-action").textContent = f.actions ? `Step ${f.t - 1} → ${f.t}: ${jointAction(f, r.seat_kinds)}` : "Start of the game.";
-  const here = r.events.filter((e) => e.t === f.t);
-  $("replay-here").textContent = here.length ? `At this step: ${here.map((e) => eventText(e, r.seat_kinds)).join("; ")}` : "";
+  $("replay-action").textContent = f.actions ? `Step ${f.t - 1} → ${f.t}: ${jointAction(f, r.seats)}` : "Start of the game.";
+  const here = r.events.map((e, index) => [e, index]).filter(([e]) => e.t === f.t);
+  $("replay-here").textContent = here.length ? `At this step: ${here.map(([e, index]) => eventText(e, r.seats, index)).join("; ")}` : "";
   for (const item of $("replay-events").querySelectorAll("button")) item.classList.toggle("here", Number(item.dataset.t) === f.t);
   $("replay-scrub").value = i;
 }
