@@ -64,6 +64,9 @@ _OVER = {
     ParticipantStatus.ABANDONED: "Your session in this study ended after a long time without activity",
 }
 """What a returning panel member is told, by the status of their earlier participation."""
+TAKEN = ("This panel id has already started this study. If it is yours, go on in the browser you started in, or "
+         "enter the participant code you were given on the study page.")
+"""The refusal of a panel id enrolled before, to a browser that does not show its code: it names nobody."""
 
 
 class StudyFlow:
@@ -126,13 +129,15 @@ class StudyFlow:
             db.commit()
             return codes
 
-    def enroll(self, run_id: int, condition: str | None, external_id: str | None) -> str:
+    def enroll(self, run_id: int, condition: str | None, external_id: str | None, proof: str | None = None) -> str:
         """Open enrollment: a new code in `condition` (or the condition furthest from its target).
 
-        A panel id seen before in this run gets its own code back, so the participant resumes their unit at their
-        phase; a `Conflict` says why not when that participation is over or is in another condition. Two
-        enrollments with one panel id at once give one participant (the lock here; across processes, the
-        database's unique constraint on (run, panel id)).
+        A panel id seen before in this run gets its own code back only with `proof`, the participant code that the
+        same browser was given (the route keeps it in a cookie), so the participant resumes their unit at their
+        phase, or is told why not when that participation is over or is in another condition. Without the proof
+        the reply is a `Conflict` that says nothing about that participant: knowing someone's panel id is not
+        being them. Two enrollments with one panel id at once give one participant (the lock here; across
+        processes, the database's unique constraint on (run, panel id)).
         """
         external_id = (external_id or "").strip()[:128] or None
         with self.lock, self.sessions() as db:
@@ -162,6 +167,8 @@ class StudyFlow:
                     known = q.participant_by_external_id(db=db, study_run_id=run.id, external_id=external_id or "")
                     if known is None:
                         raise
+            if proof is None or not secrets.compare_digest(proof.encode(), known.code.encode()):
+                raise Conflict(TAKEN)
             code = self._returning(db, run, known, condition)
             known.last_seen_at = crud.now()
             db.commit()

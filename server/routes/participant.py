@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import asyncio
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request, Response
 from pydantic import BaseModel, Field, StrictInt, StrictStr
 
 from server import room_actions
@@ -73,10 +73,23 @@ async def withdraw(code: str, flow: Flow, rooms: Rooms) -> ParticipantView:
     return await room_actions.withdraw(rooms, flow, code)
 
 
+ENROLLED_COOKIE = "ibts_enrolled_{run_id}"
+"""The cookie that holds the code a browser was given in a run: its proof when its panel id enrolls again."""
+ENROLLED_MAX_AGE_S = 30 * 24 * 3600
+
+
 @router.post("/runs/{run_id}/enroll")
-async def enroll(run_id: int, body: Enroll, flow: Flow, rooms: Rooms) -> Enrolled:
-    """A new participant code; a panel id seen before gets its own code back (or a 409 saying why not)."""
-    code = await asyncio.to_thread(flow.enroll, run_id, body.condition, body.external_id)
+async def enroll(run_id: int, body: Enroll, request: Request, response: Response, flow: Flow,
+                 rooms: Rooms) -> Enrolled:
+    """A new participant code, or for a panel id seen before its own code, in the browser that was given it.
+
+    Otherwise a 409 says why not: to that browser, why its participation cannot go on; to any other, nothing
+    about anyone.
+    """
+    name = ENROLLED_COOKIE.format(run_id=run_id)
+    code = await asyncio.to_thread(flow.enroll, run_id, body.condition, body.external_id, request.cookies.get(name))
+    response.set_cookie(name, code, max_age=ENROLLED_MAX_AGE_S, httponly=True, samesite="lax", path="/api/study",
+                        secure=request.url.scheme == "https")
     await room_actions.hold_ended_games(rooms, flow)
     return Enrolled(code=code)
 

@@ -19,6 +19,7 @@ from server.__main__ import migrate
 from server.app import create_app
 from server.config import Settings
 from server.db import make_engine, make_sessions
+from server.errors import Conflict
 from server.models import (
     AdminAction,
     Assignment,
@@ -31,7 +32,7 @@ from server.models import (
     StudyRun,
     Team,
 )
-from server.study_flow import StudyFlow
+from server.study_flow import TAKEN, StudyFlow
 from study.protocol import DEMO_CONFIG, load_config
 from tests.server.conftest import database_url  # noqa: F401  (the fixture: SQLite, and PostgreSQL when set)
 
@@ -61,8 +62,19 @@ def play(app, scenario):
     return asyncio.run(main())
 
 
-async def enroll(client, run, pid, condition="1h1a"):
-    return await client.post(f"/api/study/runs/{run}/enroll", json={"condition": condition, "external_id": pid})
+async def enroll(client, run, pid, condition="1h1a", *, browser=None):
+    """Enroll as the person of panel id `pid`, from their own browser: the cookies it was given go with it only.
+
+    `browser` names another browser (another person's, or a new one) to send the request from instead.
+    """
+    jars = client.__dict__.setdefault("_browsers", {})
+    jar = jars.setdefault(browser or pid, httpx.Cookies())
+    client.cookies.clear()  # the client keeps no cookies of its own: each browser's are in its jar
+    reply = await client.post(f"/api/study/runs/{run}/enroll", json={"condition": condition, "external_id": pid},
+                              cookies=jar)
+    jar.update(reply.cookies)
+    client.cookies.clear()
+    return reply
 
 
 async def to_practice(client, code):
@@ -99,7 +111,7 @@ def test_a_returning_panel_member_resumes_their_own_code_and_phase(app):
         assert first.status_code == 200 and set(first.json()) == {"code"}  # the shape the page reads
         await to_practice(client, code)
         again = await enroll(client, run, "PID-1")
-        also = await client.post(f"/api/study/runs/{run}/enroll", json={"external_id": " PID-1 "})  # no condition
+        also = await enroll(client, run, " PID-1 ", None, browser="PID-1")  # no condition, spaces around the id
         view = (await client.get(f"/api/study/p/{again.json()['code']}")).json()
         other = (await enroll(client, run, "PID-2")).json()["code"]
         return code, again, also, view, other
@@ -152,13 +164,42 @@ def test_a_finished_withdrawn_or_excluded_participant_gets_a_clear_message(app):
 
 def test_concurrent_enrollments_with_one_panel_id_give_one_participant(app):
     async def scenario(client, run):
-        return await asyncio.gather(*(enroll(client, run, "PID-RACE") for _ in range(8)))
+        client.cookies.clear()
+        race = await asyncio.gather(*(client.post(f"/api/study/runs/{run}/enroll", json={"external_id": "PID-RACE"},
+                                                  cookies=httpx.Cookies()) for _ in range(8)))
+        winner = next(r for r in race if r.status_code == 200)
+        client.cookies.clear()
+        again = await client.post(f"/api/study/runs/{run}/enroll", json={"external_id": "PID-RACE"},
+                                  cookies=winner.cookies)  # the browser that got the code, after the race
+        return race, again
 
-    replies = play(app, scenario)
-    assert {r.status_code for r in replies} == {200}
-    assert len({r.json()["code"] for r in replies}) == 1
+    race, again = play(app, scenario)
+    assert sorted(r.status_code for r in race) == [200] + [409] * 7  # the others could not prove they were it
+    code = next(r.json()["code"] for r in race if r.status_code == 200)
+    assert again.status_code == 200 and again.json()["code"] == code
     with app.state.sessions() as db:
         assert len(q.participants_of(db=db, study_run_id=app.state.study_run_id)) == 1
+
+
+def test_knowing_a_panel_id_gets_neither_its_code_nor_anything_about_it(app):
+    async def scenario(client, run):
+        own = (await enroll(client, run, "PID-VICTIM", "2h1a")).json()["code"]
+        stranger = await enroll(client, run, "PID-VICTIM", "2h1a", browser="stranger")
+        other_condition = await enroll(client, run, "PID-VICTIM", "1h1a", browser="stranger")
+        with app.state.sessions() as db:
+            participant = q.participant_by_code(db=db, code=own)
+            participant.status, participant.completion_code = "complete", "DEMO-DONE"
+            db.commit()
+        after = await enroll(client, run, "PID-VICTIM", browser="stranger")
+        mine = await enroll(client, run, "PID-VICTIM")  # the person's own browser is told, with its own code
+        return own, [stranger, other_condition, after], mine
+
+    own, refused, mine = play(app, scenario)
+    for reply in refused:
+        detail = reply.json()["detail"]
+        assert reply.status_code == 409 and detail == TAKEN
+        assert own not in detail and "DEMO-DONE" not in detail and "2h1a" not in detail
+    assert mine.status_code == 409 and "DEMO-DONE" in mine.json()["detail"]
 
 
 def test_two_server_processes_racing_on_one_panel_id_make_one_participant(database_url, monkeypatch):  # noqa: F811
@@ -179,14 +220,24 @@ def test_two_server_processes_racing_on_one_panel_id_make_one_participant(databa
 
     monkeypatch.setattr(q, "participant_by_external_id", slow_lookup)
     codes: list[str] = []
-    threads = [threading.Thread(target=lambda f=flow: codes.append(f.enroll(run, "1h1a", "PID-2P"))) for flow in flows]
+    refusals: list[str] = []
+
+    def enroll_in(flow: StudyFlow) -> None:
+        try:
+            codes.append(flow.enroll(run, "1h1a", "PID-2P"))
+        except Conflict as error:  # the loser has no proof that it is the winner's browser
+            refusals.append(str(error))
+
+    threads = [threading.Thread(target=enroll_in, args=(flow,)) for flow in flows]
     for thread in threads:
         thread.start()
     for thread in threads:
         thread.join(timeout=30)
-    assert len(codes) == 2 and codes[0] == codes[1]
+    assert len(codes) == 1 and refusals == [TAKEN]
+    local.waited = True  # this thread's lookup need not wait for another
+    assert flows[1].enroll(run, "1h1a", "PID-2P", proof=codes[0]) == codes[0]  # with the proof, the same code
     with flows[0].sessions() as db:
-        assert [p.code for p in q.participants_of(db=db, study_run_id=run)] == codes[:1]
+        assert [p.code for p in q.participants_of(db=db, study_run_id=run)] == codes
     engine.dispose()
 
 
