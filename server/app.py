@@ -81,21 +81,25 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     if settings.study_config is not None:  # e.g. `make serve`: the demo study is open at once
         config = await asyncio.to_thread(load_config, settings.study_config, agent_check=agent_problem)
         app.state.study_run_id = await asyncio.to_thread(app.state.study.ensure_run, config)
-    sweeper = asyncio.create_task(_sweep_abandoned(app, settings.sweep_interval_s))
+    sweeper = asyncio.create_task(_sweep_abandoned(app, settings))
     yield
     sweeper.cancel()
     await app.state.rooms.drain()
 
 
-async def _sweep_abandoned(app: FastAPI, interval_s: float) -> None:
-    """Every `interval_s`, apply the backfill rule of every open run, so a silent unit frees its slot on time."""
+async def _sweep_abandoned(app: FastAPI, settings: Settings) -> None:
+    """Every `sweep_interval_s`: the backfill rule of every open run, and idle games out of memory.
+
+    A silent unit frees its slot on time, and a game no one has been connected to for `room_idle_s` leaves memory.
+    """
     flow: StudyFlow = app.state.study
     rooms: RoomRegistry = app.state.rooms
     while True:
-        await asyncio.sleep(interval_s)
+        await asyncio.sleep(settings.sweep_interval_s)
         try:
             await asyncio.to_thread(flow.sweep_open_runs)
             await room_actions.hold_ended_games(rooms, flow)
+            await rooms.evict_idle(settings.room_idle_s)
         except Exception:  # noqa: BLE001 - a failed sweep is retried at the next interval
             log.exception("the abandoned-unit sweep failed")
 

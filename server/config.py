@@ -45,6 +45,14 @@ class Settings(BaseSettings):
     """Frames per second a client may send on average before being throttled."""
     max_body_bytes: int = Field(default=1_048_576, ge=1024)
     """The largest HTTP request body taken; larger ones get 413 [bytes]."""
+    demo_per_min: int = Field(default=20, ge=1)
+    """Practice games (`POST /api/demo`) one address may create per minute; more get 429."""
+    enroll_per_min: int = Field(default=20, ge=1)
+    """Open-enrollment participants one address may create per minute; more get 429."""
+    max_rooms: int = Field(default=500, ge=1)
+    """Live games held in memory at most; a new practice game is refused with 503 beyond it."""
+    room_idle_s: float = Field(default=900.0, gt=0)
+    """A live game no one has been connected to for this long leaves memory; it is rebuilt when someone joins [s]."""
     agent_modules: str = ""
     """Comma-separated modules whose classes an agent spec `package.module:ClassName` may name; empty: none. A
     plug-in runs code in the server, so list only modules you wrote or trust."""

@@ -161,6 +161,22 @@ def check_login_rate(request: Request) -> None:
                             headers={"Retry-After": str(seconds)})
 
 
+def throttle(request: Request, name: str, per_min: int, what: str) -> None:
+    """Count one `what` from the client's address; past `per_min` in a minute, refuse with 429 and `Retry-After`.
+
+    Each `name` has its own sliding window per address (a `LoginLimiter` counting every request, not wrong ones).
+    """
+    limiters: dict[str, LoginLimiter] = request.app.state.__dict__.setdefault("_throttles", {})
+    limiter = limiters.setdefault(name, LoginLimiter(tries=per_min, window_s=60.0))
+    address = client_address(request)
+    wait = limiter.retry_after(address)
+    if wait > 0:
+        seconds = math.ceil(wait)
+        raise HTTPException(429, f"too many {what} from this address: try again in {seconds} s",
+                            headers={"Retry-After": str(seconds)})
+    limiter.refuse(address)
+
+
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 
 

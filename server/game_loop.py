@@ -130,6 +130,8 @@ class GameRoom:
         """ids of the agents whose rules warning (a horizon outside their training) has been logged."""
         self.store_error = ""
         """Why the store refused the open step's write ("" while it accepts them): the game is paused meanwhile."""
+        self.idle_since: float | None = time.monotonic()
+        """`time.monotonic()` since when no client has been connected (None while one is): see `is_idle`."""
 
     @property
     def t(self) -> int:
@@ -223,6 +225,7 @@ class GameRoom:
             old = self.clients.get(seat)
             self.clients[seat] = send
             self.last_seen[seat] = time.monotonic()
+            self.idle_since = None
             self._cancel(f"grace{seat}")
             if old is not None and old != send:
                 await _quietly(old, messages.Superseded())
@@ -247,6 +250,8 @@ class GameRoom:
             if self.clients.get(seat) != send:
                 return  # a superseded connection closing changes nothing
             del self.clients[seat]
+            if not self.clients:
+                self.idle_since = time.monotonic()
             await self.log("disconnected", seat, "")
             if not self.is_over and self.seat_kinds[seat] == "human":
                 self._cancel(f"grace{seat}")
@@ -522,6 +527,11 @@ class GameRoom:
         async with self._lock:
             self.close()
             await self._broadcast(messages.Paused(reason="the server is restarting", waiting_for=[]))
+
+    def is_idle(self, idle_s: float, now: float) -> bool:
+        """No client for `idle_s` and nothing left to store: the room may leave memory (it is rebuilt on demand)."""
+        return (not self.clients and self.idle_since is not None and now - self.idle_since >= idle_s
+                and not self.store_error and not self._lock.locked())
 
     def close(self) -> None:
         """Stop every timer."""

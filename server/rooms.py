@@ -122,6 +122,18 @@ class RoomRegistry:
         await self.writer.write(lambda db: crud.add_event(db=db, game_id=game_id, t=t, kind=kind, seat=seat,
                                                           detail=detail))
 
+    async def evict_idle(self, idle_s: float) -> list[int]:
+        """Drop the rooms no one has been connected to for `idle_s` (`GameRoom.is_idle`); return their game ids.
+
+        Nothing is lost: a room is its stored game replayed, so the next `get` rebuilds it where it stopped.
+        """
+        async with self._lock:
+            now = time.monotonic()
+            idle = [game_id for game_id, room in self.rooms.items() if room.is_idle(idle_s, now)]
+            for game_id in idle:
+                self.rooms.pop(game_id).close()
+            return idle
+
     async def drain(self) -> None:
         """Shut down: every room commits what is closing and tells its clients (SIGTERM)."""
         for room in list(self.rooms.values()):

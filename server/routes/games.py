@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, WebSocket
+from fastapi import APIRouter, HTTPException, Request, WebSocket
 from sqlalchemy import text
 
 from server import games, ws
-from server.deps import Admin, AppSettings, DbSession, Rooms
+from server.deps import Admin, AppSettings, DbSession, Rooms, throttle
 from server.schemas import CreatedGame, CreateGame, DemoGame, DemoLayout, GameRow, Health, Trajectory
 from server.version import VERSION, git_commit
 
@@ -50,8 +50,14 @@ def demo_layouts() -> list[DemoLayout]:
 
 
 @router.post("/api/demo")
-def demo(body: DemoGame, db: DbSession, settings: AppSettings) -> CreatedGame:
-    """A public practice game: humans in every seat but the last, the greedy agent in the last."""
+def demo(body: DemoGame, request: Request, db: DbSession, settings: AppSettings, rooms: Rooms) -> CreatedGame:
+    """A public practice game: humans in every seat but the last, the greedy agent in the last.
+
+    At most `IBTS_DEMO_PER_MIN` a minute per address, and none while `IBTS_MAX_ROOMS` games are live.
+    """
+    throttle(request, "demo", settings.demo_per_min, "practice games")
+    if len(rooms.rooms) >= settings.max_rooms:
+        raise HTTPException(503, "the server is full: try again in a few minutes", headers={"Retry-After": "60"})
     return games.demo_game(db=db, layout_name=body.layout, horizon=settings.horizon)
 
 

@@ -11,7 +11,7 @@ from fastapi import APIRouter, Request, Response
 from pydantic import BaseModel, Field, StrictInt, StrictStr
 
 from server import room_actions
-from server.deps import Flow, Rooms
+from server.deps import AppSettings, Flow, Rooms, throttle
 from server.study_views import Enrolled, OpenStudy, ParticipantView, StatusOut, Stored
 
 router = APIRouter(prefix="/api/study")
@@ -80,13 +80,14 @@ ENROLLED_MAX_AGE_S = 30 * 24 * 3600
 
 @router.post("/runs/{run_id}/enroll")
 async def enroll(run_id: int, body: Enroll, request: Request, response: Response, flow: Flow,
-                 rooms: Rooms) -> Enrolled:
+                 rooms: Rooms, settings: AppSettings) -> Enrolled:
     """A new participant code, or for a panel id seen before its own code, in the browser that was given it.
 
     Otherwise a 409 says why not: to that browser, why its participation cannot go on; to any other, nothing
     about anyone.
     """
     name = ENROLLED_COOKIE.format(run_id=run_id)
+    throttle(request, "enroll", settings.enroll_per_min, "enrollments")  # IBTS_ENROLL_PER_MIN a minute per address
     code = await asyncio.to_thread(flow.enroll, run_id, body.condition, body.external_id, request.cookies.get(name))
     response.set_cookie(name, code, max_age=ENROLLED_MAX_AGE_S, httponly=True, samesite="lax", path="/api/study",
                         secure=request.url.scheme == "https")

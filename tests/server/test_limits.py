@@ -1,5 +1,7 @@
 """What the server refuses and declares to a hostile client: large bodies, forged cookies, wild seeds, framing."""
 
+import json
+
 import pytest
 from fastapi.testclient import TestClient
 
@@ -122,3 +124,43 @@ def test_a_cross_site_post_riding_the_admin_cookie_is_refused(tmp_path):
         # the bearer secret is not a cookie a browser sends by itself: it needs no Origin
         bearer = {"Authorization": f"Bearer {SECRET}", "origin": "https://evil.example"}
         assert TestClient(client.app).post("/api/games", json=game, headers=bearer).status_code == 200
+
+
+def test_practice_games_and_new_participants_are_limited_per_address(tmp_path):
+    from study.protocol import DEMO_CONFIG
+
+    config = tmp_path / "open.toml"
+    config.write_text(DEMO_CONFIG.read_text().replace("is_open_enrollment = false", "is_open_enrollment = true"))
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, demo_per_min=3,
+                        enroll_per_min=3, study_config=config)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        demo = [client.post("/api/demo", json={"layout": "cramped_room"}) for _ in range(4)]
+        assert [r.status_code for r in demo] == [200, 200, 200, 429]
+        assert "too many practice games" in demo[-1].text and int(demo[-1].headers["Retry-After"]) > 0
+        elsewhere = TestClient(client.app, client=("10.0.0.9", 5000))
+        assert elsewhere.post("/api/demo", json={"layout": "cramped_room"}).status_code == 200  # per address
+        run = client.get("/api/admin/runs", headers={"Authorization": f"Bearer {SECRET}"}).json()[0]["id"]
+        people = []
+        for pid in ("A", "B"):
+            client.cookies.clear()  # browsers of one address
+            people.append(client.post(f"/api/study/runs/{run}/enroll", json={"external_id": pid}))
+        client.cookies.clear()
+        back = client.post(f"/api/study/runs/{run}/enroll", json={"external_id": "A"}, cookies=people[0].cookies)
+        assert back.status_code == 200 and back.json()["code"] == people[0].json()["code"]  # a reload counts too
+        client.cookies.clear()
+        late = client.post(f"/api/study/runs/{run}/enroll", json={"external_id": "C"})
+        assert [r.status_code for r in people] == [200, 200] and late.status_code == 429
+        assert "too many enrollments" in late.text
+
+
+def test_no_new_practice_game_while_the_server_holds_its_most_live_games(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", max_rooms=1)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        game = client.post("/api/demo", json={"layout": "cramped_room"}).json()
+        with client.websocket_connect("/ws") as ws:  # joining makes the game live
+            ws.send_text(json.dumps({"type": "hello", "seat_token": game["seat_tokens"][0], "protocol_version": 1}))
+            assert ws.receive_json()["type"] == "welcome"
+            full = client.post("/api/demo", json={"layout": "cramped_room"})
+            assert full.status_code == 503 and "full" in full.text
