@@ -10,28 +10,12 @@ pool beside it.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
-
 from training.methods.base import Method
+from training.methods.mep import pool_then_final_teams
 from training.stages import BEST_RESPONSE_WIRED, POOL_WIRED, Stage
 
-if TYPE_CHECKING:
-    from training.nodes import Node
-    from training.variants import Variant
-    from training.wiring import Builder, Scope
-
-
-def pools(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None) -> None:
-    """The hidden-utility pool `hsp_pool/<s>`."""
-    builder.stage(scope, "hsp_pool", table, budget, wiring={}, deps=[])
-
-
-def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None,
-                  variant: Variant | None) -> Node:
-    """`hsp/<s>` on the final teams of the hidden-utility pool."""
-    return builder.stage(scope, "hsp", table, budget, deps=[f"hsp_pool/{scope.id}"], variant=variant,
-                         wiring={"pool_run": builder.run_of(scope, "hsp_pool"), "method": "mep"})
-
+pools, best_response = pool_then_final_teams("hsp_pool", "hsp")
+"""The hidden-utility pool `hsp_pool/<s>`, then `hsp/<s>` on its final teams."""
 
 METHOD = Method(
     name="hsp", label="HSP", colour="#8c564b", pool="hsp_pool", best_response=("hsp",), pools=pools,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from training.methods.base import Method
@@ -13,17 +14,29 @@ if TYPE_CHECKING:
     from training.wiring import Builder, Scope
 
 
-def pools(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None) -> None:
-    """The MEP pool `mep_pool/<s>`."""
-    builder.stage(scope, "mep_pool", table, budget, wiring={}, deps=[])
+Pools = Callable[["Builder", "Scope", dict[str, Any], int | None], None]
+Wire = Callable[["Builder", "Scope", dict[str, Any], int | None, "Variant | None"], "Node"]
 
 
-def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None,
-                  variant: Variant | None) -> Node:
-    """`mep/<s>` on the MEP pool."""
-    return builder.stage(scope, "mep", table, budget, deps=[f"mep_pool/{scope.id}"], variant=variant,
-                         wiring={"pool_run": builder.run_of(scope, "mep_pool"), "method": "mep"})
+def pool_then_final_teams(pool: str, stage: str) -> tuple[Pools, Wire]:
+    """The wiring of a method that trains a population `pool` and then a best response `stage` to its final teams.
 
+    MEP's and HSP's: the pool node `<pool>/<s>`, then `<stage>/<s>` with `--pool-run` that pool and its final teams
+    (`training.best_response --method mep`).
+    """
+    def pools(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None) -> None:
+        builder.stage(scope, pool, table, budget, wiring={}, deps=[])
+
+    def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None,
+                      variant: Variant | None) -> Node:
+        return builder.stage(scope, stage, table, budget, deps=[f"{pool}/{scope.id}"], variant=variant,
+                             wiring={"pool_run": builder.run_of(scope, pool), "method": "mep"})
+
+    return pools, best_response
+
+
+pools, best_response = pool_then_final_teams("mep_pool", "mep")
+"""The MEP pool `mep_pool/<s>`, then `mep/<s>` on it."""
 
 METHOD = Method(
     name="mep", label="MEP", colour="#ff7f0e", pool="mep_pool", best_response=("mep",), pools=pools,
