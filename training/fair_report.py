@@ -301,7 +301,8 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
     """The good-partner table: each policy's score with greedy at every other seat, by its seat; [] without one.
 
     A cell is bold where its mean over seeds is at least the all-greedy team's mean in the same games; the
-    count under it is over the best responses (every row but SP's, the paper's methods and the variants apart).
+    count under it is over the best responses (every row but SP's; the paper's methods apart from the variants and
+    the methods outside the paper).
     """
     reference = summary.get("all_greedy")
     rows = {p: r for p, r in summary["policies"].items() if r["by_seat"].get(GREEDY)}
@@ -313,7 +314,7 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
              f"16's good-partner target is an all-greedy team's **{reference['mean']:.1f}** in the same games "
              f"(seeds {first}–{last}); bold cells reach it.", "",
              "| method | " + " | ".join(f"seat {seat}" for seat in seats) + " |", "|---" * (len(seats) + 1) + "|"]
-    met = {False: [0, 0], True: [0, 0]}  # variant or not: [cells at the target, cells]
+    met = {False: [0, 0], True: [0, 0]}  # outside the paper or not: [cells at the target, cells]
     for policy, row in rows.items():
         cells = []
         for seat in seats:
@@ -324,11 +325,13 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
             reached = cell["mean"] >= reference["mean"]
             cells.append(f"**{_cell(cell)}**" if reached else _cell(cell))
             if row["method"] not in METHODS or METHODS[row["method"]].best_response:  # a best response
-                tally = met[policy in summary.get("variants", {})]
+                outside = policy in summary.get("variants", {}) or (
+                    row["method"] in METHODS and not METHODS[row["method"]].in_paper)
+                tally = met[outside]
                 tally[0] += reached
                 tally[1] += 1
         lines.append(f"| {policy} | " + " | ".join(cells) + " |")
-    labels = ((False, "the paper's methods"), (True, "the variants"))
+    labels = ((False, "the paper's methods"), (True, "the variants and methods outside the paper"))
     counts = [f"{label} {met[v][0]} of {met[v][1]}" for v, label in labels if met[v][1]]
     if counts:
         lines += ["", f"(Best response, seat) pairs at the target: {', '.join(counts)}."]
