@@ -314,6 +314,13 @@ class RandomWarmup(_Wrapper):
         self._warming = self.done < self.env_steps  # the resumed run's games start a new episode
 
 
+def drawn_slots(slots: int, count: int, generator: torch.Generator) -> torch.Tensor:
+    """(slots,) bool: `count` of the slots, drawn uniformly with `generator` (one `randperm`, as before)."""
+    chosen = torch.zeros(slots, dtype=torch.bool)
+    chosen[torch.randperm(slots, generator=generator)[:count]] = True
+    return chosen
+
+
 class MixedPool(_Wrapper):
     """The teams of a second `pool` at every partner seat of a `share` of the slots, `inner`'s partners elsewhere.
 
@@ -343,10 +350,8 @@ class MixedPool(_Wrapper):
         self._start_episode()
 
     def _start_episode(self) -> None:
-        chosen = torch.randperm(self.slots, generator=self.generator)[: self.count]
-        self.mixed = torch.zeros(self.slots, dtype=torch.bool)
+        self.mixed = drawn_slots(self.slots, self.count, self.generator)
         """(slots,) bool: the slots playing the second pool's teams this episode."""
-        self.mixed[chosen] = True
         self.team = torch.randint(0, len(self.pool.entries), (self.count,), generator=self.generator)
         """The pool team of each mixed slot, in slot order."""
 
@@ -441,10 +446,8 @@ class ScriptedPartners(_Wrapper):
         self._start_episode()
 
     def _start_episode(self) -> None:
-        chosen = torch.randperm(self.slots, generator=self.generator)[: self.count]
-        self.scripted = torch.zeros(self.slots, dtype=torch.bool)
+        self.scripted = drawn_slots(self.slots, self.count, self.generator)
         """(slots,) bool: the slots playing scripted agents this episode."""
-        self.scripted[chosen] = True
         self.seeds = torch.randint(0, 2**31 - 1, (self.count * self.games_per_slot,), generator=self.generator)
         """A seed per game of the scripted slots, in game order."""
         self._reset_agents()
