@@ -166,7 +166,10 @@ def throttle(request: Request, name: str, per_min: int, what: str) -> None:
 
     Each `name` has its own sliding window per address (a `LoginLimiter` counting every request, not wrong ones).
     """
-    limiters: dict[str, LoginLimiter] = request.app.state.__dict__.setdefault("_throttles", {})
+    state = request.app.state
+    limiters: dict[str, LoginLimiter] | None = getattr(state, "throttles", None)
+    if limiters is None:  # made on first use, as the login limiter is
+        limiters = state.throttles = {}
     limiter = limiters.setdefault(name, LoginLimiter(tries=per_min, window_s=60.0))
     address = client_address(request)
     wait = limiter.retry_after(address)
