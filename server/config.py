@@ -47,8 +47,12 @@ class Settings(BaseSettings):
     """The largest HTTP request body taken; larger ones get 413 [bytes]."""
     demo_per_min: int = Field(default=20, ge=1)
     """Practice games (`POST /api/demo`) one address may create per minute; more get 429."""
+    demo_total_per_min: int = Field(default=120, ge=1)
+    """Practice games all addresses together may create per minute; more get 429."""
     enroll_per_min: int = Field(default=20, ge=1)
     """Open-enrollment participants one address may create per minute; more get 429."""
+    enroll_total_per_min: int = Field(default=120, ge=1)
+    """Open-enrollment participants all addresses together may create per minute; more get 429."""
     max_rooms: int = Field(default=500, ge=1)
     """Live games held in memory at most; a new practice game is refused with 503 beyond it."""
     room_idle_s: float = Field(default=900.0, gt=0)

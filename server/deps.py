@@ -161,10 +161,15 @@ def check_login_rate(request: Request) -> None:
                             headers={"Retry-After": str(seconds)})
 
 
-def throttle(request: Request, name: str, per_min: int, what: str) -> None:
+TOTAL = "*"
+"""The key under which `throttle` counts every address together."""
+
+
+def throttle(request: Request, name: str, per_min: int, what: str, total_per_min: int | None = None) -> None:
     """Count one `what` from the client's address; past `per_min` in a minute, refuse with 429 and `Retry-After`.
 
-    Each `name` has its own sliding window per address (a `LoginLimiter` counting every request, not wrong ones).
+    Past `total_per_min` in a minute from all addresses together (many addresses, a botnet), refuse everyone
+    alike. Each `name` has its own sliding windows (a `LoginLimiter` counting every request, not wrong ones).
     """
     state = request.app.state
     limiters: dict[str, LoginLimiter] | None = getattr(state, "throttles", None)
@@ -172,12 +177,17 @@ def throttle(request: Request, name: str, per_min: int, what: str) -> None:
         limiters = state.throttles = {}
     limiter = limiters.setdefault(name, LoginLimiter(tries=per_min, window_s=60.0))
     address = client_address(request)
-    wait = limiter.retry_after(address)
-    if wait > 0:
-        seconds = math.ceil(wait)
-        raise HTTPException(429, f"too many {what} from this address: try again in {seconds} s",
-                            headers={"Retry-After": str(seconds)})
+    waits = [(limiter.retry_after(address), f"too many {what} from this address")]
+    if total_per_min is not None:
+        total = limiters.setdefault(f"{name}{TOTAL}", LoginLimiter(tries=total_per_min, window_s=60.0))
+        waits.append((total.retry_after(TOTAL), f"the server is taking too many {what} right now"))
+    for wait, why in waits:
+        if wait > 0:
+            seconds = math.ceil(wait)
+            raise HTTPException(429, f"{why}: try again in {seconds} s", headers={"Retry-After": str(seconds)})
     limiter.refuse(address)
+    if total_per_min is not None:
+        limiters[f"{name}{TOTAL}"].refuse(TOTAL)
 
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})

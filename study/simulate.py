@@ -125,7 +125,9 @@ def simulate(config: SimulateConfig) -> dict[str, Any]:
     secret, port = secrets.token_urlsafe(16), _free_port()
     env = {**os.environ, "IBTS_DATABASE_URL": f"sqlite:///{database}", "IBTS_ADMIN_SECRET": secret,
            "IBTS_STUDY_CONFIG": str(config.out / "config.toml"), "IBTS_RATE_PER_S": "1000",
-           "IBTS_ENROLL_PER_MIN": "100000", "IBTS_DEMO_PER_MIN": "100000"}  # every bot comes from this one address
+           # every bot comes from this one address
+           "IBTS_ENROLL_PER_MIN": "100000", "IBTS_DEMO_PER_MIN": "100000",
+           "IBTS_ENROLL_TOTAL_PER_MIN": "100000", "IBTS_DEMO_TOTAL_PER_MIN": "100000"}
     log = (config.out / "server.log").open("wb")
     server = subprocess.Popen([sys.executable, "-m", "server", "--port", str(port)], env=env, stdout=log,
                               stderr=subprocess.STDOUT)

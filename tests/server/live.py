@@ -35,6 +35,7 @@ class LiveServer:
         url = self.database if isinstance(self.database, str) else f"sqlite:///{self.database}"
         env = {**os.environ, "IBTS_DATABASE_URL": url, "IBTS_ADMIN_SECRET": SECRET,
                "IBTS_GRACE_S": "0.5", "IBTS_ENROLL_PER_MIN": "10000", "IBTS_DEMO_PER_MIN": "10000",
+               "IBTS_ENROLL_TOTAL_PER_MIN": "10000", "IBTS_DEMO_TOTAL_PER_MIN": "10000",
                **self.env}  # every test participant comes from 127.0.0.1
         self.log = tempfile.TemporaryFile()  # the server's output, shown when it fails to start
         self.process = subprocess.Popen([sys.executable, "-m", "server", "--port", str(self.port)], env=env,

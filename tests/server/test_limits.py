@@ -154,6 +154,18 @@ def test_practice_games_and_new_participants_are_limited_per_address(tmp_path):
         assert "too many enrollments" in late.text
 
 
+def test_many_addresses_together_are_limited_in_total(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", demo_per_min=2, demo_total_per_min=3)
+    migrate(settings)
+    with TestClient(create_app(settings)) as client:
+        codes = [TestClient(client.app, client=(f"10.0.0.{n}", 5000)).post(
+            "/api/demo", json={"layout": "cramped_room"}).status_code for n in range(5)]
+        assert codes == [200, 200, 200, 429, 429]  # each address asked once: under its own limit, over the total
+        refused = TestClient(client.app, client=("10.0.1.1", 5000)).post("/api/demo", json={"layout": "cramped_room"})
+        assert "the server is taking too many practice games" in refused.text
+        assert int(refused.headers["Retry-After"]) > 0
+
+
 def test_no_new_practice_game_while_the_server_holds_its_most_live_games(tmp_path):
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", max_rooms=1)
     migrate(settings)
