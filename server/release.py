@@ -14,7 +14,7 @@ import random
 import tempfile
 import zipfile
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -158,6 +158,7 @@ def build_records(db: Session, run_id: int, options: ReleaseOptions) -> ReleaseR
     for e in db.scalars(select(GameEvent).where(GameEvent.game_id.in_(game_ids)).order_by(GameEvent.id)):
         events[e.game_id].append(e)
     games, steps = [], {}
+    below: dict[str | None, int] = defaultdict(int)  # participant pseudonym -> games short of the minimum play
     for number, a in enumerate(assignments, start=1):
         unit, game = unit_of[a.team_id or 0], games_by_id[a.game_id or 0]
         gid, rules = f"g{number:04d}", RulesConfig(**game.rules)
@@ -169,6 +170,11 @@ def build_records(db: Session, run_id: int, options: ReleaseOptions) -> ReleaseR
         if unit.is_excluded:
             status, reason = "excluded", unit.reason
         paused_s, disconnections = _events_summary(events.get(game.id, []))
+        elapsed = steps[gid][-1]["elapsed_s"] if steps[gid] else 0.0
+        short = config.minimum_play.short_seats([s["seat"] for s in seats if s["kind"] == "human"],
+                                                [r["sources"] for r in steps[gid]], elapsed)
+        for seat in short:
+            below[next(s["participant"] for s in seats if s["seat"] == seat)] += 1
         games.append({"game_id": gid, "condition": unit.team.condition, "unit": unit.pseudonym, "block": a.block,
                       "position_in_block": a.position, "layout": a.layout, "partner": a.partner_label,
                       "partner_shown": a.shown_name, "ai_seat": a.ai_seat, "agent_spec": a.agent_spec,
@@ -177,18 +183,20 @@ def build_records(db: Session, run_id: int, options: ReleaseOptions) -> ReleaseR
                       "horizon": rules.horizon, "n_steps": n_steps,
                       "points": game.deliveries * rules.delivery_reward, "score": game.score,
                       "deliveries": game.deliveries, "status": status, "status_reason": reason,
-                      "paused_s": paused_s, "disconnections": disconnections, "server_commit": game.server_commit,
+                      "paused_s": paused_s, "disconnections": disconnections, "below_minimum": short, "server_commit": game.server_commit,
                       "protocol_version": game.protocol_version, "config_version": run.config_version,
                       "config_sha256": run.config_sha256})
     questions = _releasable_questions(config)
+    people_tables = _people_tables(db, units, names, questions)
+    for row in people_tables["participants"]:
+        row["games_below_minimum"] = below[row["participant"]]
     return ReleaseRecords(
         study={"name": run.name, "config_version": run.config_version, "config_sha256": run.config_sha256,
-               "software_commit": git_commit()},
+               "software_commit": git_commit(), "minimum_play": asdict(config.minimum_play)},
         design={name: {"n_humans": c.n_humans, "layouts": list(c.layouts), "partners": list(c.partners),
                        "target_n": c.target_n} for name, c in config.conditions.items()},
         options={"include_pilot": options.is_pilot_included, "include_excluded": options.is_excluded_included},
-        demographics=questions, games=games, steps=steps,
-        **_people_tables(db, units, names, questions))
+        demographics=questions, games=games, steps=steps, **people_tables)
 
 
 def _json(value: Any) -> str:

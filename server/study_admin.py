@@ -61,7 +61,7 @@ from server.schemas import (
     SummaryRow,
 )
 from server.study_flow import StudyFlow
-from study.protocol import phases
+from study.protocol import StudyConfig, phases
 
 SCORE_DEFINITION = """Scores. Participants were shown points: the delivery reward (rules.delivery_reward, 20) per soup
 delivered, so points = 20 x game.deliveries at every step. game.score and step.score are the team score of the
@@ -398,6 +398,56 @@ def _csv(rows: Iterable[dict[str, Any]]) -> str:
         for row in rows:
             writer.writerow({k: csv_cell(v) for k, v in row.items()})
     return out.getvalue()
+
+
+def short_games(db: Session, config: StudyConfig, assignments: list[Assignment],
+                people: list[Participant]) -> dict[int, list[int]]:
+    """Participant id -> the block games (database ids) in which they fell short of `config.minimum_play`."""
+    minimum = config.minimum_play
+    played = [a for a in assignments if a.block is not None and a.game_id is not None and a.team_id is not None]
+    if not played or (minimum.actions <= 0 and minimum.seconds <= 0):
+        return {}
+    rows = db.execute(select(Step.game_id, Step.sources, Step.opened_at, Step.closed_at)
+                      .where(Step.game_id.in_([a.game_id for a in played])).order_by(Step.game_id, Step.t)).all()
+    steps: dict[int, list[Any]] = {}
+    for row in rows:
+        steps.setdefault(row.game_id, []).append(row)
+    games = q.games_by_id(db=db, game_ids=[a.game_id for a in played if a.game_id])
+    out: dict[int, list[int]] = {}
+    for a in played:
+        mine, game = steps.get(a.game_id or 0, []), games[a.game_id or 0]
+        seconds = (_aware(mine[-1].closed_at) - _aware(mine[0].opened_at)).total_seconds() if mine else 0.0
+        human = [seat.seat for seat in game.seats if seat.kind == "human"]
+        short = set(minimum.short_seats(human, [row.sources for row in mine], seconds))
+        humans = [seat for seat in range(len(game.seats)) if seat != a.ai_seat]
+        for p in people:
+            if p.team_id == a.team_id and (p.team_seat or 0) < len(humans) and humans[p.team_seat or 0] in short:
+                out.setdefault(p.id, []).append(a.game_id or 0)
+    return out
+
+
+def completions(flow: StudyFlow, run_id: int) -> str:
+    """The completions list, as CSV: each participant's panel id, status and the code they were given, and the
+    block games in which they fell short of the config's `minimum_play`. What the experimenter checks a panel's
+    submissions against before paying; it holds panel ids, so it is for the experimenter only (never released)."""
+    with flow.sessions() as db:
+        run = flow.get_run(db, run_id)
+        config = flow.config(run)
+        people = q.participants_of(db=db, study_run_id=run_id)
+        excluded = {e.participant_id: e.reason for e in q.exclusions_of(db=db, participant_ids=[p.id for p in people])}
+        short = short_games(db, config, q.assignments_of(db=db, study_run_id=run_id), people)
+        rows = [{"panel_id": p.external_id or "", "participant_code": p.code, "condition": p.condition,
+                 "status": p.status, "completion_code": p.completion_code or "", "is_pilot": p.is_pilot,
+                 "excluded": excluded.get(p.id, ""), "games_below_minimum": len(short.get(p.id, [])),
+                 "game_ids_below_minimum": " ".join(str(g) for g in short.get(p.id, [])),
+                 "started_at": _aware(p.created_at).isoformat(),
+                 "last_seen_at": seen.isoformat() if (seen := _aware(p.last_seen_at)) else ""}
+                for p in people if p.status != ParticipantStatus.DELETED]
+    return _csv(rows) if rows else ",".join(COMPLETIONS_COLUMNS) + "\n"
+
+
+COMPLETIONS_COLUMNS = ("panel_id", "participant_code", "condition", "status", "completion_code", "is_pilot",
+                       "excluded", "games_below_minimum", "game_ids_below_minimum", "started_at", "last_seen_at")
 
 
 RAW_EXPORT_LEFT_OUT = ("token_key", "token_sha256", "external_id")

@@ -137,7 +137,9 @@ class StudyFlow:
         phase, or is told why not when that participation is over or is in another condition. Without the proof
         the reply is a `Conflict` that says nothing about that participant: knowing someone's panel id is not
         being them. Two enrollments with one panel id at once give one participant (the lock here; across
-        processes, the database's unique constraint on (run, panel id)).
+        processes, the database's unique constraint on (run, panel id)). Without a panel id, a browser that still
+        holds the code of an active participant of this run (Back, then the study link) goes on as that participant;
+        one whose participation is over starts a new one (the next person at a lab computer).
         """
         external_id = (external_id or "").strip()[:128] or None
         with self.lock, self.sessions() as db:
@@ -151,6 +153,15 @@ class StudyFlow:
             db.commit()  # an abandoned unit stays abandoned even if this enrollment is refused
             known = q.participant_by_external_id(db=db, study_run_id=run.id, external_id=external_id) \
                 if external_id else None
+            if known is None and external_id is None and proof:
+                same = q.participant_by_code(db=db, code=proof)
+                if same is not None and same.study_run_id == run.id and same.status == ParticipantStatus.ACTIVE \
+                        and same.external_id is None and condition in (None, same.condition):
+                    q.add_phase_event(db=db, participant=same, phase=self._phase(run, same).name, kind="returned",
+                                      detail="this browser enrolled again: same code, same phase")
+                    same.last_seen_at = crud.now()
+                    db.commit()
+                    return same.code
             if known is None:
                 if run.status != RunStatus.OPEN:
                     raise Forbidden("this study takes no new participants")
@@ -306,7 +317,8 @@ class StudyFlow:
         """Send a participant to the completion page with `status` (no_match, partial, withdrawn, dropped)."""
         q.add_phase_event(db=db, participant=participant, phase=self._phase(run, participant).name, kind=status,
                           detail=detail)
-        participant.status, participant.completion_code = status, code
+        participant.status = status
+        participant.completion_code = self.config(run).completion_codes.issue(code)
         participant.phase_index = len(phases(self.config(run), participant.condition)) - 1
 
     def practice(self, code: str) -> ParticipantView:

@@ -60,6 +60,12 @@ class ConsentView(BaseModel):
 
 class InstructionsView(BaseModel):
     instructions: str
+    n_games: int
+    """Block games in the study (partners x kitchens)."""
+    horizon: int
+    """Steps per block game."""
+    practice_horizon: int
+    min_practice_games: int
 
 
 class QuestionsView(BaseModel):
@@ -142,7 +148,12 @@ class InstructionsHandler(PhaseHandler):
     view_model = InstructionsView
 
     def view(self, ctx: PhaseContext) -> InstructionsView:
-        return InstructionsView(instructions=ctx.config.instructions.strip())
+        config = ctx.config
+        condition = config.conditions[ctx.participant.condition]
+        return InstructionsView(instructions=config.instructions.strip(),
+                                n_games=len(condition.partners) * len(condition.layouts), horizon=config.horizon,
+                                practice_horizon=config.practice_horizon,
+                                min_practice_games=config.min_practice_games)
 
 
 class QuestionsHandler(PhaseHandler):
@@ -234,10 +245,15 @@ class PracticeHandler(PhaseHandler):
 
     def view(self, ctx: PhaseContext) -> PracticeView:
         played = q.practice_of(db=ctx.db, participant_id=ctx.participant.id)
+        count = PracticeCount(n_played=len(played), n_finished=_finished(ctx, played),
+                              n_required=ctx.config.min_practice_games)
         if not played:
-            return PracticeView(practice=PracticeCount(n_played=0))
-        return PracticeView(practice=PracticeCount(n_played=len(played)),
-                            game=ctx.flow.game_view(ctx.db, ctx.run, played[-1], human_seat=0))
+            return PracticeView(practice=count)
+        return PracticeView(practice=count, game=ctx.flow.game_view(ctx.db, ctx.run, played[-1], human_seat=0))
+
+    def progress(self, ctx: PhaseContext, consent_version: str | None) -> Progress:
+        finished = _finished(ctx, q.practice_of(db=ctx.db, participant_id=ctx.participant.id))
+        return Progress(practice_left=max(0, ctx.config.min_practice_games - finished))
 
     def start(self, ctx: PhaseContext) -> None:
         """Start another practice game, alternating the practice layouts; none while the last one still runs."""
@@ -319,7 +335,8 @@ class CompleteHandler(PhaseHandler):
     def on_enter(self, ctx: PhaseContext) -> None:
         if ctx.participant.status == ParticipantStatus.ACTIVE:
             ctx.participant.status = ParticipantStatus.COMPLETE
-            ctx.participant.completion_code = ctx.config.completion_codes.complete
+            codes = ctx.config.completion_codes
+            ctx.participant.completion_code = codes.issue(codes.complete)
 
 
 PRACTICE = PracticeHandler()
@@ -328,6 +345,12 @@ HANDLERS: dict[str, PhaseHandler] = {handler.kind: handler for handler in (
     ConsentHandler(), DemographicsHandler(), InstructionsHandler(), PRACTICE, WaitingHandler(), GameHandler(),
     QuestionnaireHandler(), FinalHandler(), CompleteHandler())}
 """The handler of each phase kind (`study.protocol.PhaseKind`)."""
+
+
+def _finished(ctx: PhaseContext, played: list[Assignment]) -> int:
+    """How many of these practice games were played to their end."""
+    games = q.games_by_id(db=ctx.db, game_ids=[a.game_id for a in played if a.game_id])
+    return sum(1 for game in games.values() if game.status == GameStatus.FINISHED)
 
 
 def _answers(ctx: PhaseContext) -> dict[str, Any]:

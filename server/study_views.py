@@ -76,6 +76,10 @@ class Instrument(BaseModel):
 
 class PracticeCount(BaseModel):
     n_played: int
+    n_finished: int = 0
+    """Practice games played to their end."""
+    n_required: int = 0
+    """Practice games to finish before the study may start (the config's `min_practice_games`)."""
 
 
 class StudyGame(BaseModel):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import secrets
 import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
@@ -93,6 +94,45 @@ class CompletionCodes:
     """Given when the waiting room times out."""
     partial: str
     """Given when the experimenter ends a team early."""
+    per_participant: bool = False
+    """Give each participant their own code: the code above, a dash and eight random characters. For panels where
+    people type or paste the code they were shown (MTurk, SONA); the experimenter checks each against the
+    completions list (`GET /api/admin/runs/{id}/completions`)."""
+
+    def issue(self, code: str | None) -> str | None:
+        """The code a participant is given for one of the codes above (their own with `per_participant`)."""
+        if code is None or not self.per_participant:
+            return code
+        return f"{code}-{''.join(secrets.choice(CODE_ALPHABET) for _ in range(PERSONAL_LENGTH))}"
+
+
+CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"
+"""The characters of a personal completion code's suffix: no 0/O or 1/I to mistype."""
+PERSONAL_LENGTH = 8
+MAX_CODE_LENGTH = 64
+"""The longest completion code the store keeps (suffix included)."""
+
+
+@dataclass(frozen=True)
+class MinimumPlay:
+    """What a participant must do in a block game for it to count; a game short of it is flagged in the data
+    (the release's `games.below_minimum`, the completions list), never refused or cut."""
+
+    __pydantic_config__ = _STRICT
+    actions: int = 0
+    """Actions the participant sent themselves in the game (not filled in for them when they were late or away)."""
+    seconds: float = 0.0
+    """Wall time from the game's first step to its last [s]."""
+
+    def short_seats(self, human_seats: list[int], sources: list[list[str]], seconds: float) -> list[int]:
+        """The human seats that fell short in a game, from each step's sources (who gave each seat's action).
+
+        Examples:
+            >>> MinimumPlay(actions=2).short_seats([0, 1], [["human", "timeout_fill"], ["human", "human"]], 9.0)
+            [1]
+        """
+        sent = {seat: sum(step[seat] == "human" for step in sources) for seat in human_seats}
+        return [seat for seat in human_seats if sent[seat] < self.actions or seconds < self.seconds]
 
 
 @dataclass(frozen=True)
@@ -131,6 +171,10 @@ class StudyConfig:
     connection) for this long is abandoned: its active members are excluded with the reason and get the partial
     code, its running games end, and its counterbalancing slot goes to the next unit [s]; None: units never time
     out (the experimenter ends them)."""
+    minimum_play: MinimumPlay = MinimumPlay()
+    """What a block game needs from a participant to count (flagged in the data, not enforced)."""
+    min_practice_games: int = 0
+    """Practice games a participant must finish before they may leave practice (0: practice may be skipped)."""
     completion_url: str | None = None
     """Where the completion page sends the participant (e.g. a panel's return link); `{code}` is filled in."""
     is_open_enrollment: bool = False
@@ -143,9 +187,11 @@ class StudyConfig:
 
     def to_json(self) -> dict[str, Any]:
         data = asdict(self)
-        for name in _LATER_OPTIONAL:  # left out while unset, so configs written before them keep their hash
-            if data[name] is None:
+        for name, default in _LATER_OPTIONAL.items():  # left out while unset, so older configs keep their hash
+            if data[name] == default:
                 del data[name]
+        if not data["completion_codes"]["per_participant"]:
+            del data["completion_codes"]["per_participant"]
         for question in (*data["demographics"], *data["final_questions"]):
             if not question["is_releasable"]:  # the same for a question's later optional flag
                 del question["is_releasable"]
@@ -156,8 +202,10 @@ class StudyConfig:
         return hashlib.sha256(json.dumps(self.to_json(), sort_keys=True).encode()).hexdigest()
 
 
-_LATER_OPTIONAL = ("abandon_after_s",)
-"""Optional fields added after runs existed; `ensure_run` finds an open run by the config's hash."""
+_LATER_OPTIONAL: dict[str, Any] = {"abandon_after_s": None, "minimum_play": {"actions": 0, "seconds": 0.0},
+                                   "min_practice_games": 0}
+"""Optional fields added after runs existed, with their defaults; `ensure_run` finds an open run by the config's
+hash."""
 _ADAPTER = TypeAdapter(StudyConfig)
 
 
@@ -250,8 +298,20 @@ def validate_config(config: StudyConfig, *, agent_check: Callable[[str, str, int
                         f"{MAX_ABANDON_S:g} s (or left out: units never time out), got {config.abandon_after_s:g}")
     if config.horizon < 1 or config.practice_horizon < 1:
         problems.append("horizon and practice_horizon must be at least 1 step")
-    if len(set(config.completion_codes.__dict__.values())) != 3:
+    codes = config.completion_codes
+    if len({codes.complete, codes.no_match, codes.partial}) != 3:
         problems.append("completion_codes: complete, no_match and partial must differ")
+    longest = MAX_CODE_LENGTH - (PERSONAL_LENGTH + 1 if codes.per_participant else 0)
+    if max(len(codes.complete), len(codes.no_match), len(codes.partial)) > longest:
+        problems.append(f"completion_codes: at most {longest} characters each"
+                        + (" (with per_participant's suffix)" if codes.per_participant else ""))
+    if config.minimum_play.actions < 0 or config.minimum_play.seconds < 0:
+        problems.append("minimum_play: actions and seconds must be at least 0")
+    if config.minimum_play.actions > config.horizon:
+        problems.append(f"minimum_play.actions: {config.minimum_play.actions} is more than a game's "
+                        f"{config.horizon} steps")
+    if config.min_practice_games < 0:
+        problems.append("min_practice_games: must be at least 0")
     if problems:
         raise ConfigError(problems)
 
@@ -326,6 +386,8 @@ class Progress:
     missing_answers: tuple[str, ...] = ()
     is_matched: bool = False
     is_game_finished: bool = False
+    practice_left: int = 0
+    """Practice games still to finish before practice may be left (`StudyConfig.min_practice_games`)."""
 
 
 def blocking_reason(phase: Phase, progress: Progress) -> str | None:
@@ -338,6 +400,8 @@ def blocking_reason(phase: Phase, progress: Progress) -> str | None:
         return "no teammate yet"
     if phase.kind == "game" and not progress.is_game_finished:
         return "the game is not finished"
+    if phase.kind == "practice" and progress.practice_left > 0:
+        return f"{progress.practice_left} more practice game{'s' if progress.practice_left > 1 else ''} to finish first"
     if phase.kind == "complete":
         return "the study is complete"
     return None

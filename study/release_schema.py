@@ -85,6 +85,9 @@ GAMES = (
     Column("status_reason", pa.string(), "why a game is partial or excluded", is_nullable=True, is_text=True),
     Column("paused_s", pa.float64(), "total time the game was paused (a human seat missing)", "s"),
     Column("disconnections", pa.int32(), "number of times a human seat's connection dropped", "count"),
+    Column("below_minimum", pa.list_(pa.int32()), "0-based human seats that fell short of the study's minimum play "
+           "(manifest.json study.minimum_play: fewer actions sent by the participant, or a shorter game); a flag, "
+           "the game is kept", "seat"),
     Column("server_commit", pa.string(), "git commit of the server that ran the game", pattern=r"^[\w.+-]{1,64}$"),
     Column("protocol_version", pa.int32(), "version of the game wire protocol"),
     Column("config_version", pa.string(), "the study config's version", pattern=r"^[\w.+-]{1,64}$"),
@@ -157,6 +160,8 @@ PARTICIPANTS = (
            "--include-excluded)"),
     Column("consent_version", pa.string(), "version of the consent text agreed to", is_nullable=True,
            pattern=r"^[\w.+-]{1,64}$"),
+    Column("games_below_minimum", pa.int32(), "block games in which this participant fell short of the study's "
+           "minimum play (games.below_minimum)", "games"),
 )
 DEMOGRAPHIC_PREFIX = "demographic_"
 """participants.parquet has one string column per number or choice question of the config's demographics and

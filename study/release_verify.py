@@ -35,6 +35,7 @@ from study.release import (
     read_manifest,
     read_table,
 )
+from study.protocol import MinimumPlay
 from study.release_schema import TABLES, Column, columns_of
 
 _IPV4 = re.compile(r"(?<![\d.])(?:\d{1,3}\.){3}\d{1,3}(?![\d.])")
@@ -55,6 +56,7 @@ def verify_release(root: str | Path) -> str:
     _check_games(games, steps)
     _check_trajectories(root, games, steps)
     _check_design(manifest, games, tables["participants"].to_pylist())
+    _check_minimum_play(manifest, games, steps, tables["participants"].to_pylist())
     n_steps = sum(len(s["t"]) for s in steps.values())
     return (f"{len(games)} games and {n_steps} steps re-simulated exactly; {len(manifest['files'])} files match the "
             f"manifest; counts match the design; no forbidden column or value")
@@ -278,3 +280,24 @@ def _check_design(manifest: dict[str, Any], games: list[dict[str, Any]], people:
         raise ReleaseError(f"games.parquet: unit {unknown[0]} has no participant in participants.parquet")
     if count_cells(games) != manifest["counts"]:
         raise ReleaseError("manifest.json: counts per condition x layout x partner differ from games.parquet")
+
+
+def _check_minimum_play(manifest: dict[str, Any], games: list[dict[str, Any]],
+                        steps: dict[str, dict[str, list[Any]]], people: list[dict[str, Any]]) -> None:
+    """Every game's `below_minimum` and every participant's `games_below_minimum` follow from the steps."""
+    minimum = MinimumPlay(**manifest["study"].get("minimum_play", {}))
+    counts: dict[str, int] = defaultdict(int)
+    for game in games:
+        mine = steps.get(game["game_id"], {"sources": [], "time_elapsed": []})
+        seats = game["seats"]
+        seconds = mine["time_elapsed"][-1] if mine["time_elapsed"] else 0.0
+        short = minimum.short_seats([s["seat"] for s in seats if s["kind"] == "human"], mine["sources"], seconds)
+        if list(game["below_minimum"]) != short:
+            raise ReleaseError(f"games.parquet: game {game['game_id']}: below_minimum {game['below_minimum']}, "
+                               f"the steps give {short}")
+        for seat in short:
+            counts[next(s["participant"] for s in seats if s["seat"] == seat)] += 1
+    for person in people:
+        if person["games_below_minimum"] != counts[person["participant"]]:
+            raise ReleaseError(f"participants.parquet: {person['participant']}: games_below_minimum "
+                               f"{person['games_below_minimum']}, the games give {counts[person['participant']]}")

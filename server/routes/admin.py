@@ -190,6 +190,16 @@ async def export(run_id: int, flow: Flow, include_pilot: bool = False) -> Respon
                     headers={"Content-Disposition": f'attachment; filename="study-run-{run_id}.zip"'})
 
 
+@router.get("/api/admin/runs/{run_id}/completions", dependencies=[Admin], response_class=Response,
+            responses={200: {"content": {"text/csv": {}}}})
+async def completions(run_id: int, flow: Flow) -> Response:
+    """Who finished with which code, and whose games fell short of the minimum play: the list to pay by."""
+    data = await asyncio.to_thread(study_admin.completions, flow, run_id)
+    await asyncio.to_thread(study_admin.audit, flow, run_id, "completions", "", {})
+    return Response(data, media_type="text/csv",
+                    headers={"Content-Disposition": f'attachment; filename="study-run-{run_id}-completions.csv"'})
+
+
 @router.get("/api/admin/runs/{run_id}/release", dependencies=[Admin], response_class=Response, responses=ZIP)
 async def download_release(run_id: int, flow: Flow, include_pilot: bool = False,
                            include_excluded: bool = False) -> Response:

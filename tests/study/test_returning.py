@@ -127,6 +127,25 @@ def test_a_returning_panel_member_resumes_their_own_code_and_phase(app):
         assert [e.phase for e in returned] == ["practice", "practice"]
 
 
+def test_without_a_panel_id_the_same_browser_goes_on_and_a_finished_one_starts_anew(app):
+    async def scenario(client, run):
+        code = (await enroll(client, run, None, browser="lab-1")).json()["code"]
+        await to_practice(client, code)
+        back = (await enroll(client, run, None, browser="lab-1")).json()["code"]  # Back, then the study link
+        view = (await client.get(f"/api/study/p/{back}")).json()
+        other = (await enroll(client, run, None, browser="lab-2")).json()["code"]
+        await client.post(f"/api/study/p/{code}/withdraw")
+        after = (await enroll(client, run, None, browser="lab-1")).json()["code"]  # the next person at lab-1
+        return code, back, view, other, after
+
+    code, back, view, other, after = play(app, scenario)
+    assert back == code and view["phase"]["kind"] == "practice"
+    assert len({code, other, after}) == 3
+    with app.state.sessions() as db:
+        returned = db.scalars(select(PhaseEvent).where(PhaseEvent.kind == "returned")).all()
+        assert [e.phase for e in returned] == ["practice"]
+
+
 def test_the_same_panel_id_in_another_condition_is_refused_naming_the_enrolled_one(app):
     async def scenario(client, run):
         await enroll(client, run, "PID-1", "2h1a")
@@ -411,3 +430,31 @@ def test_the_migration_keeps_duplicate_panel_ids_and_marks_the_later_ones(tmp_pa
     assert [tuple(r) for r in rows] == [("AAAA", "P-1"), ("BBBB", "P-1#dup-2"), ("CCCC", None), ("DDDD", None)]
     command.downgrade(config, "86940e18b485")
     engine.dispose()
+
+
+def test_practice_can_be_made_a_minimum_before_the_study_starts(tmp_path):
+    config = tmp_path / "study.toml"
+    config.write_text(DEMO_CONFIG.read_text().replace("practice_partner =", "min_practice_games = 1\npractice_partner ="))
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, study_config=config)
+    migrate(settings)
+    app = create_app(settings)
+
+    async def scenario(client, run):
+        code = (await enroll(client, run, None)).json()["code"]
+        instructions = await to_practice(client, code)
+        early = await client.post(f"/api/study/p/{code}/advance", json={"phase_index": 3})
+        started = (await client.post(f"/api/study/p/{code}/practice")).json()
+        during = await client.post(f"/api/study/p/{code}/advance", json={"phase_index": 3})
+        with app.state.sessions() as db:
+            db.execute(update(Game).where(Game.id == started["game"]["game_id"]).values(status="finished"))
+            db.commit()
+        view = (await client.get(f"/api/study/p/{code}")).json()
+        ready = await client.post(f"/api/study/p/{code}/advance", json={"phase_index": 3})
+        return instructions, early, started, during, view, ready
+
+    instructions, early, started, during, view, ready = play(app, scenario)
+    assert instructions["practice"] == {"n_played": 0, "n_finished": 0, "n_required": 1}
+    assert early.status_code == 409 and "1 more practice game to finish first" in early.text
+    assert during.status_code == 409  # a game begun is not a game finished
+    assert view["practice"] == {"n_played": 1, "n_finished": 1, "n_required": 1}
+    assert ready.status_code == 200 and ready.json()["phase"]["index"] == 4

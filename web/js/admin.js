@@ -60,6 +60,7 @@ function chooseRun() {
   $("export-pilot").href = `/api/admin/runs/${state.run.id}/export?include_pilot=true`;
   $("release").href = `/api/admin/runs/${state.run.id}/release`;
   $("release-all").href = `/api/admin/runs/${state.run.id}/release?include_pilot=true&include_excluded=true`;
+  $("completions").href = `/api/admin/runs/${state.run.id}/completions`;
   state.ticks = 0;
   refresh();
 }

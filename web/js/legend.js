@@ -1,19 +1,20 @@
 // The kitchen's legend: each icon drawn by render.js beside what it means, and the chefs' colours for this game.
 // `legendEntries` is pure (node tests); `legendElement` builds the DOM list.
 import { el } from "./dom.js";
-import { legendOps, paint } from "./render.js";
+import { chefColours, legendOps, paint } from "./render.js";
 import { chefLabel, seatName } from "./texts.js";
 
 /**
  * What the legend lists for a game: first the chefs (own first), then the kitchen's things in the order a soup is made.
  * Each entry is one line: its icons (render.js `legendOps` kinds) and what they mean.
  * @param {number} mySeat  @param {string[]} seatKinds
- * @returns {Array<{icons: Array<{kind: string, chef?: {seat: number, label: string, isMine: boolean}}>, text: string}>}
+ * @returns {Array<{icons: Array<{kind: string, chef?: {colour: {fill: string, text: string}, label: string, isMine: boolean}}>, text: string}>}
  */
 export function legendEntries(mySeat, seatKinds) {
   const seats = [mySeat, ...seatKinds.map((_, seat) => seat).filter((seat) => seat !== mySeat)].filter((seat) => seat >= 0);
+  const colours = chefColours(mySeat, seatKinds);
   const chefs = seats.map((seat) => ({
-    icons: [{ kind: "chef", chef: { seat, label: chefLabel(seat, mySeat, seatKinds), isMine: seat === mySeat } }],
+    icons: [{ kind: "chef", chef: { colour: colours[seat], label: chefLabel(seat, mySeat, seatKinds), isMine: seat === mySeat } }],
     text: seat === mySeat ? `You (${seatName(seat)}): black ring` : `${seatKinds[seat] === "agent" ? "AI partner" : "Your teammate"} (${seatName(seat)})`,
   }));
   const icons = (...kinds) => kinds.map((kind) => ({ kind }));

@@ -9,9 +9,25 @@ export const PALETTE = {
   pot: "#333333", potRim: "#5b5b5b", slot: "#eadfc9", serving: "#009e73", crate: "#8b5a2b",
   onion: "#e69f00", onionEdge: "#8f6200", sprout: "#2f7d32", dish: "#ffffff", dishEdge: "#6f6f6f", soup: "#d55e00",
   ready: "#009e73", timer: "#ffffff",
-  seats: ["#0072b2", "#cc79a7", "#56b4e9", "#f0e442"],
-  seatText: ["#ffffff", "#000000", "#000000", "#000000"],
+  // chefs by role, the same in every game and condition: you, the other people (in seat order), the AI partners
+  me: { fill: "#0072b2", text: "#ffffff" },
+  people: [{ fill: "#cc79a7", text: "#000000" }, { fill: "#56b4e9", text: "#000000" }, { fill: "#ffffff", text: "#000000" }],
+  agent: { fill: "#f0e442", text: "#000000" },
 };
+
+/**
+ * Each seat's chef colour, by role: the participant's own always blue, AI partners always yellow, other people pink
+ * then sky blue. A spectator (mySeat -1) sees the people in the colours a participant would, first seat first.
+ * @param {number} mySeat  @param {string[]} seatKinds
+ * @returns {Array<{fill: string, text: string}>}
+ */
+export function chefColours(mySeat, seatKinds) {
+  const people = seatKinds.map((kind, seat) => seat).filter((seat) => seatKinds[seat] !== "agent" && seat !== mySeat);
+  const first = mySeat >= 0 ? [] : [PALETTE.me];
+  const others = [...first, ...PALETTE.people];
+  return seatKinds.map((kind, seat) => seat === mySeat ? PALETTE.me : kind === "agent" ? PALETTE.agent :
+    others[people.indexOf(seat)] ?? PALETTE.people.at(-1));
+}
 const DIRECTIONS = [[0, -1], [0, 1], [1, 0], [-1, 0]]; // orient: NORTH, SOUTH, EAST, WEST
 
 /**
@@ -100,22 +116,22 @@ export function potOps(pot, x0, y0, s) {
   return ops;
 }
 
-/** One chef: its seat's colour, a black ring for the participant's own, a label inside, what it holds in front. */
-export function chefOps(player, seat, label, isMine, s) {
+/** One chef: its role's colour, a black ring for the participant's own, a label inside, what it holds in front. */
+export function chefOps(player, colour, label, isMine, s) {
   const [x, y] = player.pos;
   const cx = x * s + s / 2, cy = y * s + s / 2;
   const [dx, dy] = DIRECTIONS[player.orient];
   const r = s * 0.33;
   const ops = [];
   if (isMine) ops.push({ op: "circle", x: cx, y: cy, r: r + Math.max(2, s * 0.05), fill: "#000000" });
-  ops.push({ op: "circle", x: cx, y: cy, r, fill: PALETTE.seats[seat % 4], stroke: "#222222", lineWidth: Math.max(1, s * 0.025) });
+  ops.push({ op: "circle", x: cx, y: cy, r, fill: colour.fill, stroke: "#222222", lineWidth: Math.max(1, s * 0.025) });
   if (!player.held) { // the nose shows where the chef faces; a held item shows it otherwise
     const px = -dy, py = dx;
     ops.push({ op: "poly", closed: true, fill: "#222222", points: [[cx + dx * s * 0.47, cy + dy * s * 0.47],
       [cx + dx * r * 0.95 + px * s * 0.11, cy + dy * r * 0.95 + py * s * 0.11], [cx + dx * r * 0.95 - px * s * 0.11, cy + dy * r * 0.95 - py * s * 0.11]] });
   }
   // the label at the centre, a held item at the rim: apart at any tile size from 32 px (render.test.js)
-  ops.push({ op: "text", x: cx, y: cy, text: label, size: Math.max(8, s * 0.19), fill: PALETTE.seatText[seat % 4], weight: "bold", role: "chef" });
+  ops.push({ op: "text", x: cx, y: cy, text: label, size: Math.max(8, s * 0.19), fill: colour.text, weight: "bold", role: "chef" });
   if (player.held) ops.push(...itemIcon(player.held.name, cx + dx * s * 0.37, cy + dy * s * 0.37, s, 0.6));
   return ops;
 }
@@ -131,14 +147,16 @@ export function frame(layout, snapshot, mySeat, seatKinds, size = 64) {
   layout.grid.forEach((row, y) => [...row].forEach((ch, x) => ops.push(...tileOps("XPODS".includes(ch) ? ch : " ", x * s, y * s, s))));
   for (const pot of snapshot.pots) ops.push(...potOps(pot, pot.pos[0] * s, pot.pos[1] * s, s));
   for (const obj of snapshot.counter_objects) ops.push(...itemIcon(obj.name, obj.pos[0] * s + s / 2, obj.pos[1] * s + s / 2, s));
-  snapshot.players.forEach((player, seat) => ops.push(...chefOps(player, seat, chefLabel(seat, mySeat, seatKinds), seat === mySeat, s)));
+  const colours = chefColours(mySeat, seatKinds.length ? seatKinds : snapshot.players.map(() => "human"));
+  snapshot.players.forEach((player, seat) => ops.push(...chefOps(player, colours[seat] ?? PALETTE.people.at(-1),
+    chefLabel(seat, mySeat, seatKinds), seat === mySeat, s)));
   return ops;
 }
 
 /**
  * The drawing of one legend entry in a `size`-pixel square: a tile, an item or a chef.
  * @param {"onion"|"dish"|"soup"|"onionBox"|"dishRack"|"pot"|"cooking"|"ready"|"serving"|"counter"|"chef"} kind
- * @param {{seat?: number, label?: string, isMine?: boolean}} chef for kind "chef"
+ * @param {{colour?: {fill: string, text: string}, label?: string, isMine?: boolean}} chef for kind "chef"
  */
 export function legendOps(kind, size, chef = {}) {
   const s = size, c = s / 2;
@@ -151,7 +169,7 @@ export function legendOps(kind, size, chef = {}) {
     return ops;
   }
   if (kind === "chef") {
-    return [...tileOps(" ", 0, 0, s), ...chefOps({ pos: [0, 0], orient: 2, held: null }, chef.seat ?? 0, chef.label ?? "", !!chef.isMine, s)];
+    return [...tileOps(" ", 0, 0, s), ...chefOps({ pos: [0, 0], orient: 2, held: null }, chef.colour ?? PALETTE.me, chef.label ?? "", !!chef.isMine, s)];
   }
   return [...tileOps(" ", 0, 0, s), ...itemIcon(kind, c, c, s, 1.3)];
 }

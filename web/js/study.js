@@ -66,10 +66,10 @@ function paragraphs(text) { return text.split(/\n\s*\n/).map((p) => el("p", { te
  * @typedef {{phase: string, status: string, is_online: boolean}} Teammate
  * @typedef {{game_id: number, token: string, layout: string, partner: string, horizon: number, is_finished: boolean, deliveries: number, score: number}} StudyGame
  * @typedef {{consent: {text: string, version: string}}} ConsentView
- * @typedef {{instructions: string}} InstructionsView
+ * @typedef {{instructions: string, n_games: number, horizon: number, practice_horizon: number, min_practice_games: number}} InstructionsView
  * @typedef {{questions: object[], answers: Object<string, *>}} QuestionsView
  * @typedef {{questionnaire: object, answers: Object<string, *>}} QuestionnaireView
- * @typedef {{practice: {n_played: number}, game?: StudyGame}} PracticeView
+ * @typedef {{practice: {n_played: number, n_finished: number, n_required: number}, game?: StudyGame}} PracticeView
  * @typedef {{waiting: {waited_s: number, limit_s: number, is_matched: boolean}}} WaitingView
  * @typedef {{game: StudyGame}} GameView
  * @typedef {{}} CompleteView
@@ -140,8 +140,17 @@ function questions(view) {
   }));
 }
 
+/** How long the study's games are, from the config (so no instructions text can leave it out). */
+function lengthText(view) {
+  const practice = view.min_practice_games
+    ? `First play at least ${count(view.min_practice_games, "practice game")} of ${view.practice_horizon} steps. `
+    : `Practice games last ${view.practice_horizon} steps. `;
+  return `${practice}Then you play ${count(view.n_games, "game")}, each ${view.horizon} steps long. ` +
+    "A step passes as soon as every chef has chosen a key, so a game takes as long as the team's pace.";
+}
+
 function instructions(view) {
-  screen("How to play", ...paragraphs(view.instructions),
+  screen("How to play", ...paragraphs(view.instructions), el("p", { class: "length", text: lengthText(view) }),
     el("p", {}, "Keys: ", el("kbd", { text: "↑ ↓ ← →" }), " or ", el("kbd", { text: "W A S D" }), " move · ",
       el("kbd", { text: "Space" }), " interact · ", el("kbd", { text: "X" }), " stay."),
     actionButton("Continue to practice", () => next(view)));
@@ -195,22 +204,31 @@ function gameArea(view, onOver, side = []) {
 }
 
 function practice(view) {
+  const { n_played: played, n_finished: finished, n_required: required } = view.practice;
   const ready = actionButton("I'm ready: start the study", () => next(view));
-  const another = actionButton(view.practice.n_played ? "Start another practice game" : "Start a practice game", async () => {
+  const left = (done) => Math.max(0, required - done);
+  const hold = el("span", { class: "hold" });
+  const holdUntil = (done) => {
+    ready.disabled = left(done) > 0;
+    hold.textContent = left(done) ? ` Finish ${count(left(done), "more practice game")} to start the study.` : "";
+  };
+  holdUntil(finished);
+  const another = actionButton(played ? "Start another practice game" : "Start a practice game", async () => {
     try { showError(""); render(await api("/practice", {})); } catch (error) { showError(error.message); }
   });
+  const how = required ? `Play at least ${count(required, "practice game")}; practise as long as you like.` :
+    "Practise as long as you like.";
   if (view.game && !view.game.is_finished) {
     const tutorial = tutorialPanel(`ibts-tutorial-${view.code}`);
-    const { area, start } = gameArea(view, () => { another.disabled = false; }, [tutorial]);
+    const { area, start } = gameArea(view, () => { another.disabled = false; holdUntil(finished + 1); }, [tutorial]);
     another.disabled = true;
     screen("Practice", el("p", { class: "intro", text: `Practice with a computer partner on the ${view.game.layout.replaceAll("_", " ")} kitchen. ` +
-      "Practise as long as you like; this does not count." }), area, el("p", {}, another, " ", ready));
+      `${how} This does not count.` }), area, el("p", {}, another, " ", ready, hold));
     start();
   } else {
-    const played = view.practice.n_played;
-    screen("Practice", el("p", { text: played ? `You have played ${count(played, "practice game")}. Practise as long as you like, then start the study.` :
-      "Play a practice game first: a short tutorial beside the kitchen shows how to make a soup. Practise as long as you like, then start the study." }),
-    el("p", {}, another, " ", ready));
+    screen("Practice", el("p", { text: played ? `You have played ${count(played, "practice game")}. ${how} Then start the study.` :
+      `Play a practice game first: a short tutorial beside the kitchen shows how to make a soup. ${how} Then start the study.` }),
+    el("p", {}, another, " ", ready, hold));
   }
 }
 

@@ -1,6 +1,6 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { fitTile, frame, legendOps, PALETTE } from "../js/render.js";
+import { chefColours, fitTile, frame, legendOps, PALETTE } from "../js/render.js";
 import { actionForKey, ACTIONS } from "../js/input.js";
 import { parseServer, MESSAGE_TYPES } from "../js/net.js";
 
@@ -101,12 +101,29 @@ test("tiles fit the box they are given, within readable limits", () => {
 
 test("every legend icon draws inside its square", () => {
   for (const kind of ["onion", "dish", "soup", "onionBox", "dishRack", "pot", "cooking", "ready", "serving", "counter", "chef"]) {
-    const ops = legendOps(kind, 30, { seat: 1, label: "AI" });
+    const ops = legendOps(kind, 30, { colour: PALETTE.agent, label: "AI" });
     assert.ok(ops.length >= 1, kind);
     for (const o of ops.filter((op) => op.op === "circle")) {
       assert.ok(o.x - o.r >= -3 && o.x + o.r <= 33 && o.y - o.r >= -3 && o.y + o.r <= 33, `${kind} circle inside`);
     }
   }
+});
+
+test("a chef's colour says its role, the same at any seat and in either condition", () => {
+  const solo = chefColours(0, ["human", "agent"]);
+  const pairSeat1 = chefColours(1, ["human", "human", "agent"]);
+  const pairSeat0 = chefColours(0, ["human", "human", "agent"]);
+  assert.deepEqual([solo[0], pairSeat1[1], pairSeat0[0]], [PALETTE.me, PALETTE.me, PALETTE.me], "you: one colour");
+  assert.deepEqual([solo[1], pairSeat1[2], pairSeat0[2]], [PALETTE.agent, PALETTE.agent, PALETTE.agent], "the AI: one colour");
+  assert.equal(pairSeat1[0], pairSeat0[1], "the teammate: one colour");
+  const fills = new Set(pairSeat0.map((c) => c.fill));
+  assert.equal(fills.size, 3, "you, the teammate and the AI differ");
+  const watched = chefColours(-1, ["human", "human", "agent"]);
+  assert.equal(new Set(watched.map((c) => c.fill)).size, 3, "a spectator tells all three apart");
+  const chefs = frame({ grid: ["XXXXX", "X   X", "XXXXX"] }, { pots: [], counter_objects: [],
+    players: [{ pos: [1, 1], orient: 0, held: null }, { pos: [2, 1], orient: 0, held: null }, { pos: [3, 1], orient: 0, held: null }] },
+  1, ["human", "human", "agent"], 40).filter((op) => op.op === "circle" && op.fill !== "#000000").map((op) => op.fill);
+  assert.deepEqual(chefs, [PALETTE.people[0].fill, PALETTE.me.fill, PALETTE.agent.fill]);
 });
 
 test("keys map to the reference action order", () => {
