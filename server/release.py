@@ -183,7 +183,8 @@ def build_records(db: Session, run_id: int, options: ReleaseOptions) -> ReleaseR
                       "horizon": rules.horizon, "n_steps": n_steps,
                       "points": game.deliveries * rules.delivery_reward, "score": game.score,
                       "deliveries": game.deliveries, "status": status, "status_reason": reason,
-                      "paused_s": paused_s, "disconnections": disconnections, "below_minimum": short, "server_commit": game.server_commit,
+                      "paused_s": paused_s, "disconnections": disconnections, "below_minimum": short,
+                      "server_commit": game.server_commit,
                       "protocol_version": game.protocol_version, "config_version": run.config_version,
                       "config_sha256": run.config_sha256})
     questions = _releasable_questions(config)

@@ -10,7 +10,7 @@ import csv
 import io
 import json
 import zipfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -400,8 +400,8 @@ def _csv(rows: Iterable[dict[str, Any]]) -> str:
     return out.getvalue()
 
 
-def short_games(db: Session, config: StudyConfig, assignments: list[Assignment],
-                people: list[Participant]) -> dict[int, list[int]]:
+def short_games(db: Session, config: StudyConfig, assignments: Sequence[Assignment],
+                people: Sequence[Participant]) -> dict[int, list[int]]:
     """Participant id -> the block games (database ids) in which they fell short of `config.minimum_play`."""
     minimum = config.minimum_play
     played = [a for a in assignments if a.block is not None and a.game_id is not None and a.team_id is not None]
@@ -427,9 +427,12 @@ def short_games(db: Session, config: StudyConfig, assignments: list[Assignment],
 
 
 def completions(flow: StudyFlow, run_id: int) -> str:
-    """The completions list, as CSV: each participant's panel id, status and the code they were given, and the
-    block games in which they fell short of the config's `minimum_play`. What the experimenter checks a panel's
-    submissions against before paying; it holds panel ids, so it is for the experimenter only (never released)."""
+    """The completions list, as CSV: each participant's panel id, status, code given and short games.
+
+    The short games are the block games in which they fell short of the config's `minimum_play`. It is what the
+    experimenter checks a panel's submissions against before paying; it holds panel ids, so it is for the
+    experimenter only (never released).
+    """
     with flow.sessions() as db:
         run = flow.get_run(db, run_id)
         config = flow.config(run)

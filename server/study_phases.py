@@ -15,6 +15,7 @@ Everything runs inside the flow's lock and one transaction (`PhaseContext.db`); 
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -27,6 +28,7 @@ from server.errors import Conflict, Invalid
 from server.models import Assignment, GameStatus, Participant, ParticipantStatus, StudyRun, Team, TeamStatus
 from server.study_views import (
     ConsentText,
+    GameLength,
     Instrument,
     ItemOut,
     PracticeCount,
@@ -60,12 +62,7 @@ class ConsentView(BaseModel):
 
 class InstructionsView(BaseModel):
     instructions: str
-    n_games: int
-    """Block games in the study (partners x kitchens)."""
-    horizon: int
-    """Steps per block game."""
-    practice_horizon: int
-    min_practice_games: int
+    length: GameLength
 
 
 class QuestionsView(BaseModel):
@@ -150,10 +147,9 @@ class InstructionsHandler(PhaseHandler):
     def view(self, ctx: PhaseContext) -> InstructionsView:
         config = ctx.config
         condition = config.conditions[ctx.participant.condition]
-        return InstructionsView(instructions=config.instructions.strip(),
-                                n_games=len(condition.partners) * len(condition.layouts), horizon=config.horizon,
-                                practice_horizon=config.practice_horizon,
-                                min_practice_games=config.min_practice_games)
+        return InstructionsView(instructions=config.instructions.strip(), length=GameLength(
+            n_games=len(condition.partners) * len(condition.layouts), horizon=config.horizon,
+            practice_horizon=config.practice_horizon, min_practice_games=config.min_practice_games))
 
 
 class QuestionsHandler(PhaseHandler):
@@ -347,7 +343,7 @@ HANDLERS: dict[str, PhaseHandler] = {handler.kind: handler for handler in (
 """The handler of each phase kind (`study.protocol.PhaseKind`)."""
 
 
-def _finished(ctx: PhaseContext, played: list[Assignment]) -> int:
+def _finished(ctx: PhaseContext, played: Sequence[Assignment]) -> int:
     """How many of these practice games were played to their end."""
     games = q.games_by_id(db=ctx.db, game_ids=[a.game_id for a in played if a.game_id])
     return sum(1 for game in games.values() if game.status == GameStatus.FINISHED)

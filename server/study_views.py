@@ -108,6 +108,17 @@ class Teammate(BaseModel):
     is_online: bool
 
 
+class GameLength(BaseModel):
+    """How long the study's games are, for the instructions."""
+
+    n_games: int
+    """Block games in the study (partners x kitchens)."""
+    horizon: int
+    """Steps per block game."""
+    practice_horizon: int
+    min_practice_games: int
+
+
 class ParticipantView(BaseModel):
     """Everything the participant page needs for the current phase; only the current kind's fields are sent."""
 
@@ -120,6 +131,7 @@ class ParticipantView(BaseModel):
     completion: Completion | None = None
     consent: ConsentText | None = None
     instructions: str | None = None
+    length: GameLength | None = None
     questions: list[Question] | None = None
     questionnaire: Instrument | None = None
     answers: dict[str, Any] | None = None

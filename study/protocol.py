@@ -115,8 +115,11 @@ MAX_CODE_LENGTH = 64
 
 @dataclass(frozen=True)
 class MinimumPlay:
-    """What a participant must do in a block game for it to count; a game short of it is flagged in the data
-    (the release's `games.below_minimum`, the completions list), never refused or cut."""
+    """What a participant must do in a block game for it to count.
+
+    A game short of it is flagged in the data (the release's `games.below_minimum`, the completions list), never
+    refused or cut.
+    """
 
     __pydantic_config__ = _STRICT
     actions: int = 0

@@ -24,6 +24,7 @@ from overcooked.rewards import compute_rewards
 from overcooked.snapshot import to_snapshot
 from overcooked.state import reset
 from overcooked.trace import first_difference
+from study.protocol import MinimumPlay
 from study.release import (
     ReleaseError,
     _layout_of,
@@ -35,7 +36,6 @@ from study.release import (
     read_manifest,
     read_table,
 )
-from study.protocol import MinimumPlay
 from study.release_schema import TABLES, Column, columns_of
 
 _IPV4 = re.compile(r"(?<![\d.])(?:\d{1,3}\.){3}\d{1,3}(?![\d.])")

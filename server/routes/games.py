@@ -53,7 +53,8 @@ def demo_layouts() -> list[DemoLayout]:
 def demo(body: DemoGame, request: Request, db: DbSession, settings: AppSettings, rooms: Rooms) -> CreatedGame:
     """A public practice game: humans in every seat but the last, the greedy agent in the last.
 
-    At most `IBTS_DEMO_PER_MIN` a minute per address and `IBTS_DEMO_TOTAL_PER_MIN` from all, and none while `IBTS_MAX_ROOMS` games are live.
+    At most `IBTS_DEMO_PER_MIN` a minute per address and `IBTS_DEMO_TOTAL_PER_MIN` from all, and none while
+    `IBTS_MAX_ROOMS` games are live.
     """
     throttle(request, "demo", settings.demo_per_min, "practice games", settings.demo_total_per_min)
     if len(rooms.rooms) >= settings.max_rooms:

@@ -382,3 +382,33 @@ def test_a_home_page_practice_game_for_two_gives_the_link_for_the_friend(server,
         wait_step(who, 0)
     expect(friend.locator("#who")).to_contain_text("You are P2")
     expect(page.locator("ul.legend")).to_contain_text("Your teammate (P2)")
+
+
+def test_at_800_by_600_the_practice_game_its_legend_and_the_ready_button_fit_without_scrolling(server, browser):
+    from playwright.sync_api import expect
+
+    page = new_page(browser, 800, 600)
+    enroll(page, server, "1h1a")
+    page.check("#agree")
+    page.click("button:has-text('Continue')")
+    page.fill("#q-age", "30")
+    with page.expect_response(lambda r: r.url.endswith("/answer")):
+        page.locator("#q-age").dispatch_event("change")
+    with page.expect_response(lambda r: r.url.endswith("/answer")):
+        page.select_option("#q-gender", "Prefer not to say")
+    page.click("button:has-text('Continue')")
+    expect(page.locator("h1")).to_have_text("How to play")
+    length = page.locator("p.length").inner_text()
+    assert f"each {HORIZON} steps long" in length and f"Practice games last {PRACTICE_HORIZON} steps" in length
+    page.click("text=Continue to practice")
+    page.click("text=Start a practice game")
+    wait_step(page, 0)
+    expect(page.locator("ul.legend li")).not_to_have_count(0)
+    shot(page, "practice_800x600")
+    for what in ("#kitchen", "ul.legend", ".tutorial", ".help", "button:has-text(\"I'm ready\")"):
+        box = page.locator(what).first.bounding_box()
+        assert box["y"] + box["height"] <= 600 and box["x"] + box["width"] <= 800, f"{what} is off screen: {box}"
+    kitchen, tutorial = page.locator("#kitchen").bounding_box(), page.locator(".tutorial").bounding_box()
+    assert kitchen["x"] + kitchen["width"] <= tutorial["x"], "the tutorial is beside the kitchen, not over it"
+    assert kitchen["width"] / 9 >= 30, "pipeline's tiles stay large enough to play"
+    assert page.evaluate("document.documentElement.scrollHeight") <= 600

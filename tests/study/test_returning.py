@@ -434,7 +434,8 @@ def test_the_migration_keeps_duplicate_panel_ids_and_marks_the_later_ones(tmp_pa
 
 def test_practice_can_be_made_a_minimum_before_the_study_starts(tmp_path):
     config = tmp_path / "study.toml"
-    config.write_text(DEMO_CONFIG.read_text().replace("practice_partner =", "min_practice_games = 1\npractice_partner ="))
+    text = DEMO_CONFIG.read_text()
+    config.write_text(text.replace("practice_partner =", "min_practice_games = 1\npractice_partner ="))
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, study_config=config)
     migrate(settings)
     app = create_app(settings)

@@ -37,15 +37,23 @@ function kitchenBox(view) {
   const canvas = view.canvas;
   const row = canvas.closest(".play-row");
   let width = canvas.parentElement?.clientWidth ?? 720;
+  let below = 0; // a narrow window's grid (site.css) puts the legend under the kitchen, across the row
   if (row) {
     const style = getComputedStyle(row);
+    const gap = parseFloat(style.columnGap) || 0;
     const others = [...row.children].filter((child) => !child.contains(canvas));
-    width = style.flexWrap === "wrap" ? row.clientWidth :
-      row.clientWidth - others.reduce((sum, child) => sum + child.offsetWidth + (parseFloat(style.columnGap) || 0), 0);
+    const isGrid = style.display === "grid";
+    const under = isGrid ? others.filter((child) => getComputedStyle(child).gridColumnStart === "1") : [];
+    const beside = others.filter((child) => !under.includes(child));
+    const besideWidth = isGrid ? Math.max(0, ...beside.map((child) => child.offsetWidth + gap)) : // one column
+      beside.reduce((sum, child) => sum + child.offsetWidth + gap, 0);
+    width = row.clientWidth - besideWidth;
+    below = under.reduce((sum, child) => sum + child.offsetHeight + (parseFloat(style.rowGap) || 0), 0);
   }
   const top = canvas.getBoundingClientRect().top + window.scrollY;
   const border = canvas.offsetWidth - canvas.clientWidth;
-  return { maxW: view.maxW ?? width - border, maxH: view.maxH ?? window.innerHeight - top - border - (view.reserveBelow ?? 90) };
+  return { maxW: view.maxW ?? width - border,
+    maxH: view.maxH ?? window.innerHeight - top - border - below - (view.reserveBelow ?? 90) };
 }
 
 /** Move the focus off a button or link (onto the kitchen), so Space and Enter cannot press it by accident. */
@@ -114,7 +122,8 @@ export function startGame(view, token, hooks = {}) {
       const others = msg.seat_kinds.map((kind, seat) => seat === msg.seat ? null :
         `${seatName(seat)}: ${kind === "agent" ? "the AI partner" : "your human teammate"}`).filter(Boolean);
       setText(view.who, `You are ${seatName(msg.seat)}, the chef with the black ring${others.length ? ` · ${others.join(" · ")}` : ""}.`);
-      view.legend?.replaceChildren(legendElement(msg.seat, msg.seat_kinds));
+      const narrow = window.matchMedia?.("(max-width: 900px)").matches; // site.css lays the legend out across
+      view.legend?.replaceChildren(legendElement(msg.seat, msg.seat_kinds, narrow ? 22 : 30));
       hooks.onWelcome?.(msg);
     },
     state: (msg) => {

@@ -66,7 +66,7 @@ function paragraphs(text) { return text.split(/\n\s*\n/).map((p) => el("p", { te
  * @typedef {{phase: string, status: string, is_online: boolean}} Teammate
  * @typedef {{game_id: number, token: string, layout: string, partner: string, horizon: number, is_finished: boolean, deliveries: number, score: number}} StudyGame
  * @typedef {{consent: {text: string, version: string}}} ConsentView
- * @typedef {{instructions: string, n_games: number, horizon: number, practice_horizon: number, min_practice_games: number}} InstructionsView
+ * @typedef {{instructions: string, length: {n_games: number, horizon: number, practice_horizon: number, min_practice_games: number}}} InstructionsView
  * @typedef {{questions: object[], answers: Object<string, *>}} QuestionsView
  * @typedef {{questionnaire: object, answers: Object<string, *>}} QuestionnaireView
  * @typedef {{practice: {n_played: number, n_finished: number, n_required: number}, game?: StudyGame}} PracticeView
@@ -141,11 +141,11 @@ function questions(view) {
 }
 
 /** How long the study's games are, from the config (so no instructions text can leave it out). */
-function lengthText(view) {
-  const practice = view.min_practice_games
-    ? `First play at least ${count(view.min_practice_games, "practice game")} of ${view.practice_horizon} steps. `
-    : `Practice games last ${view.practice_horizon} steps. `;
-  return `${practice}Then you play ${count(view.n_games, "game")}, each ${view.horizon} steps long. ` +
+function lengthText({ length }) {
+  const practice = length.min_practice_games
+    ? `First play at least ${count(length.min_practice_games, "practice game")} of ${length.practice_horizon} steps. `
+    : `Practice games last ${length.practice_horizon} steps. `;
+  return `${practice}Then you play ${count(length.n_games, "game")}, each ${length.horizon} steps long. ` +
     "A step passes as soon as every chef has chosen a key, so a game takes as long as the team's pace.";
 }
 
@@ -198,7 +198,7 @@ function gameArea(view, onOver, side = []) {
     el("p", { class: "bar" }, parts.step, " · ", parts.score, " · ", parts.status), parts.notice, pause,
     el("div", { class: "play-row" }, el("div", { class: "kitchen" }, parts.canvas),
       ...side.filter((part) => part.element).map((part) => el("aside", { class: "side" }, part.element)),
-      el("aside", { class: "side" }, parts.legend)),
+      el("aside", { class: "side legend-side" }, parts.legend)),
     el("p", { class: "help", text: "Move: arrow keys (or WASD) · Interact: Space · Stay: X. The game moves on once every chef has chosen." }));
   return { area, start: () => { app.classList.add("playing"); game = startGame(parts, view.game.token, hooks); } };
 }
