@@ -61,6 +61,8 @@ router = APIRouter()
 CONFIGS = Path(__file__).parents[2] / "study" / "configs"
 ZIP: dict[int | str, dict[str, Any]] = {200: {"content": {"application/zip": {}}, "description": "A zip archive."}}
 """The OpenAPI description of a route that answers with a zip file."""
+CSV: dict[int | str, dict[str, Any]] = {200: {"content": {"text/csv": {}}, "description": "A CSV table."}}
+"""The OpenAPI description of a route that answers with a CSV table."""
 
 
 @router.post("/api/admin/login")
@@ -191,7 +193,7 @@ async def export(run_id: int, flow: Flow, include_pilot: bool = False) -> Respon
 
 
 @router.get("/api/admin/runs/{run_id}/completions", dependencies=[Admin], response_class=Response,
-            responses={200: {"content": {"text/csv": {}}}})
+            responses=CSV)
 async def completions(run_id: int, flow: Flow) -> Response:
     """Who finished with which code, and whose games fell short of the minimum play: the list to pay by."""
     data = await asyncio.to_thread(study_admin.completions, flow, run_id)

@@ -27,7 +27,7 @@ def test_every_rest_route_documents_its_response_model(tmp_path):
     assert routes == documented and len(routes) > 30
     for path, method in sorted(documented):
         content = spec["paths"][path][method]["responses"]["200"]["content"]
-        if "application/zip" in content:  # the exports: a zip file, no JSON
+        if "application/zip" in content or "text/csv" in content:  # the exports and the completions list
             continue
         assert refers_to_a_model(content["application/json"]["schema"]), (method, path)
 
