@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test test-pg-restart lint pytest bench bench-training bench-server simulate-study human-data check-traces sweep clean
+.PHONY: serve test test-pg-restart lint pytest bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -75,6 +75,14 @@ human-data: $(STAMP)
 
 check-traces: $(STAMP)
 	$(PY) -m overcooked check-trace tests/data/engine-traces/*.jsonl.gz tests/data/human_traces/*/*.jsonl.gz
+
+# A real LLM for the LLM partners: llama.cpp's server with SmolLM2-135M on 127.0.0.1:8080, in its own venv (.venv-llm;
+# the first run builds it, about 15 minutes). Prints the IBTS_LLM_* settings to export. Not part of `make test`.
+llm-local:
+	bash tools/llm_local.sh start
+
+llm-local-stop:
+	bash tools/llm_local.sh stop
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -222,13 +222,17 @@ class LLMStats:
     prompt_tokens: int = 0
     completion_tokens: int = 0
     latencies_s: list[float] = field(default_factory=list)
+    replies: dict[str, int] = field(default_factory=dict)
+    """How often each reply text came back (cached or not), as the model wrote it."""
 
     def to_dict(self) -> dict[str, Any]:
-        out = {k: v for k, v in asdict(self).items() if k != "latencies_s"}
+        out = {k: v for k, v in asdict(self).items() if k not in ("latencies_s", "replies")}
+        answered = self.requests - self.failures - self.over_budget
+        out["invalid_rate"] = self.invalid / answered if answered else None
         if self.latencies_s:
             out["latency_s"] = {"mean": float(np.mean(self.latencies_s)),
-                                "p50": float(np.percentile(self.latencies_s, 50)),
-                                "p95": float(np.percentile(self.latencies_s, 95))}
+                                **{f"p{q}": float(np.percentile(self.latencies_s, q)) for q in (50, 95, 99)}}
+        out["replies"] = dict(sorted(self.replies.items(), key=lambda kv: (-kv[1], kv[0])))
         return out
 
 
@@ -275,6 +279,7 @@ class LLMClient:
         cached = self.cache.get(key)
         if cached is not None:
             stats.cache_hits += 1
+            stats.replies[cached] = stats.replies.get(cached, 0) + 1
             return cached
         if self.api is None:  # offline: the cache is all there is
             stats.failures += 1
@@ -305,6 +310,7 @@ class LLMClient:
             if text is None:
                 continue
             self.cache.put(key, settings.model, text)
+            stats.replies[text] = stats.replies.get(text, 0) + 1
             return str(text)
         stats.failures += 1
         return None
@@ -333,6 +339,9 @@ def shared_client(settings: LLMSettings) -> LLMClient:
 
 class LLMAgent:
     """A seat played by a persona-conditioned LLM, one chat completion per step."""
+
+    is_remote = True
+    """It waits on a network call, not a core: the server runs it on threads of its own (`server.inference`)."""
 
     def __init__(self, persona: str, client: LLMClient) -> None:
         self.persona, self.client = persona, client

@@ -177,6 +177,14 @@ class GameRoom:
         """
         return [] if self.is_over else [seat for seat in self.waiting_for() if self.seat_kinds[seat] == "human"]
 
+    def agents_awaited(self) -> list[int]:
+        """The agent seats whose action for the open step is still being computed (an LLM's takes seconds)."""
+        return [] if self.is_over else [seat for seat in self.waiting_for() if self.seat_kinds[seat] != "human"]
+
+    def step_open_s(self) -> float | None:
+        """How long the open step has been open [s]; None between steps."""
+        return None if self.open is None or self.is_over else round(time.monotonic() - self.open.opened_at, 2)
+
     def state_message(self) -> messages.State:
         return messages.State(t=self.t, snapshot=self.history.snapshots[-1], score=self.points,
                               deliveries=self.deliveries, waiting_for=self.people_awaited())

@@ -6,8 +6,9 @@ worker thread as one batched call (`agents.policy.act_many`), so the games waiti
 cost one forward pass per policy. While a group's call runs, new requests for it queue up and go
 together in its next call: batches grow with load and add no wait when the server is idle (an
 optional `window_s` waits a little longer to batch more). Agents with no batch key (scripted, plug-in
-agents) run one per call on threads of their own, so a slow one (an LLM behind a network call) holds
-one of those and never a network's worker or another game. Torch releases the GIL inside its kernels,
+agents) run one per call on threads of their own, so a slow one holds one of those and never a network's
+worker or another game. Remote agents (`is_remote`: an LLM behind a network call, about 2 s a step) batch
+among themselves but on threads of their own too, so their wait never holds a network's worker. Torch releases the GIL inside its kernels,
 so the event loop keeps serving sockets while a batch runs.
 """
 
@@ -55,6 +56,8 @@ class Inference:
     """Threads for batched network calls."""
     solo_workers: int = 8
     """Threads for agents that act one at a time (scripted and plug-in agents)."""
+    remote_workers: int = 4
+    """Threads for remote agents' batched calls (`is_remote`: they wait on a network, not on a core)."""
     window_s: float = 0.0
     """Extra wait after the first request of an idle group, to batch more games [s]."""
     stats: InferenceStats = field(default_factory=InferenceStats)
@@ -62,14 +65,16 @@ class Inference:
     _busy: set[Hashable] = field(default_factory=set)
     _executor: ThreadPoolExecutor | None = None
     _solo_executor: ThreadPoolExecutor | None = None
+    _remote_executor: ThreadPoolExecutor | None = None
     _solo: int = 0
 
     async def act(self, agent: Agent, history: History) -> int:
         """The agent's action for its game's current state (raises what the agent raised)."""
         loop = asyncio.get_running_loop()
-        if self._executor is None or self._solo_executor is None:
+        if self._executor is None or self._solo_executor is None or self._remote_executor is None:
             self._executor = ThreadPoolExecutor(self.workers, thread_name_prefix="agents")
             self._solo_executor = ThreadPoolExecutor(self.solo_workers, thread_name_prefix="agents-solo")
+            self._remote_executor = ThreadPoolExecutor(self.remote_workers, thread_name_prefix="agents-remote")
         shared = batch_key(agent)
         is_solo = shared is None  # one call each: a slow scripted or plug-in agent delays only its own game
         if is_solo:
@@ -79,7 +84,9 @@ class Inference:
         self._pending.setdefault(key, []).append(request)
         if key not in self._busy:
             self._busy.add(key)
-            asyncio.create_task(self._drain(key, self._solo_executor if is_solo else self._executor))
+            executor = self._solo_executor if is_solo else \
+                self._remote_executor if getattr(agent, "is_remote", False) else self._executor
+            asyncio.create_task(self._drain(key, executor))
         return await request.future
 
     async def _drain(self, key: Hashable, executor: ThreadPoolExecutor) -> None:
@@ -112,7 +119,7 @@ class Inference:
 
     def close(self) -> None:
         """Stop the workers (server shutdown); calls in flight finish."""
-        for executor in (self._executor, self._solo_executor):
+        for executor in (self._executor, self._solo_executor, self._remote_executor):
             if executor is not None:
                 executor.shutdown(wait=False, cancel_futures=True)
-        self._executor = self._solo_executor = None
+        self._executor = self._solo_executor = self._remote_executor = None

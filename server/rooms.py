@@ -152,5 +152,5 @@ def describe(room: GameRoom) -> dict[str, Any]:
              for seat, kind in enumerate(room.seat_kinds)]
     return {"game_id": room.game_id, "t": room.t, "score": room.score, "points": room.points,
             "deliveries": room.deliveries, "is_over": room.is_over, "paused": room.paused,
-            "waiting_for": room.people_awaited(),
-            "seats": seats}
+            "waiting_for": room.people_awaited(), "agents_waiting": room.agents_awaited(),
+            "step_open_s": room.step_open_s(), "seats": seats}

@@ -113,6 +113,10 @@ class LiveGame(BaseModel):
     points: int
     snapshot: dict[str, Any]
     waiting_for: list[int]
+    agents_waiting: list[int] = []
+    """Agent seats still computing their action for the open step (an LLM partner takes seconds)."""
+    step_open_s: float | None = None
+    """How long the open step has been open [s]."""
     paused: bool
     status: GameStatus
     seats: list[SeatLiveness]
@@ -234,6 +238,10 @@ class GameLine(BaseModel):
     connected: list[int]
     seat_kinds: list[str]
     seats: list[SeatLiveness]
+    agents_waiting: list[int] = []
+    """Agent seats still computing their action for the open step (an LLM partner takes seconds)."""
+    step_open_s: float | None = None
+    """How long the open step has been open [s]."""
 
 
 class MonitorParticipant(BaseModel):

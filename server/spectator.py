@@ -28,15 +28,18 @@ def live(flow: StudyFlow, game_id: int, room: GameRoom | None) -> LiveGame:
             snapshot, t, score = room.history.snapshots[-1], room.t, room.score
             is_running = game.status == GameStatus.RUNNING and not room.is_over
             waiting, paused = (room.people_awaited(), room.paused) if is_running else ([], False)
+            thinking, open_s = (room.agents_awaited(), room.step_open_s()) if is_running else ([], None)
         else:
             steps = crud.steps_of(db=db, game_id=game_id)
             snapshot = steps[-1].snapshot if steps else initial_snapshot(game.grid, game.layout, game.rules)
             t, score, waiting, paused = len(steps), game.score, [], False
+            thinking, open_s = [], None
         seats = [SeatLiveness(**seat) for seat in describe(room)["seats"]] if room is not None else []
         points = (room.deliveries if room is not None else game.deliveries) * RulesConfig(**game.rules).delivery_reward
         return LiveGame(game_id=game_id, layout=LayoutOut(name=game.layout, grid=game.grid), seat_kinds=seat_kinds,
                         horizon=game.rules["horizon"], t=t, score=score, points=points, snapshot=snapshot,
-                        waiting_for=waiting, paused=paused, status=game.status, seats=seats)
+                        waiting_for=waiting, agents_waiting=thinking, step_open_s=open_s, paused=paused,
+                        status=game.status, seats=seats)
 
 
 def replay(flow: StudyFlow, game_id: int) -> Replay:

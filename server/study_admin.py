@@ -188,7 +188,9 @@ def _game_line(game_id: int, layout: str, partner: str, games: dict[int, Game],
                     waiting_for=room.people_awaited() if is_running else [], paused=room.paused and is_running,
                     pause_reason=room.pause_message().reason if room.paused and is_running else "",
                     connected=sorted(room.clients), seat_kinds=list(room.seat_kinds),
-                    seats=[SeatLiveness(**seat) for seat in live["seats"]])
+                    seats=[SeatLiveness(**seat) for seat in live["seats"]],
+                    agents_waiting=live["agents_waiting"] if is_running else [],
+                    step_open_s=live["step_open_s"] if is_running else None)
 
 
 def games_of_run(flow: StudyFlow, run_id: int) -> list[RunGame]:

@@ -42,6 +42,7 @@ import numpy as np
 import tyro
 from scipy import stats
 
+from overcooked.rules import RulesConfig
 from training.heldout import HUMAN_PROXY, held_out_partners, method_order
 from training.methods import paper_methods
 
@@ -95,6 +96,9 @@ class Synthetic(Common):
     partners: Literal["personas", "llm"] = "personas"
     """Scripted personas (offline) or LLM partners (needs IBTS_LLM_MODEL and an endpoint or a cache)."""
     personas: tuple[str, ...] = PERSONAS
+    horizon: int = 400
+    """Steps per game. The paper's is 400; a real LLM answers in about 2 s a step, so an LLM run on this machine
+    plays fewer (the result records it)."""
     name: str = ""
     """Result file stem under --out; default synthetic_<partners>."""
 
@@ -119,6 +123,7 @@ class Job:
     seed: int
     zoo: str
     batch: int
+    horizon: int = 400
 
 
 def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
@@ -143,7 +148,8 @@ def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
             seats = [specs[partner]] * layout.n_agents
             seats[seat] = str(Path(job.zoo) / job.setting / method)
             lineups.append([load_agent(spec) for spec in seats])
-        results = play_games(layout, lineups, seeds=[job.seed + episode for *_, episode in chunk])
+        results = play_games(layout, lineups, rules=RulesConfig(horizon=job.horizon),
+                             seeds=[job.seed + episode for *_, episode in chunk])
         for (method, partner, _, _), result in zip(chunk, results, strict=True):
             scores[method][partner].append(float(result.score))
     return job.setting, scores, time.perf_counter() - started
@@ -204,13 +210,15 @@ def synthetic(config: Synthetic, argv: Sequence[str]) -> dict[str, Any]:
         from agents.llm import LLMSettings
 
         LLMSettings.from_env()  # a missing setting is an error now, not 1,000 STAY actions later
+    if config.horizon < 1:
+        raise SystemExit(f"--horizon must be at least 1 step, got {config.horizon}")
     jobs = [Job(s, found[s], tuple((p, f"{prefix}:{p}") for p in config.personas), config.episodes, config.seed,
-                config.zoo, config.batch) for s in config.settings if found[s]]
+                config.zoo, config.batch, config.horizon) for s in config.settings if found[s]]
     started = time.perf_counter()
     # LLM partners share one client (its cache, budget and rate limit) only within a process: one process.
     scores, seconds = run_jobs(jobs, 1 if config.partners == "llm" else config.workers)
     result = {"kind": "synthetic", "partners": config.partners, "command": command(argv), **git_commit(config.out),
-              "episodes": config.episodes, "seed": config.seed, "missing": missing,
+              "episodes": config.episodes, "seed": config.seed, "horizon": config.horizon, "missing": missing,
               "wall_time_s": time.perf_counter() - started, "setting_time_s": seconds, "machine": machine(),
               "scores": {p: {s: {m: scores[s][m][p] for m in scores[s]} for s in config.settings if s in scores}
                          for p in config.personas}}

@@ -98,6 +98,14 @@ function liveness(seat) {
   return `${name} offline${known ? ` ${seconds(seat.last_seen_s)}` : ""}`;
 }
 
+/** An agent still choosing after half a second (an LLM partner takes seconds a step), or "". */
+function agentWait(game) {
+  const seats = game.agents_waiting ?? [];
+  if (!seats.length || (game.step_open_s ?? 0) < 0.5) return "";
+  const kinds = game.seat_kinds ?? [];
+  return ` · ${seats.map((s) => seatLabel(s, kinds[s])).join(", ")} thinking for ${game.step_open_s.toFixed(1)} s`;
+}
+
 /** The monitor's lines for a game: only a running game waits for anyone; each human seat's liveness below. */
 function gameLines(game) {
   if (!game) return ["–"];
@@ -108,7 +116,7 @@ function gameLines(game) {
   const waiting = game.waiting_for?.length ? ` · waiting for ${game.waiting_for.map((s) => seatLabel(s, kinds[s])).join(", ")}` : "";
   const seats = (game.seats ?? []).filter((s) => s.kind === "human").map(liveness);
   const paused = game.paused ? ` · PAUSED${game.pause_reason ? `: ${game.pause_reason}` : ""}` : "";
-  return [`${head}${waiting}${paused}`, ...(seats.length ? [seats.join(" · ")] : [])];
+  return [`${head}${waiting}${agentWait(game)}${paused}`, ...(seats.length ? [seats.join(" · ")] : [])];
 }
 
 function gameCell(game) {
@@ -188,6 +196,7 @@ function watch(gameId) {
       const seats = (live.seats ?? []).filter((s) => s.kind === "human").map(liveness);
       $("watch-info").textContent = `Game ${gameId} · ${live.layout.name} · step ${live.t} / ${live.horizon} · points ${live.points ?? live.score}` +
         (live.waiting_for.length ? ` · waiting for ${live.waiting_for.map((s) => seatLabel(s, live.seat_kinds[s])).join(", ")}` : "") +
+        (live.status === "running" ? agentWait(live) : "") +
         ` · ${live.status === "running" && live.paused ? "paused" : live.status}` + (seats.length ? ` · ${seats.join(" · ")}` : "");
       // poll while the game runs and the tab is visible; `visibilitychange` picks a hidden tab's watch up again
       if (live.status === "running" && !document.hidden) state.watchTimer = setTimeout(tick, 300);
