@@ -8,8 +8,8 @@ together in its next call: batches grow with load and add no wait when the serve
 optional `window_s` waits a little longer to batch more). Agents with no batch key (scripted, plug-in
 agents) run one per call on threads of their own, so a slow one holds one of those and never a network's
 worker or another game. Remote agents (`is_remote`: an LLM behind a network call, about 2 s a step) batch
-among themselves but on threads of their own too, so their wait never holds a network's worker. Torch releases the GIL inside its kernels,
-so the event loop keeps serving sockets while a batch runs.
+among themselves but on threads of their own too, so their wait never holds a network's worker. Torch
+releases the GIL inside its kernels, so the event loop keeps serving sockets while a batch runs.
 """
 
 from __future__ import annotations
