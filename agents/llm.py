@@ -11,6 +11,8 @@ user message, and plays the one action word of the reply. Settings come from the
     IBTS_LLM_CACHE        response cache file (JSON lines); with no base URL, play from the cache alone
     IBTS_LLM_TOKEN_BUDGET spending cap: prompt + completion tokens of one process's uncached calls
     IBTS_LLM_TIMEOUT_S, IBTS_LLM_RETRIES, IBTS_LLM_MAX_CONCURRENT, IBTS_LLM_RATE_PER_S, IBTS_LLM_TEMPERATURE
+    IBTS_LLM_CONSTRAIN    limit the reply to the six action words where the server can: "grammar" (llama.cpp's
+                          servers: a GBNF grammar), "guided_choice" (vLLM); unset: plain chat completions
 
 A reply that is not exactly one action word, a call that still fails after its retries (timeouts and
 API errors are retried with exponential backoff), and a call refused by the token budget all play STAY
@@ -54,6 +56,10 @@ _TERRAIN = {" ": "open floor", "X": "a counter", "O": "an onion dispenser", "D":
             "S": "a serving counter"}
 
 
+CONSTRAINTS = ("", "grammar", "guided_choice")
+"""`IBTS_LLM_CONSTRAIN` values: none, llama.cpp's GBNF grammar, vLLM's guided choice."""
+
+
 class LLMConfigError(ValueError):
     """Settings that cannot make an LLM agent; the message names the setting."""
 
@@ -78,9 +84,17 @@ class LLMSettings:
     """Request starts per second at most."""
     cache: Path | None = None
     token_budget: int | None = None
+    constrain: str = ""
+    """"grammar" (llama.cpp) or "guided_choice" (vLLM): the server may only write one action word; "": no limit."""
 
     def sampling(self) -> dict[str, Any]:
-        return {"temperature": self.temperature, "max_tokens": self.max_tokens}
+        """The request's settings beside the messages (and part of its cache key)."""
+        out: dict[str, Any] = {"temperature": self.temperature, "max_tokens": self.max_tokens}
+        if self.constrain == "grammar":
+            out["extra_body"] = {"grammar": "root ::= " + " | ".join(f'"{word}"' for word in ACTION_WORDS)}
+        elif self.constrain == "guided_choice":
+            out["extra_body"] = {"guided_choice": list(ACTION_WORDS)}
+        return out
 
     @classmethod
     def from_env(cls, env: dict[str, str] | None = None) -> LLMSettings:
@@ -102,7 +116,11 @@ class LLMSettings:
             return value
 
         budget = env.get("IBTS_LLM_TOKEN_BUDGET")
-        return cls(base_url=base_url or None, model=model, api_key=env.get("IBTS_LLM_API_KEY", "none"),
+        constrain = env.get("IBTS_LLM_CONSTRAIN", "")
+        if constrain not in CONSTRAINTS:
+            raise LLMConfigError(f"IBTS_LLM_CONSTRAIN={constrain!r}: use one of {', '.join(CONSTRAINTS[1:])} "
+                                 "(or leave it unset)")
+        return cls(constrain=constrain, base_url=base_url or None, model=model, api_key=env.get("IBTS_LLM_API_KEY", "none"),
                    timeout_s=number("IBTS_LLM_TIMEOUT_S", 30.0), retries=number("IBTS_LLM_RETRIES", 3, int),
                    temperature=number("IBTS_LLM_TEMPERATURE", 0.0),
                    max_concurrent=max(1, number("IBTS_LLM_MAX_CONCURRENT", 16, int)),
@@ -118,13 +136,14 @@ def system_prompt(persona: str) -> str:
 
 
 def parse_action(text: str | None) -> int | None:
-    """The action index of a reply that is exactly one action word (case and surrounding space aside).
+    """The action index of a reply that is one action word (case, surrounding space, quotes, backticks and a final
+    full stop aside, as real models write it).
 
     Examples:
-        >>> parse_action(" North "), parse_action("interact"), parse_action("go north"), parse_action("")
-        (0, 5, None, None)
+        >>> parse_action(" North "), parse_action("interact"), parse_action("`Interact.`"), parse_action("go north")
+        (0, 5, 5, None)
     """
-    word = (text or "").strip().lower()
+    word = (text or "").strip().strip("`'\"*").rstrip(".!").strip().lower()
     return ACTION_WORDS.index(word) if word in ACTION_WORDS else None
 
 

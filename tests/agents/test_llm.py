@@ -11,7 +11,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
-from agents.llm import LLMAgent, LLMClient, LLMConfigError, LLMSettings, render_state
+from agents.llm import LLMAgent, LLMClient, LLMConfigError, LLMSettings, cache_key, render_state
 from agents.match import play_game
 from agents.policy import History
 from agents.specs import AgentSpecError, load_agent
@@ -224,6 +224,25 @@ def test_settings_refuse_bad_numbers():
     settings = LLMSettings.from_env({"IBTS_LLM_MODEL": "m", "IBTS_LLM_CACHE": "/tmp/c.jsonl",
                                      "IBTS_LLM_TOKEN_BUDGET": "5000"})
     assert settings.base_url is None and settings.token_budget == 5000
+
+
+@pytest.mark.parametrize(("constrain", "field", "value"), [
+    ("grammar", "grammar", 'root ::= "north" | "south" | "east" | "west" | "stay" | "interact"'),
+    ("guided_choice", "guided_choice", ["north", "south", "east", "west", "stay", "interact"]),
+])
+def test_a_constrained_request_asks_the_server_for_one_action_word(endpoint, constrain, field, value):
+    server = endpoint(lambda body, n: (200, "Interact.", 0.0))
+    client = LLMClient(_settings(server.url, constrain=constrain))
+    assert _agent(client).act(_history()) == Action.INTERACT  # a final full stop is no reason to stay put
+    assert server.bodies[0][field] == value
+    plain = LLMClient(_settings(server.url))
+    _agent(plain).act(_history())
+    assert field not in server.bodies[1]
+    assert cache_key("m", [], client.settings.sampling()) != cache_key("m", [], plain.settings.sampling())
+    client.close()
+    plain.close()
+    with pytest.raises(ValueError, match="IBTS_LLM_CONSTRAIN='json': use one of grammar, guided_choice"):
+        LLMSettings.from_env({"IBTS_LLM_MODEL": "m", "IBTS_LLM_BASE_URL": "http://x/v1", "IBTS_LLM_CONSTRAIN": "json"})
 
 
 def test_the_state_text_names_chefs_pots_counters_and_time():
