@@ -120,7 +120,8 @@ class LLMSettings:
         if constrain not in CONSTRAINTS:
             raise LLMConfigError(f"IBTS_LLM_CONSTRAIN={constrain!r}: use one of {', '.join(CONSTRAINTS[1:])} "
                                  "(or leave it unset)")
-        return cls(constrain=constrain, base_url=base_url or None, model=model, api_key=env.get("IBTS_LLM_API_KEY", "none"),
+        return cls(constrain=constrain, base_url=base_url or None, model=model,
+                   api_key=env.get("IBTS_LLM_API_KEY", "none"),
                    timeout_s=number("IBTS_LLM_TIMEOUT_S", 30.0), retries=number("IBTS_LLM_RETRIES", 3, int),
                    temperature=number("IBTS_LLM_TEMPERATURE", 0.0),
                    max_concurrent=max(1, number("IBTS_LLM_MAX_CONCURRENT", 16, int)),
@@ -136,8 +137,9 @@ def system_prompt(persona: str) -> str:
 
 
 def parse_action(text: str | None) -> int | None:
-    """The action index of a reply that is one action word (case, surrounding space, quotes, backticks and a final
-    full stop aside, as real models write it).
+    """The action index of a reply that is one action word, or None.
+
+    Case, surrounding space, quotes, backticks and a final full stop do not matter (real models write them).
 
     Examples:
         >>> parse_action(" North "), parse_action("interact"), parse_action("`Interact.`"), parse_action("go north")

@@ -13,6 +13,7 @@ a reply that is not one action word counts as not valid (and plays STAY, as in a
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -168,8 +169,6 @@ class Args:
 
 
 def main(args: Args) -> dict[str, Any]:
-    import sys
-
     rules = RulesConfig()
     result: dict[str, Any] = {
         "command": args.command or "python -m agents.llm_check " + " ".join(sys.argv[1:]),
@@ -189,4 +188,4 @@ def main(args: Args) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    print(markdown(main(tyro.cli(Args))))
+    sys.stdout.write(markdown(main(tyro.cli(Args))))
