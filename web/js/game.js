@@ -92,6 +92,17 @@ export function startGame(view, token, hooks = {}) {
     if (current.t >= welcome.horizon) setText(view.status, gameOverText(current.score, current.deliveries));
     else if (current.waiting_for.includes(welcome.seat) && sentFor !== current.t) setText(view.status, "Your move");
     else if (others.length) setText(view.status, `Waiting for ${others.map(name).join(", ")}`);
+    else if (sentFor === current.t) agentsSoon(current.t);
+  }
+
+  // every person has moved: the step waits for the agents. A trained one answers within milliseconds, an LLM
+  // partner in seconds; say so only when it takes a while, so the line does not flicker at every step
+  let agentTimer = null;
+  function agentsSoon(t) {
+    clearTimeout(agentTimer);
+    agentTimer = setTimeout(() => {
+      if (phase === "running" && current?.t === t && sentFor === t) setText(view.status, "Waiting for the AI partner");
+    }, 400);
   }
 
   function over(score, deliveries) {
