@@ -240,6 +240,8 @@ class LLMStats:
     """Replies that were not one action word (played as STAY)."""
     over_budget: int = 0
     """Actions refused because the token budget was spent (played as STAY)."""
+    truncated: int = 0
+    """Replies cut by `max_tokens` (finish reason "length"): the model had more to say than one word."""
     prompt_tokens: int = 0
     completion_tokens: int = 0
     latencies_s: list[float] = field(default_factory=list)
@@ -277,6 +279,22 @@ class LLMClient:
 
             self.api = AsyncOpenAI(base_url=self.settings.base_url, api_key=self.settings.api_key,
                                    timeout=self.settings.timeout_s, max_retries=0)
+            await self._check_model()
+
+    async def _check_model(self) -> None:
+        """Refuse a model the server does not list.
+
+        llama.cpp's servers answer under any model name, so without this check a result could name a model that
+        never played. A server without `/models` is not checked.
+        """
+        try:
+            listed = [m.id async for m in await self.api.models.list()]
+        except Exception as error:  # noqa: BLE001 - no model list (or no server yet): the first call will tell
+            log.info("no model list from %s (%s); IBTS_LLM_MODEL is not checked", self.settings.base_url, error)
+            return
+        if listed and self.settings.model not in listed:
+            raise LLMConfigError(f"IBTS_LLM_MODEL={self.settings.model!r} is not served at {self.settings.base_url}; "
+                                 f"it serves {', '.join(listed)}")
 
     def ask_many(self, conversations: Sequence[list[dict[str, str]]]) -> list[str | None]:
         """One reply (or None when there is none) per conversation, all asked concurrently."""
@@ -330,6 +348,8 @@ class LLMClient:
             text = reply.choices[0].message.content if reply.choices else None
             if text is None:
                 continue
+            if reply.choices[0].finish_reason == "length":
+                stats.truncated += 1
             self.cache.put(key, settings.model, text)
             stats.replies[text] = stats.replies.get(text, 0) + 1
             return str(text)

@@ -29,14 +29,28 @@ Script = Callable[[dict, int], tuple[int, str, float]]
 class FakeEndpoint:
     """/v1/chat/completions on 127.0.0.1, answering from a script; counts requests and the most in flight."""
 
-    def __init__(self, script: Script) -> None:
+    def __init__(self, script: Script, models: list[str] | None = None) -> None:
+        """`models`: what GET /v1/models lists (None: no such route, as some servers)."""
         self.script, self.bodies, self.in_flight, self.most_in_flight = script, [], 0, 0
+        self.models = models
         self.lock = threading.Lock()
         endpoint = self
 
         class Handler(BaseHTTPRequestHandler):
             def log_message(self, *args) -> None:
                 pass
+
+            def do_GET(self) -> None:
+                if endpoint.models is None or self.path != "/v1/models":
+                    self.send_error(404)
+                    return
+                data = json.dumps({"object": "list", "data": [{"id": m, "object": "model", "created": 0,
+                                                               "owned_by": "test"} for m in endpoint.models]})
+                self.send_response(200)
+                self.send_header("Content-Type", "application/json")
+                self.send_header("Content-Length", str(len(data)))
+                self.end_headers()
+                self.wfile.write(data.encode())
 
             def do_POST(self) -> None:
                 body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
@@ -216,6 +230,19 @@ def test_the_spec_grammar_builds_llm_agents_from_the_environment(endpoint, monke
         load_agent("llm:agreeable")
     with pytest.raises(LLMConfigError, match="IBTS_LLM_BASE_URL is not set"):
         LLMSettings.from_env({"IBTS_LLM_MODEL": "m"})
+
+
+def test_a_model_the_server_does_not_list_is_refused_before_any_game():
+    server = FakeEndpoint(lambda body, n: (200, "stay", 0.0), models=["smollm2-135m-instruct"])
+    try:
+        with pytest.raises(LLMConfigError, match="IBTS_LLM_MODEL='scripted-model' is not served at .* it serves "
+                                                  "smollm2-135m-instruct"):
+            LLMClient(_settings(server.url))
+        client = LLMClient(_settings(server.url, model="smollm2-135m-instruct"))
+        assert _agent(client).act(_history()) == Action.STAY and len(server.bodies) == 1
+        client.close()
+    finally:
+        server.close()
 
 
 def test_settings_refuse_bad_numbers():
