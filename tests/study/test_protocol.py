@@ -117,3 +117,14 @@ def test_phase_transitions_obey_the_completion_rules():
 def test_the_grace_period_defaults_to_the_server_and_can_be_set():
     assert load_config(demo_text()).grace_s is None
     assert load_config(demo_text().replace("stale_s = 10", "stale_s = 10\ngrace_s = 45")).grace_s == 45
+
+
+def test_an_llm_partner_in_a_config_needs_the_llm_settings(monkeypatch):
+    for name in ("IBTS_LLM_MODEL", "IBTS_LLM_BASE_URL", "IBTS_LLM_CACHE"):
+        monkeypatch.delenv(name, raising=False)
+    text = DEMO_CONFIG.read_text().replace('MEP = "agents/zoo/{layout}/mep"', 'MEP = "llm:agreeable"')
+    with pytest.raises(ConfigError, match="llm:agreeable.*IBTS_LLM_MODEL is not set"):
+        load_config(text, agent_check=agent_problem)
+    monkeypatch.setenv("IBTS_LLM_MODEL", "m")
+    monkeypatch.setenv("IBTS_LLM_BASE_URL", "http://127.0.0.1:9/v1")  # not reached: loading asks nothing
+    assert load_config(text, agent_check=agent_problem).conditions["1h1a"].partners["MEP"] == "llm:agreeable"
