@@ -37,22 +37,15 @@ from agents.specs import AgentSpecError, load_agent
 from overcooked.dynamics import step
 from overcooked.enums import ITEM_NAMES, Interaction, Item, Tile
 from overcooked.layouts import Layout, get_layout
+from overcooked.measures import replay
 from overcooked.rules import RulesConfig
 from overcooked.state import State, reset
 from training.fair_eval import write_policy
 from training.methods import paper_methods
 
-COLUMNS = {
-    "onions": (Interaction.ONION_FROM_DISPENSER, Interaction.ONION_FROM_COUNTER),
-    "potted": (Interaction.ONION_POTTED,),
-    "dishes": (Interaction.DISH_FROM_DISPENSER, Interaction.DISH_FROM_COUNTER),
-    "soups": (Interaction.SOUP_FROM_POT, Interaction.SOUP_FROM_COUNTER),
-    "served": (Interaction.SOUP_DELIVERED,),
-    "put down": (Interaction.ONION_TO_COUNTER, Interaction.DISH_TO_COUNTER, Interaction.SOUP_TO_COUNTER),
-    "picked up": (Interaction.ONION_FROM_COUNTER, Interaction.DISH_FROM_COUNTER, Interaction.SOUP_FROM_COUNTER),
-    "no-op interacts": (Interaction.NOOP,),
-}
-"""Column -> the interactions it counts (an onion taken from a counter is both an onion and a pick-up)."""
+COLUMNS = {"onions": "onions", "potted": "potted", "dishes": "dishes", "soups": "soups", "served": "served",
+           "put down": "put_down", "picked up": "picked_up", "no-op interacts": "noop_interacts"}
+"""Column -> its `overcooked.measures` count (an onion taken from a counter is both an onion and a pick-up)."""
 
 
 @dataclass(frozen=True)
@@ -79,16 +72,8 @@ class DiagnoseConfig:
 
 def seat_counts(layout: Layout, result: GameResult, rules: RulesConfig) -> np.ndarray:
     """(A, len(COLUMNS) + 1) counts per seat of one game, the last column the steps it stood still."""
-    state = reset(layout, 1)
-    counts = np.zeros((layout.n_agents, len(COLUMNS) + 1))
-    for joint in result.history.actions:
-        after, events = step(layout, state, np.array([joint]), rules)
-        codes = events.interaction[0]
-        for c, kinds in enumerate(COLUMNS.values()):
-            counts[:, c] += np.isin(codes, [int(k) for k in kinds])
-        counts[:, -1] += (after.cell[0] == state.cell[0]) & (after.facing[0] == state.facing[0])
-        state = after
-    return counts
+    measures = replay(layout, result.history.actions, rules)
+    return np.stack([measures[name][0] for name in (*COLUMNS.values(), "still")], axis=1).astype(float)
 
 
 def _a(item: Item) -> str:
