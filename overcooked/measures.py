@@ -142,6 +142,22 @@ def replay(layout: Layout, actions: Sequence[Sequence[int]], rules: RulesConfig 
     return tracker.result()
 
 
+def replay_many(layout: Layout, games: Sequence[Sequence[Sequence[int]]],
+                rules: RulesConfig | None = None) -> dict[str, Any]:
+    """The measures of many recorded games of one layout, replayed together; every game as long as the first."""
+    rules = rules or RulesConfig()
+    actions = np.asarray(games, dtype=np.int64)  # (G, T, A)
+    if actions.ndim != 3:
+        raise ValueError("replay_many needs games of equal length (G games x T steps x A seats)")
+    state = reset(layout, actions.shape[0])
+    tracker = Tracker(layout, actions.shape[0])
+    for t in range(actions.shape[1]):
+        after, events = step(layout, state, actions[:, t], rules)
+        tracker.step(state, after, events)
+        state = after
+    return tracker.result()
+
+
 def seat_rows(measures: dict[str, np.ndarray], game: int = 0) -> list[dict[str, float]]:
     """One game's per-seat measures as one plain dict per seat (for tables and files)."""
     a = measures["chain"].shape[1]

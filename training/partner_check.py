@@ -34,6 +34,7 @@ from agents.match import play_games
 from agents.personas import PERSONAS
 from agents.specs import load_agent
 from overcooked.layouts import get_layout
+from overcooked.measures import replay_many
 from study.protocol import StudyConfig, load_config
 
 GOALS = {"greedy": 0.95, "personas": 0.95, "hproxy": 1.0}
@@ -138,19 +139,50 @@ def check(config: PartnerCheckConfig) -> dict[str, Any]:
                            seeds=seeds * len(order))
         scores = {line_up: [g.score for g in games[k * len(seeds):(k + 1) * len(seeds)]]
                   for k, line_up in enumerate(order)}
+        measured = replay_many(layout, [g.history.actions for g in games])
+        seat_work = {line_up: {name: measured[name][k * len(seeds):(k + 1) * len(seeds)] for name in ("share", "idle")}
+                     for k, line_up in enumerate(order)}
 
         n = layout.n_agents
         for row in mine:
             for seat in range(n):
-                entry = {**row, "seat": seat, "digest": digest(row["spec"]), "scores": {}, "reference": {}}
+                entry = {**row, "seat": seat, "digest": digest(row["spec"]), "scores": {}, "reference": {},
+                         "work": {}, "reference_work": {}}
                 for kind, mates in kinds.items():
                     for field, spec in (("scores", row["spec"]), ("reference", REFERENCE)):
                         entry[field][kind] = {mate: scores[tuple(spec if s == seat else mate for s in range(n))]
                                               for mate in mates}
+                    for field, spec in (("work", row["spec"]), ("reference_work", REFERENCE)):
+                        line_ups = [tuple(spec if s == seat else mate for s in range(n)) for mate in mates]
+                        entry[field][kind] = {name: _mean([seat_work[u][name][:, seat] for u in line_ups])
+                                              for name in ("share", "idle")}
                 results.append(entry)
     command = " ".join(["python -m training.partner_check", *sys.argv[1:]])
     return {"command": command, "config": config.config, "episodes": config.episodes,
             "seeds": seeds, "goals": GOALS, "reference": REFERENCE, "rows": results}
+
+
+def _mean(values: list[np.ndarray]) -> float | None:
+    """The mean of the defined values (a share is undefined in a game where the team did nothing); None if none."""
+    flat = np.concatenate(values)
+    flat = flat[~np.isnan(flat)]
+    return round(float(flat.mean()), 4) if flat.size else None
+
+
+def work_cell(row: dict[str, Any], kind: str = "greedy") -> str:
+    """'share s / s_ref · idle i / i_ref' of the seat with `kind` teammates.
+
+    Its part of the team's soup chain and its idle share, beside the greedy cook's in the same seat ('–' in results
+    made before they were measured).
+    """
+    if kind not in row.get("work", {}):
+        return "–"
+
+    def fmt(value: float | None) -> str:
+        return "–" if value is None else f"{value:.2f}"
+
+    mine, ref = row["work"][kind], row["reference_work"][kind]
+    return f"{fmt(mine['share'])} / {fmt(ref['share'])} · {fmt(mine['idle'])} / {fmt(ref['idle'])}"
 
 
 def kind_mean(scores: dict[str, list[int]]) -> float:
@@ -179,8 +211,9 @@ def _cell(verdict: tuple[float, float, bool] | None) -> str:
 
 def table(document: dict[str, Any]) -> str:
     """The markdown table: one row per (layout, partner, seat), each kind as 'score / reference'."""
-    lines = ["| layout | partner | seat | greedy (≥ 0.95×) | personas (≥ 0.95×) | hproxy (≥ 1×) | all three |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| layout | partner | seat | greedy (≥ 0.95×) | personas (≥ 0.95×) | hproxy (≥ 1×) | all three "
+             "| with greedy: chain share · idle |",
+             "|---|---|---|---|---|---|---|---|"]
     met = 0
     for row in document["rows"]:
         result = verdicts(row)
@@ -188,11 +221,15 @@ def table(document: dict[str, Any]) -> str:
         met += ok
         seat = f"{row['seat']}{' (study)' if row['seat'] == row['study_seat'] else ''}"
         cells = " | ".join(_cell(result.get(kind)) for kind in GOALS)
-        lines.append(f"| {row['layout']} | {row['label']} | {seat} | {cells} | {'yes' if ok else 'no'} |")
+        lines.append(f"| {row['layout']} | {row['label']} | {seat} | {cells} | {'yes' if ok else 'no'} "
+                     f"| {work_cell(row)} |")
     return (f"{met} of {len(document['rows'])} (partner, seat) rows meet all three goals. Each cell is the "
             f"partner's mean score / the greedy cook's in the same seat with the same teammates "
             f"({document['episodes']} games each, seeds {document['seeds'][0]}–{document['seeds'][-1]}); "
-            "bold where it meets its goal.\n\n" + "\n".join(lines) + "\n")
+            "bold where it meets its goal. The last column is what the seat did with greedy teammates "
+            "(`overcooked.measures`): its share of the team's soup-chain sub-tasks and the share of steps it was "
+            "idle, each / the greedy cook's in that seat; a bystander shows a share near 0.\n\n"
+            + "\n".join(lines) + "\n")
 
 
 def main(config: PartnerCheckConfig) -> int:
