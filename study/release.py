@@ -13,6 +13,7 @@ import argparse
 import gzip
 import hashlib
 import json
+import math
 import re
 import sys
 from collections.abc import Iterator
@@ -21,10 +22,12 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from overcooked.layouts import Layout, parse_layout
+from overcooked.measures import CHAIN, replay, seat_rows
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import Snapshot, to_snapshot
 from overcooked.state import reset
@@ -32,7 +35,8 @@ from study.release_docs import write_documents
 from study.release_schema import TABLES, Column, arrow_schema, columns_of
 
 FORMAT = "ibts-study-release"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""2: measures.parquet, games.below_minimum and participants.games_below_minimum (1 had none of them)."""
 _ORIENTATION = ([0, -1], [0, 1], [1, 0], [-1, 0])  # Direction order NORTH, SOUTH, EAST, WEST as overcooked-ai vectors
 _IPV4 = re.compile(r"(?<![\d.])(?:\d{1,3}\.){3}\d{1,3}(?![\d.])")
 
@@ -137,6 +141,32 @@ def _step_columns(game: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str
     return out
 
 
+def measure_rows(game: dict[str, Any], actions: list[list[int]]) -> list[dict[str, Any]]:
+    """The measures.parquet rows of one game (one per seat), from its grid, rules and actions."""
+    m = replay(_layout_of(game), actions, _rules_of(game))
+    seats = {s["seat"]: s for s in game["seats"]}
+
+    def defined(value: float) -> float | None:
+        return None if math.isnan(value) else float(value)
+
+    rows = []
+    for row in seat_rows(m):
+        seat = len(rows)
+        enabled = m["enabled"][0, :, seat]
+        rows.append({"game_id": game["game_id"], "seat": seat, "kind": seats[seat]["kind"],
+                     "participant": seats[seat]["participant"],
+                     **{name: int(row[name]) for name in (*CHAIN, "chain", "put_down", "picked_up", "blocked",
+                                                          "noop_interacts", "still")},
+                     "share": defined(row["share"]), "idle": float(row["idle"]),
+                     "hand_offs_given": int(row["hand_offs_given"]),
+                     "hand_offs_received": int(row["hand_offs_received"]),
+                     "hand_offs_from": [int(v) for v in m["hand_offs"][0, :, seat]],
+                     "enabled_by": None if np.isnan(enabled).all() else [float(v) for v in enabled],
+                     "team_concurrent": float(m["concurrent"][0]),
+                     "team_hand_off_wait": defined(float(m["hand_off_wait"][0]))})
+    return rows
+
+
 def _trace_lines(game: dict[str, Any], steps: list[dict[str, Any]]) -> Iterator[str]:
     """The game in the engine's trace schema (overcooked/trace.py), so `python -m overcooked check-trace` replays it."""
     layout, rules = _layout_of(game), _rules_of(game)
@@ -200,6 +230,9 @@ def write_release(records: ReleaseRecords, out: str | Path) -> Path:
             for line in _trace_lines(game, steps):
                 handle.write(line + "\n")
     _write_table(root / "games.parquet", TABLES["games"], _rows_to_columns(records.games, TABLES["games"]))
+    measures = [row for game in records.games
+                for row in measure_rows(game, [s["actions"] for s in records.steps.get(game["game_id"], [])])]
+    _write_table(root / "measures.parquet", TABLES["measures"], _rows_to_columns(measures, TABLES["measures"]))
     _write_table(root / "steps.parquet", TABLES["steps"], step_data)
     for name in ("questionnaires", "participants", "phase_events", "exclusions"):
         columns = columns_of(name, records.demographics)

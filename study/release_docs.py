@@ -19,6 +19,8 @@ TABLE_MEANING = {
     "participants": "one row per released participant",
     "phase_events": "a participant's way through the phases, with times relative to their first event",
     "exclusions": "one row per exclusion (only with --include-excluded)",
+    "measures": "one row per game and seat: teamwork measures recomputed from the actions (who did which part of "
+                "the soup chain, hand-offs, interdependence, idle time, wasted actions; docs/measures.md)",
 }
 
 ENCODINGS = """## Encodings

@@ -183,9 +183,48 @@ EXCLUSIONS = (
     Column("reason", pa.string(), "the recorded reason (experimenter's text or the backfill rule's)", is_text=True),
 )
 
+MEASURES = (
+    Column("game_id", pa.string(), "release game id", pattern=GAME_ID),
+    Column("seat", pa.int32(), "0-based seat", "seat"),
+    Column("kind", pa.string(), "who played the seat: human or agent (an agent that replaced a person is agent)",
+           allowed=("human", "agent")),
+    Column("participant", pa.string(), "the participant pseudonym of a human seat", pattern=PARTICIPANT,
+           is_nullable=True),
+    *(Column(name, pa.int32(), meaning, "count") for name, meaning in (
+        ("onions", "onions the seat took (from the box or a counter)"),
+        ("potted", "onions it put in a pot"),
+        ("dishes", "dishes it took (from the rack or a counter)"),
+        ("soups", "soups it plated (from a pot) or took plated from a counter"),
+        ("served", "soups it delivered"),
+        ("chain", "onions + potted + dishes + soups + served: its soup-chain sub-tasks"))),
+    Column("share", pa.float64(), "its part of the team's chain (null while the team did none)", "share",
+           is_nullable=True),
+    *(Column(name, pa.int32(), meaning, "count") for name, meaning in (
+        ("put_down", "items it put on a counter"),
+        ("picked_up", "items it took from a counter (its own or a teammate's)"),
+        ("hand_offs_given", "items it put down that a teammate took"),
+        ("hand_offs_received", "items a teammate put down that it took"))),
+    Column("hand_offs_from", pa.list_(pa.int32()), "per seat k, the items seat k put down that this seat took "
+           "(its own entry 0)", "count"),
+    Column("enabled_by", pa.list_(pa.float64()), "interdependence: per seat k, the share of this seat's useful "
+           "actions (chain sub-tasks and puts) that took an item seat k put down; null when it did nothing useful",
+           "share", is_nullable=True),
+    Column("idle", pa.float64(), "fluency: share of steps it neither moved, turned nor changed anything", "share"),
+    *(Column(name, pa.int32(), meaning, "count") for name, meaning in (
+        ("blocked", "moves that kept its cell (terrain or a teammate in the way)"),
+        ("noop_interacts", "INTERACTs that changed nothing"),
+        ("still", "steps with neither a new cell nor a new facing"))),
+    Column("team_concurrent", pa.float64(), "fluency, team: share of steps in which every seat was active",
+           "share"),
+    Column("team_hand_off_wait", pa.float64(), "team: mean steps a handed-off item lay on its counter before the "
+           "teammate took it (null without hand-offs)", "steps", is_nullable=True),
+)
+"""`measures.parquet`: one row per game and seat, recomputed from the actions (`overcooked.measures`, whose
+docstring and docs/measures.md define each measure)."""
+
 TABLES: dict[str, tuple[Column, ...]] = {
     "games": GAMES, "steps": STEPS, "questionnaires": QUESTIONNAIRES, "participants": PARTICIPANTS,
-    "phase_events": PHASE_EVENTS, "exclusions": EXCLUSIONS,
+    "phase_events": PHASE_EVENTS, "exclusions": EXCLUSIONS, "measures": MEASURES,
 }
 
 

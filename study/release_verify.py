@@ -31,6 +31,7 @@ from study.release import (
     _rules_of,
     count_cells,
     file_sha256,
+    measure_rows,
     oai_joint_action,
     oai_state,
     read_manifest,
@@ -57,6 +58,7 @@ def verify_release(root: str | Path) -> str:
     _check_trajectories(root, games, steps)
     _check_design(manifest, games, tables["participants"].to_pylist())
     _check_minimum_play(manifest, games, steps, tables["participants"].to_pylist())
+    _check_measures(games, steps, tables["measures"].to_pylist())
     n_steps = sum(len(s["t"]) for s in steps.values())
     return (f"{len(games)} games and {n_steps} steps re-simulated exactly; {len(manifest['files'])} files match the "
             f"manifest; counts match the design; no forbidden column or value")
@@ -301,3 +303,29 @@ def _check_minimum_play(manifest: dict[str, Any], games: list[dict[str, Any]],
         if person["games_below_minimum"] != counts[person["participant"]]:
             raise ReleaseError(f"participants.parquet: {person['participant']}: games_below_minimum "
                                f"{person['games_below_minimum']}, the games give {counts[person['participant']]}")
+
+
+def _same(stored: Any, recomputed: Any) -> bool:
+    """Equal, floats to 1e-9 (a list element by element)."""
+    if isinstance(recomputed, list) and isinstance(stored, list):
+        return len(stored) == len(recomputed) and all(_same(a, b) for a, b in zip(stored, recomputed, strict=True))
+    if isinstance(recomputed, float) and isinstance(stored, float):
+        return abs(stored - recomputed) <= 1e-9
+    return bool(stored == recomputed)
+
+
+def _check_measures(games: list[dict[str, Any]], steps: dict[str, dict[str, list[Any]]],
+                    stored: list[dict[str, Any]]) -> None:
+    """measures.parquet holds exactly the rows that the games' actions give (`overcooked.measures`)."""
+    by_key = {(row["game_id"], row["seat"]): row for row in stored}
+    expected = [row for game in games
+                for row in measure_rows(game, steps.get(game["game_id"], {"actions": []})["actions"])]
+    if len(by_key) != len(stored) or set(by_key) != {(row["game_id"], row["seat"]) for row in expected}:
+        raise ReleaseError(f"measures.parquet: {len(stored)} rows, the games give {len(expected)} "
+                           "(one per game and seat)")
+    for row in expected:
+        mine = by_key[row["game_id"], row["seat"]]
+        for name, value in row.items():
+            if not _same(mine[name], value):
+                raise ReleaseError(f"measures.parquet: game {row['game_id']}, seat {row['seat']}: {name}: "
+                                   f"stored {mine[name]}, recomputed {value}")

@@ -241,3 +241,23 @@ def test_the_verify_command_refuses_a_missing_release_with_a_message_not_a_trace
                             capture_output=True, text=True)
     assert result.returncode == 1 and "Traceback" not in result.stderr
     assert "manifest.json: missing" in result.stderr
+
+
+def test_measures_follow_from_the_actions_and_verify_catches_an_edited_one(study):
+    measures = pq.read_table(study["root"] / "measures.parquet").to_pylist()
+    games = pq.read_table(study["root"] / "games.parquet").to_pylist()
+    assert len(measures) == sum(len(g["seats"]) for g in games)
+    for game in games:
+        mine = [m for m in measures if m["game_id"] == game["game_id"]]
+        assert sum(m["served"] for m in mine) == game["deliveries"]
+        shares = [m["share"] for m in mine if m["share"] is not None]
+        assert not shares or sum(shares) == pytest.approx(1.0)
+        humans = {s["seat"]: s["participant"] for s in game["seats"] if s["kind"] == "human"}
+        assert {m["seat"]: m["participant"] for m in mine if m["kind"] == "human"} == humans
+        assert sum(m["hand_offs_given"] for m in mine) == sum(m["hand_offs_received"] for m in mine)
+    root = _copy(study, "edited_measure")
+    row = next(k for k, m in enumerate(measures) if m["chain"] > 0)
+    _edit(root, "measures", "chain", row, lambda v: v + 1)
+    _rehash(root)
+    with pytest.raises(ReleaseError, match=r"measures.parquet: game g\d+, seat \d: chain: stored \d+, recomputed"):
+        verify_release(root)
