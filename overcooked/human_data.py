@@ -47,6 +47,7 @@ import numpy as np
 from overcooked.dynamics import step
 from overcooked.enums import Action
 from overcooked.layouts import Layout, LayoutError, parse_layout
+from overcooked.measures import Tracker, seat_rows
 from overcooked.rewards import compute_rewards
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import Snapshot, SnapshotError, from_snapshot, to_snapshot
@@ -452,6 +453,60 @@ def trace_files(cache: Path | None = None, split: str | None = None) -> list[Pat
     return sorted(root.glob(f"{split or '*'}/*.jsonl.gz"))
 
 
+MEASURED = ("share", "idle", "hand_offs_given", "blocked", "noop_interacts")
+"""The per-seat measures the human-data table reports (`overcooked.measures`)."""
+PER_STEPS = 400
+"""Counts are reported per this many steps, the length of our games (a trial is about 1,200 frames)."""
+
+
+def trial_measures(trace: Trace) -> list[dict[str, Any]]:
+    """The teamwork measures of every trial of a trace file.
+
+    Each frame is stepped from the data's own state (as `replay` does), in order, so that a hand-off is followed
+    from its put to its take.
+    """
+    layout, rules = trace.layout, trace.rules
+    out = []
+    for episode in trace.episodes:
+        tracker = Tracker(layout, 1)
+        before = episode.reset
+        for record in episode.steps:
+            state = from_snapshot(layout, before, rules)
+            after, events = step(layout, state, np.array([record["actions"]], dtype=np.int64), rules)
+            tracker.step(state, after, events)
+            before = record["state"]
+        measures = tracker.result()
+        steps = int(measures["steps"][0])
+        seats = seat_rows(measures)
+        out.append({"trial_id": str(episode.record.get("trial_id", episode.index)), "steps": steps,
+                    "seats": seats, "concurrent": float(measures["concurrent"][0]),
+                    "hand_off_wait": float(measures["hand_off_wait"][0]),
+                    "max_share": max((s["share"] for s in seats if not math.isnan(s["share"])), default=math.nan)})
+    return out
+
+
+def measures_markdown(report: dict[str, list[dict[str, Any]]]) -> str:
+    """Per layout: the mean over trials (and over both seats) of each measure."""
+    lines = ["| layout | trials | larger seat's chain share | idle share | concurrent | hand-offs / 400 steps | "
+             "hand-off wait [steps] | blocked moves / 400 steps | no-op interacts / 400 steps |",
+             "|---|---|---|---|---|---|---|---|---|"]
+
+    def mean(values: Iterable[float]) -> float:
+        kept = [v for v in values if not math.isnan(v)]
+        return float(np.mean(kept)) if kept else math.nan
+
+    def per_steps(trials: list[dict[str, Any]], field: str) -> float:
+        return mean(sum(s[field] for s in t["seats"]) * PER_STEPS / t["steps"] for t in trials)
+
+    for name, trials in sorted(report.items()):
+        lines.append(f"| {name} | {len(trials)} | {mean(t['max_share'] for t in trials):.2f} | "
+                     f"{mean(s['idle'] for t in trials for s in t['seats']):.2f} | "
+                     f"{mean(t['concurrent'] for t in trials):.2f} | {per_steps(trials, 'hand_offs_given'):.1f} | "
+                     f"{mean(t['hand_off_wait'] for t in trials):.1f} | {per_steps(trials, 'blocked'):.1f} | "
+                     f"{per_steps(trials, 'noop_interacts'):.1f} |")
+    return "\n".join(lines)
+
+
 def _markdown(report: dict[str, dict[str, Any]]) -> str:
     lines = ["| file | transitions | state matches | reward matches | reward disagreements |", "|---|---|---|---|---|"]
     for name, r in report.items():
@@ -476,6 +531,8 @@ def main(argv: list[str] | None = None) -> int:
     replay.add_argument("--delivery-reward", type=int, default=None,
                         help="replay under another delivery reward (the engine's default is 20)")
     replay.add_argument("--json", type=Path, default=None, help="also write the report as JSON here")
+    measured = commands.add_parser("measures", help="teamwork measures of every imported trial, per layout")
+    measured.add_argument("--out", type=Path, default=None, help="write <out>.json and <out>.md")
     sample = commands.add_parser("slice", help="save the raw rows of a few trials (the tests' sample)")
     sample.add_argument("--out", type=Path, required=True)
     sample.add_argument("--trial", action="append", required=True,
@@ -496,6 +553,24 @@ def main(argv: list[str] | None = None) -> int:
             rows = [{**row, "split": trial.split} for trial in trials for row in trial.rows]
             write_rows(args.out, rows)
             print(f"wrote {len(rows)} rows of {len(wanted)} trials to {args.out}")
+            return 0
+        if args.command == "measures":
+            files = trace_files(args.cache)
+            if not files:
+                raise HumanDataError("no trace files: run `python -m overcooked.human_data import` first")
+            by_layout_name: dict[str, list[dict[str, Any]]] = {}
+            for path in files:
+                trace = read_trace(path)
+                by_layout_name.setdefault(trace.layout.name, []).extend(trial_measures(trace))
+            text = ("Teamwork measures (`overcooked.measures`, docs/measures.md) of overcooked-ai's human-human "
+                    "trials, both splits, each frame stepped from the data's own state. Made with `python -m "
+                    "overcooked.human_data measures --out results/human_data/measures`.\n\n"
+                    + measures_markdown(by_layout_name) + "\n")
+            print(text)
+            if args.out:
+                args.out.parent.mkdir(parents=True, exist_ok=True)
+                args.out.with_suffix(".json").write_text(json.dumps(by_layout_name, indent=1) + "\n")
+                args.out.with_suffix(".md").write_text(text)
             return 0
         files = args.files or trace_files(args.cache)
         if not files:

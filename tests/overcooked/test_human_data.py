@@ -193,3 +193,23 @@ def test_the_command_line_replays_files_and_explains_a_missing_import(traces, tm
     (tmp_path / "bad.jsonl").write_text("not a trace\n")
     assert hd.main(["replay", str(tmp_path / "bad.jsonl")]) == 2
     assert "bad.jsonl:1: not JSON" in capsys.readouterr().err
+
+
+def test_the_measures_of_the_slice_count_every_trial_frame_and_delivery(rows, traces):
+    trials = {(row["split"], row["workerid_num"], row["layout_name"]) for row in rows}
+    assert sum(len(hd.trial_measures(read_trace(path))) for path in traces) == len(trials)
+    for path in traces:
+        trace = read_trace(path)
+        measured = hd.trial_measures(trace)
+        frames = [record for episode in trace.episodes for record in episode.steps]
+        deliveries = sum(1 for record in frames if record["sparse_reward"])
+        assert sum(t["steps"] for t in measured) == len(frames)
+        assert sum(s["served"] for t in measured for s in t["seats"]) == deliveries > 0
+        for trial in measured:
+            shares = [s["share"] for s in trial["seats"]]
+            assert sum(shares) == pytest.approx(1.0) and trial["max_share"] == max(shares)
+            given = sum(s["hand_offs_given"] for s in trial["seats"])
+            assert given == sum(s["hand_offs_received"] for s in trial["seats"])
+            assert 0.0 <= trial["concurrent"] <= 1.0
+    table = hd.measures_markdown({"forced_coordination": hd.trial_measures(read_trace(traces[0]))})
+    assert table.splitlines()[2].startswith("| forced_coordination | ")
