@@ -225,7 +225,9 @@ def synthetic(config: Synthetic, argv: Sequence[str]) -> dict[str, Any]:
     if config.partners == "llm":
         from agents.llm import LLMSettings, shared_client
 
-        result["llm"] = {"model": LLMSettings.from_env().model, **shared_client(LLMSettings.from_env()).stats.to_dict()}
+        settings = LLMSettings.from_env()
+        result["llm"] = {"model": settings.model, "constrain": settings.constrain, "sampling": settings.sampling(),
+                         **shared_client(settings).stats.to_dict()}
     return result
 
 
