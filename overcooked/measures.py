@@ -21,8 +21,10 @@ count is per seat (A) or per ordered pair of seats (A x A), per game. The defini
   to finish) is `hand_off_wait` here: in lockstep play, waiting shows as time between a put and the take.
 * **Counters** (count). `put_down`: items a seat put on a counter; `picked_up`: items it took from one (its own
   or a teammate's).
-* **Wasted actions** (count). `blocked` moves (a direction chosen, the cell kept: terrain or a collision),
-  `noop_interacts` (INTERACT that changed nothing) and `still` (steps with neither a new cell nor a new facing).
+* **Moves and interacts that did little** (count). `blocked` moves (a direction chosen, the cell kept: terrain or a
+  collision; this includes turning towards a counter, which is how a chef comes to face one, so it is not all
+  waste), `noop_interacts` (INTERACT that changed nothing) and `still` (steps with neither a new cell nor a new
+  facing).
 
 Examples:
     >>> from overcooked.layouts import LAYOUTS
