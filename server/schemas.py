@@ -133,6 +133,22 @@ class Frame(BaseModel):
     sources: list[str] | None
 
 
+class SeatMeasures(BaseModel):
+    """What one seat did in a game (`overcooked.measures`; docs/measures.md defines each)."""
+
+    seat: int
+    chain: int
+    """Soup-chain sub-tasks: onions taken and potted, dishes taken, soups plated and served."""
+    share: float | None
+    """Its part of the team's chain (None while the team did none)."""
+    served: int
+    hand_offs_given: int
+    hand_offs_received: int
+    idle: float
+    """Share of steps it neither moved, turned nor changed anything."""
+    noop_interacts: int
+
+
 class Replay(BaseModel):
     game_id: int
     layout: LayoutOut
@@ -143,6 +159,8 @@ class Replay(BaseModel):
     score: int
     frames: list[Frame]
     events: list[EventOut]
+    measures: list[SeatMeasures] = []
+    """What each seat did over the stored steps."""
 
 
 class Login(BaseModel):

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from overcooked.layouts import parse_layout
+from overcooked.measures import replay as replay_measures
+from overcooked.measures import seat_rows
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import to_snapshot
 from overcooked.state import reset
@@ -13,7 +16,7 @@ from server.errors import NotFound
 from server.game_loop import GameRoom
 from server.models import GameStatus
 from server.rooms import describe
-from server.schemas import EventOut, Frame, LayoutOut, LiveGame, Replay, SeatLiveness
+from server.schemas import EventOut, Frame, LayoutOut, LiveGame, Replay, SeatLiveness, SeatMeasures
 from server.study_flow import StudyFlow
 
 
@@ -63,7 +66,17 @@ def replay(flow: StudyFlow, game_id: int) -> Replay:
         return Replay(game_id=game_id, layout=LayoutOut(name=game.layout, grid=game.grid),
                       seat_kinds=[s.kind for s in game.seats], agents=[s.agent_spec for s in game.seats],
                       horizon=game.rules["horizon"], status=game.status, score=game.score, frames=frames,
-                      events=events)
+                      events=events, measures=seat_measures(game.grid, game.layout, game.rules,
+                                                            [f.actions for f in frames[1:] if f.actions]))
+
+
+def seat_measures(grid: list[str], name: str, rules: dict[str, Any], actions: list[list[int]]) -> list[SeatMeasures]:
+    """Each seat's measures of a stored game, replayed from its grid, rules and actions."""
+    rows = seat_rows(replay_measures(parse_layout(grid, name=name), actions, RulesConfig(**rules)))
+    return [SeatMeasures(seat=seat, chain=int(row["chain"]), share=None if math.isnan(row["share"]) else row["share"],
+                         served=int(row["served"]), hand_offs_given=int(row["hand_offs_given"]),
+                         hand_offs_received=int(row["hand_offs_received"]), idle=row["idle"],
+                         noop_interacts=int(row["noop_interacts"])) for seat, row in enumerate(rows)]
 
 
 def initial_snapshot(grid: list[str], name: str, rules: dict[str, Any]) -> dict[str, Any]:

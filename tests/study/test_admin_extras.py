@@ -129,6 +129,14 @@ def test_the_replay_list_and_replays_show_actions_sources_and_events(client):
     assert replay["frames"][1]["sources"] == ["human", "agent"]
     kinds = [(e["kind"], e["seat"], e["t"]) for e in replay["events"]]
     assert ("connected", 0, 0) in kinds  # at the step that was open when it happened
+    from overcooked.layouts import parse_layout
+    from overcooked.measures import replay as measured
+
+    layout = parse_layout(replay["layout"]["grid"], name=replay["layout"]["name"])
+    expected = measured(layout, [f["actions"] for f in replay["frames"][1:]])
+    assert [m["seat"] for m in replay["measures"]] == [0, 1]
+    assert [m["idle"] for m in replay["measures"]] == expected["idle"][0].tolist()
+    assert replay["measures"][0]["idle"] == 1.0  # the participant stayed put in both steps
     assert client.get(f"/api/admin/runs/{run}/games").status_code == 401
 
 

@@ -276,6 +276,12 @@ async function loadReplay(gameId) {
     $("replay-events").replaceChildren(...r.events.map((e, index) => el("li", {}, el("button", { type: "button", class: "link",
       "data-t": e.t, text: eventText(e, r.seats, index), onclick: () => showFrame(Math.min(e.t, r.frames.length - 1)) }))));
     $("replay-events-none").hidden = r.events.length > 0;
+    const last = r.frames.length - 1;
+    $("replay-measures").tBodies[0].replaceChildren(...(r.measures ?? []).map((m) => el("tr", {},
+      el("td", { text: r.seats.label(m.seat, last) }), el("td", { text: m.chain }),
+      el("td", { text: m.share === null ? "–" : `${Math.round(100 * m.share)}%` }), el("td", { text: m.served }),
+      el("td", { text: `${m.hand_offs_given} / ${m.hand_offs_received}` }),
+      el("td", { text: `${Math.round(100 * m.idle)}%` }), el("td", { text: m.noop_interacts }))));
     $("replay-title").textContent = `Game ${r.game_id} · ${r.layout.name} · ${r.status} · ${r.frames.length - 1} of ${r.horizon} steps stored`;
     $("replay-view").hidden = false;
     showFrame(0);
