@@ -60,7 +60,7 @@ PY
 running() { [ -f "$PIDFILE" ] && kill -0 "$(cat "$PIDFILE")" 2>/dev/null; }
 
 print_env() {
-  echo "export IBTS_LLM_BASE_URL=http://127.0.0.1:$PORT/v1"
+  echo "export IBTS_LLM_BASE_URL=http://127.0.0.1:$(cat "$VENV/port" 2>/dev/null || echo "$PORT")/v1"
   echo "export IBTS_LLM_MODEL=$(cat "$VENV/model_name" 2>/dev/null || echo "$MODEL_NAME")"
 }
 
@@ -77,6 +77,7 @@ start() {
     model=$(weights)
   fi
   echo "$name" > "$VENV/model_name"
+  echo "$PORT" > "$VENV/port"
   nohup "$VENV/bin/python" -m llama_cpp.server --model "$model" --model_alias "$name" --host 127.0.0.1 \
     --port "$PORT" --n_ctx "${LLM_CTX:-2048}" --n_threads "${LLM_THREADS:-2}" > "$LOG" 2>&1 &
   echo $! > "$PIDFILE"
