@@ -30,6 +30,7 @@ from study.analysis.hypotheses import (
 from study.analysis.load import (
     CONDITIONS,
     HUMAN,
+    MEASURES,
     PARTNERS,
     RAW_TLX,
     TEAM_SUBSCALES,
@@ -40,6 +41,7 @@ from study.analysis.load import (
     layout_label,
     layout_order,
     load_release,
+    measure_scores,
     position_scores,
     subscale_scores,
     unit_scores,
@@ -84,6 +86,9 @@ class Analysis:
     questionnaire: list[Summary]
     questionnaire_comparisons: list[Comparison]
     notes: list[str] = field(default_factory=list)
+    measures: list[Summary] = field(default_factory=list)
+    """Teamwork measures per condition x `measure:layout` x partner (docs/measures.md); exploratory."""
+    measure_comparisons: list[Comparison] = field(default_factory=list)
 
 
 def analyse(config: AnalysisConfig) -> Analysis:
@@ -112,6 +117,14 @@ def analyse(config: AnalysisConfig) -> Analysis:
         table = rows.drop_duplicates(["unit", "block"]).pivot_table(index="partner", columns="block", values="unit",
                                                                     aggfunc="nunique", fill_value=0)
         orders[str(condition)] = {str(p): {str(b): int(n) for b, n in r.items()} for p, r in table.iterrows()}
+    measured: list[Summary] = []
+    measure_comparisons: list[Comparison] = []
+    if release.measures is None:
+        notes.append("no measures.parquet (a release made before it existed): no teamwork measures")
+    else:
+        values = measure_scores(games, release.measures)
+        measured = summarise(values, family="family")
+        measure_comparisons = compare_partners(values, family="family", pairs=pairs, min_pairs=config.min_pairs)
     return Analysis(
         release=str(release.path), metric=config.metric, pairs=pairs, min_pairs=config.min_pairs,
         games_used=len(games), games_left_out={str(k): int(v) for k, v in left_out.items()},
@@ -120,7 +133,7 @@ def analyse(config: AnalysisConfig) -> Analysis:
         positions=position_checks(position_scores(games, config.metric), min_pairs=config.min_pairs),
         orders=orders, questionnaire=summarise(questionnaire, family="family"),
         questionnaire_comparisons=compare_partners(rated, family="family", pairs=pairs, min_pairs=config.min_pairs),
-        notes=notes)
+        notes=notes, measures=measured, measure_comparisons=measure_comparisons)
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -199,6 +212,21 @@ def render_markdown(analysis: Analysis) -> str:
                 for family in families if any(s.family == family for s in analysis.questionnaire)]
         lines += [f"### {condition}", "", *_table(["subscale", *partners], rows), ""]
         lines += [*_table(_TEST_HEADER, _test_rows(analysis.questionnaire_comparisons, condition, str)), ""]
+    if analysis.measures:
+        lines += ["## Teamwork measures (exploratory)", "",
+                  "How each team worked, from `measures.parquet` (docs/measures.md): "
+                  + "; ".join(f"`{name}`: {meaning}" for name, meaning in MEASURES.items())
+                  + ". One value per unit, layout and partner (the mean over its games), and the same paired tests "
+                    "as the score, Holm-corrected within each measure and layout. Exploratory: the paper reports "
+                    "no such measure.", ""]
+        for condition, layouts in analysis.layouts.items():
+            rows = [[f"{name} {layout_label(layout)}",
+                     *(_mean_sem(_find(analysis.measures, condition, f"{name}:{layout}", p), 2) for p in PARTNERS)]
+                    for name in MEASURES for layout in layouts
+                    if any(s.family == f"{name}:{layout}" and s.condition == condition for s in analysis.measures)]
+            tests = [c for c in analysis.measure_comparisons if c.condition == condition]
+            lines += [f"### {condition}", "", *_table(["measure", *PARTNERS], rows), "",
+                      *_table(_TEST_HEADER, _test_rows(tests, condition, str)), ""]
     lines += ["## Counterbalancing: score by position in the order", "",
               "Mean score by the block in which the partner was met (all partners together), and a Friedman test "
               "over the positions on units with every position (exploratory: a small p means learning or fatigue "

@@ -45,6 +45,17 @@ QUESTIONNAIRE_COLUMNS: dict[str, str] = {
     "partner": "string", "target": "string", "instrument": "string", "item_id": "string",
     "subscale": "string", "scored": "number",
 }
+MEASURE_COLUMNS: dict[str, str] = {
+    "game_id": "string", "seat": "integer", "share": "number", "idle": "number", "hand_offs_given": "number",
+    "team_concurrent": "number",
+}
+MEASURES = {
+    "ai_share": "the AI seat's share of the team's soup chain",
+    "ai_idle": "the AI seat's idle share of steps",
+    "hand_offs": "hand-offs in the game (items put down by one seat, taken by another)",
+    "concurrent": "share of steps in which every seat was active",
+}
+"""The teamwork measures the analysis reports per game (from measures.parquet; docs/measures.md)."""
 _LAYOUT_SHORT = {"forced_coordination": "FC", "pipeline": "PL", "asymmetric_advantages": "AA",
                  "cramped_room": "CR", "coordination_ring": "CoR", "counter_circuit": "CC", "open_room": "OR"}
 
@@ -62,6 +73,8 @@ class Release:
     """One row per game, all statuses."""
     questionnaires: pd.DataFrame
     """One row per answered item."""
+    measures: pd.DataFrame | None = None
+    """One row per game and seat (measures.parquet); None in releases made before it existed."""
 
 
 def layout_label(layout: str) -> str:
@@ -124,7 +137,12 @@ def load_release(path: str | Path) -> Release:
     null_scores = games[games["status"] != "excluded"][["points", "score"]].isna().any(axis=None)
     if null_scores:
         raise ReleaseError("games.parquet: a game that is not excluded has no points or score")
-    return Release(path=root, games=games, questionnaires=questionnaires)
+    measures = None
+    if (root / "measures.parquet").is_file():
+        measures = _read_table(root / "measures.parquet", MEASURE_COLUMNS)
+        if "ai_seat" not in games.columns:
+            raise ReleaseError("games.parquet: no ai_seat column, which measures.parquet needs (docs/release.md)")
+    return Release(path=root, games=games, questionnaires=questionnaires, measures=measures)
 
 
 def analysed_games(games: pd.DataFrame, *, is_partial_included: bool = False) -> pd.DataFrame:
@@ -152,6 +170,23 @@ def unit_scores(games: pd.DataFrame, metric: Metric = "points") -> pd.DataFrame:
     keys = ["condition", "layout", "unit", "partner"]
     grouped = games.groupby(keys, as_index=False, sort=True)
     return grouped.agg(value=(metric, "mean"), n_games=(metric, "size"))
+
+
+def measure_scores(games: pd.DataFrame, measures: pd.DataFrame) -> pd.DataFrame:
+    """One row per condition x measure:layout x unit x partner: the unit's mean of each of `MEASURES` there.
+
+    Columns: condition, family (`ai_share:pipeline`, ...), unit, partner, value. A share that is undefined in a
+    game (the team did nothing) is left out of that game's mean.
+    """
+    seats = measures.merge(games[["game_id", "condition", "layout", "unit", "partner", "ai_seat"]], on="game_id")
+    ai = seats[seats["seat"] == seats["ai_seat"]].set_index("game_id")
+    team = seats.groupby("game_id").agg(hand_offs=("hand_offs_given", "sum"), concurrent=("team_concurrent", "first"))
+    per_game = games.set_index("game_id")[["condition", "layout", "unit", "partner"]].join(
+        ai[["share", "idle"]].rename(columns={"share": "ai_share", "idle": "ai_idle"})).join(team)
+    long = per_game.reset_index().melt(id_vars=["game_id", "condition", "layout", "unit", "partner"],
+                                       value_vars=list(MEASURES), var_name="measure", value_name="value")
+    long = long.dropna(subset=["value"]).assign(family=lambda f: f["measure"] + ":" + f["layout"])
+    return long.groupby(["condition", "family", "unit", "partner"], as_index=False, sort=True)["value"].mean()
 
 
 def position_scores(games: pd.DataFrame, metric: Metric = "points") -> pd.DataFrame:

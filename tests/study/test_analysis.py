@@ -255,3 +255,40 @@ def test_identical_scores_give_no_test_and_no_crash(tmp_path):
     analysis = analyse(AnalysisConfig(release=path))
     assert all(not c.is_tested and "all differences zero" in c.note for c in analysis.comparisons)
     write_report(analysis, tmp_path / "out")
+
+
+def add_measures(path, *, seed=1):
+    """Give a written release a measures.parquet (and games an ai_seat): the AI's chain share is 0.2 higher with
+    IBTS on pipeline (both conditions), nothing else differs."""
+    rng = np.random.default_rng(seed)
+    games = pd.read_parquet(path / "games.parquet")
+    games["ai_seat"] = [2 if layout.endswith("_3") else 1 for layout in games["layout"]]
+    rows = []
+    for game in games.itertuples():
+        share = 0.3 + (0.2 if game.partner == "IBTS" and game.layout.startswith("pipeline") else 0.0)
+        share += rng.normal(0, 0.03)
+        for seat in range(game.ai_seat + 1):
+            mine = share if seat == game.ai_seat else (1 - share) / game.ai_seat
+            rows.append(dict(game_id=game.game_id, seat=seat, share=mine, idle=rng.uniform(0.1, 0.3),
+                             hand_offs_given=int(rng.integers(0, 10)), team_concurrent=rng.uniform(0.5, 0.7)))
+    games.to_parquet(path / "games.parquet", index=False)
+    pd.DataFrame(rows).to_parquet(path / "measures.parquet", index=False)
+    return path
+
+
+def test_teamwork_measures_are_tested_like_the_score_and_reported_as_exploratory(tmp_path):
+    root = add_measures(write_release(tmp_path / "release"))
+    analysis = analyse(AnalysisConfig(release=root))
+    found = {(c.condition, c.family, c.a, c.b): c for c in analysis.measure_comparisons}
+    for condition, (flat, planted) in LAYOUTS.items():
+        for baseline in ("MEP", "GAMMA"):
+            assert found[condition, f"ai_share:{planted}", "IBTS", baseline].p_holm < 0.01
+            assert found[condition, f"ai_share:{flat}", "IBTS", baseline].p_holm >= 0.05
+    means = {(s.condition, s.family, s.partner): s.mean for s in analysis.measures}
+    assert means["1h1a", "ai_share:pipeline", "IBTS"] == pytest.approx(0.5, abs=0.03)
+    assert not any("measures.parquet" in note for note in analysis.notes)
+    paths = write_report(analysis, tmp_path / "report")
+    report = paths["report"].read_text()
+    assert "## Teamwork measures (exploratory)" in report and "ai_share PL-2" in report
+    plain = analyse(AnalysisConfig(release=write_release(tmp_path / "old")))
+    assert plain.measures == [] and any("no measures.parquet" in note for note in plain.notes)
