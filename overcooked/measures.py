@@ -115,7 +115,7 @@ class Tracker:
     def result(self) -> dict[str, np.ndarray]:
         """Every measure (see the module doc), as arrays over the games."""
         out: dict[str, np.ndarray] = {name: self.counts[name].copy() for name in COUNTED if name != "idle"}
-        chain = sum(self.counts[name] for name in CHAIN)
+        chain = np.sum([self.counts[name] for name in CHAIN], axis=0)
         out["chain"] = chain
         team = chain.sum(axis=1, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -149,7 +149,7 @@ def measure_rows(game: dict[str, Any], actions: list[list[int]]) -> list[dict[st
     def defined(value: float) -> float | None:
         return None if math.isnan(value) else float(value)
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     for row in seat_rows(m):
         seat = len(rows)
         enabled = m["enabled"][0, :, seat]

@@ -153,8 +153,8 @@ def check(config: PartnerCheckConfig) -> dict[str, Any]:
                         entry[field][kind] = {mate: scores[tuple(spec if s == seat else mate for s in range(n))]
                                               for mate in mates}
                     for field, spec in (("work", row["spec"]), ("reference_work", REFERENCE)):
-                        line_ups = [tuple(spec if s == seat else mate for s in range(n)) for mate in mates]
-                        entry[field][kind] = {name: _mean([seat_work[u][name][:, seat] for u in line_ups])
+                        seated = [tuple(spec if s == seat else mate for s in range(n)) for mate in mates]
+                        entry[field][kind] = {name: _mean([seat_work[u][name][:, seat] for u in seated])
                                               for name in ("share", "idle")}
                 results.append(entry)
     command = " ".join(["python -m training.partner_check", *sys.argv[1:]])
