@@ -195,9 +195,9 @@ def simulated(config: Simulated, argv: Sequence[str]) -> dict[str, Any]:
     found, missing = present(config)
     jobs = [Job(s, found[s], tuple(held_out_partners(Path(config.zoo) / s).items()), config.episodes, config.seed,
                 config.zoo, config.batch) for s in config.settings if found[s]]
-    started = time.perf_counter()
+    started, commit = time.perf_counter(), git_commit(config.out)  # the code that runs, not the tree at the end
     scores, seconds = run_jobs(jobs, config.workers)
-    return {"kind": "simulated", "command": command(argv), **git_commit(config.out), "episodes": config.episodes,
+    return {"kind": "simulated", "command": command(argv), **commit, "episodes": config.episodes,
             "seed": config.seed, "missing": missing, "wall_time_s": time.perf_counter() - started,
             "setting_time_s": seconds, "machine": machine(),
             "scores": {s: scores[s] for s in config.settings if s in scores}}
@@ -214,10 +214,10 @@ def synthetic(config: Synthetic, argv: Sequence[str]) -> dict[str, Any]:
         raise SystemExit(f"--horizon must be at least 1 step, got {config.horizon}")
     jobs = [Job(s, found[s], tuple((p, f"{prefix}:{p}") for p in config.personas), config.episodes, config.seed,
                 config.zoo, config.batch, config.horizon) for s in config.settings if found[s]]
-    started = time.perf_counter()
+    started, commit = time.perf_counter(), git_commit(config.out)  # the code that runs, not the tree at the end
     # LLM partners share one client (its cache, budget and rate limit) only within a process: one process.
     scores, seconds = run_jobs(jobs, 1 if config.partners == "llm" else config.workers)
-    result = {"kind": "synthetic", "partners": config.partners, "command": command(argv), **git_commit(config.out),
+    result = {"kind": "synthetic", "partners": config.partners, "command": command(argv), **commit,
               "episodes": config.episodes, "seed": config.seed, "horizon": config.horizon, "missing": missing,
               "wall_time_s": time.perf_counter() - started, "setting_time_s": seconds, "machine": machine(),
               "scores": {p: {s: {m: scores[s][m][p] for m in scores[s]} for s in config.settings if s in scores}
