@@ -77,6 +77,15 @@ SITUATIONS: tuple[Situation, ...] = (
               "holding a soup, facing the serving window: interact serves it"),
     Situation("walk to serve", 0, ((3, 2, "north", "soup"), (1, 2, "west", None)), ("south",),
               "holding a soup, the serving window two cells south: walk south"),
+    Situation("turn to the serving window", 0, ((3, 3, "north", "soup"), (1, 2, "west", None)), ("south",),
+              "holding a soup beside the serving window, facing away: south turns to it"),
+    Situation("carry the onion up", 0, ((3, 3, "south", "onion"), (1, 2, "west", None)), ("north",),
+              "holding an onion, the pots two cells north: walk north"),
+    Situation("face the onion box", 1, ((3, 1, "north", None), (1, 2, "east", None)), ("west",),
+              "empty hands, both pots empty, the onion box west: west turns to it"),
+    Situation("turn to the dish rack", 1, ((3, 1, "north", None), (1, 3, "east", None)), ("west",),
+              "empty hands, both pots cooking, the dish rack west: west turns to it",
+              pots=((3, "cooking"), (3, "cooking"))),
 )
 
 
@@ -111,9 +120,9 @@ def ask(spec: str, rules: RulesConfig, seed: int = 0) -> list[dict[str, Any]]:
     """The action `spec` chooses in every situation (an LLM's reply text too), each from a fresh start."""
     layout = get_layout(LAYOUT)
     out = []
-    for situation in SITUATIONS:
+    for k, situation in enumerate(SITUATIONS):
         agent = load_agent(spec)
-        agent.reset(layout=layout, seat=situation.seat, n_agents=layout.n_agents, seed=seed, rules=rules)
+        agent.reset(layout=layout, seat=situation.seat, n_agents=layout.n_agents, seed=seed + k, rules=rules)
         history = History(snapshots=[snapshot(situation, rules)])
         reply = None
         if hasattr(agent, "client") and hasattr(agent, "messages"):  # an LLM: keep what it wrote
@@ -137,9 +146,18 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "valid_rate": sum(r["valid"] for r in rows) / n, "useful_rate": sum(r["useful"] for r in rows) / n}
 
 
+def baselines() -> dict[str, float]:
+    """Useful actions to expect by chance: a uniformly random word, and INTERACT every time."""
+    return {"random word": sum(len(s.good) / len(WORDS) for s in SITUATIONS),
+            "always interact": float(sum("interact" in s.good for s in SITUATIONS))}
+
+
 def markdown(result: dict[str, Any]) -> str:
+    chance = baselines()
     lines = [f"Prompt check on {LAYOUT}: {len(SITUATIONS)} situations, each with the actions that make progress "
-             f"(`agents/llm_check.py`). Made with `{result['command']}`.", "",
+             f"(`agents/llm_check.py`). Made with `{result['command']}`. By chance: a uniformly random word is "
+             f"useful in {chance['random word']:.1f} of them on average, INTERACT every time in "
+             f"{chance['always interact']:.0f}.", "",
              "| agent | valid replies | useful actions |", "|---|---|---|"]
     for spec, part in result["agents"].items():
         s = part["summary"]
@@ -172,7 +190,7 @@ def main(args: Args) -> dict[str, Any]:
     rules = RulesConfig()
     result: dict[str, Any] = {
         "command": args.command or "python -m agents.llm_check " + " ".join(sys.argv[1:]),
-        "layout": LAYOUT, "situations": [asdict(s) for s in SITUATIONS], "agents": {}}
+        "layout": LAYOUT, "situations": [asdict(s) for s in SITUATIONS], "baselines": baselines(), "agents": {}}
     for spec in args.agents:
         rows = ask(spec, rules)
         result["agents"][spec] = {"summary": summary(rows), "rows": rows}

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# How results/llm/synthetic_llm_fc3.* and fc3_cache.jsonl were made: SmolLM2-135M-Instruct served by
+# `make llm-local` on the project's 2-core machine, the LLM partners at every other seat of forced_coordination_3,
+# 30-step games (a real model takes about 1.7 s a request). tests/training/test_llm_replay.py replays the cache
+# with these settings and no server, and gets the same scores.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+export IBTS_LLM_BASE_URL=http://127.0.0.1:8080/v1 IBTS_LLM_MODEL=smollm2-135m-instruct IBTS_LLM_CONSTRAIN=grammar \
+  IBTS_LLM_CACHE=results/llm/fc3_cache.jsonl IBTS_LLM_MAX_CONCURRENT=2 IBTS_LLM_TIMEOUT_S=120
+python -m training.paper_eval synthetic --partners llm --settings forced_coordination_3 \
+  --methods mep gamma ibts --episodes 1 --horizon 30 --out results/llm --name synthetic_llm_fc3
