@@ -155,7 +155,12 @@ def test_practice_games_and_new_participants_are_limited_per_address(tmp_path):
 
 
 def test_many_addresses_together_are_limited_in_total(tmp_path):
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", demo_per_min=2, demo_total_per_min=3)
+    from study.protocol import DEMO_CONFIG
+
+    config = tmp_path / "open.toml"
+    config.write_text(DEMO_CONFIG.read_text().replace("is_open_enrollment = false", "is_open_enrollment = true"))
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, demo_per_min=2,
+                        demo_total_per_min=3, enroll_per_min=2, enroll_total_per_min=2, study_config=config)
     migrate(settings)
     with TestClient(create_app(settings)) as client:
         codes = [TestClient(client.app, client=(f"10.0.0.{n}", 5000)).post(
@@ -164,6 +169,11 @@ def test_many_addresses_together_are_limited_in_total(tmp_path):
         refused = TestClient(client.app, client=("10.0.1.1", 5000)).post("/api/demo", json={"layout": "cramped_room"})
         assert "the server is taking too many practice games" in refused.text
         assert int(refused.headers["Retry-After"]) > 0
+        run = client.get("/api/admin/runs", headers={"Authorization": f"Bearer {SECRET}"}).json()[0]["id"]
+        enrolled = [TestClient(client.app, client=(f"10.0.2.{n}", 5000)).post(
+            f"/api/study/runs/{run}/enroll", json={}) for n in range(3)]
+        assert [r.status_code for r in enrolled] == [200, 200, 429]
+        assert "the server is taking too many enrollments right now" in enrolled[-1].text
 
 
 def test_no_new_practice_game_while_the_server_holds_its_most_live_games(tmp_path):
