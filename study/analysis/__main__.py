@@ -43,6 +43,7 @@ from study.analysis.load import (
     load_release,
     measure_scores,
     position_scores,
+    seat_work,
     subscale_scores,
     unit_scores,
 )
@@ -89,6 +90,8 @@ class Analysis:
     measures: list[Summary] = field(default_factory=list)
     """Teamwork measures per condition x `measure:layout` x partner (docs/measures.md); exploratory."""
     measure_comparisons: list[Comparison] = field(default_factory=list)
+    seat_work: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
+    """Per condition and partner, by seat role: mean chain share and hand-offs (`load.seat_work`)."""
 
 
 def analyse(config: AnalysisConfig) -> Analysis:
@@ -119,12 +122,14 @@ def analyse(config: AnalysisConfig) -> Analysis:
         orders[str(condition)] = {str(p): {str(b): int(n) for b, n in r.items()} for p, r in table.iterrows()}
     measured: list[Summary] = []
     measure_comparisons: list[Comparison] = []
+    work: dict[str, dict[str, dict[str, Any]]] = {}
     if release.measures is None:
         notes.append("no measures.parquet (a release made before it existed): no teamwork measures")
     else:
         values = measure_scores(games, release.measures)
         measured = summarise(values, family="family")
         measure_comparisons = compare_partners(values, family="family", pairs=pairs, min_pairs=config.min_pairs)
+        work = seat_work(games, release.measures)
     return Analysis(
         release=str(release.path), metric=config.metric, pairs=pairs, min_pairs=config.min_pairs,
         games_used=len(games), games_left_out={str(k): int(v) for k, v in left_out.items()},
@@ -133,7 +138,7 @@ def analyse(config: AnalysisConfig) -> Analysis:
         positions=position_checks(position_scores(games, config.metric), min_pairs=config.min_pairs),
         orders=orders, questionnaire=summarise(questionnaire, family="family"),
         questionnaire_comparisons=compare_partners(rated, family="family", pairs=pairs, min_pairs=config.min_pairs),
-        notes=notes, measures=measured, measure_comparisons=measure_comparisons)
+        notes=notes, measures=measured, measure_comparisons=measure_comparisons, seat_work=work)
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -218,7 +223,7 @@ def render_markdown(analysis: Analysis) -> str:
                   + "; ".join(f"`{name}`: {meaning}" for name, meaning in MEASURES.items())
                   + ". One value per unit, layout and partner (the mean over its games), and the same paired tests "
                     "as the score, Holm-corrected within each measure and layout. Exploratory: the paper reports "
-                    "no such measure.", ""]
+                    "no such measure.", "", "![who did what](teamwork.png)", ""]
         for condition, layouts in analysis.layouts.items():
             rows = [[f"{name} {layout_label(layout)}",
                      *(_mean_sem(_find(analysis.measures, condition, f"{name}:{layout}", p), 2) for p in PARTNERS)]
@@ -258,6 +263,8 @@ def write_report(analysis: Analysis, out: Path) -> dict[str, Path]:
     figures.score_figure(analysis.scores, analysis.comparisons, analysis.layouts, paths["scores"], ylabel=ylabel)
     conditions = sorted({s.condition for s in analysis.questionnaire})
     figures.questionnaire_figure(analysis.questionnaire, conditions, paths["questionnaires"])
+    if analysis.seat_work:
+        paths["teamwork"] = figures.teamwork_figure(analysis.seat_work, out / "teamwork.png")
     return paths
 
 

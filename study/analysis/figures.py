@@ -3,7 +3,8 @@
 `score_figure` follows the paper's human-study figure: mean task score per partner with SEM error bars and
 Holm-corrected Wilcoxon markers (IBTS against each baseline), one panel per condition x layout.
 `questionnaire_figure` follows its questionnaire figure: mean rating per subscale and partner, the human
-teammate as reference in 2h1a, with NASA-TLX beside it.
+teammate as reference in 2h1a, with NASA-TLX beside it. `teamwork_figure` (ours, exploratory) shows who did what:
+each seat role's share of the soup chain and the hand-offs between roles, per partner.
 """
 
 from __future__ import annotations
@@ -126,3 +127,49 @@ def _grouped_bars(axis: plt.Axes, summaries: Sequence[Summary], condition: str, 
     axis.set_xticks(range(len(subscales)), [s.replace("_", " ") for s in subscales], fontsize=8)
     axis.set_ylim(limits[0], limits[1] + 0.05 * (limits[1] - limits[0]))
     axis.spines[["top", "right"]].set_visible(False)
+
+
+def teamwork_figure(work: dict[str, dict[str, dict]], path: Path) -> Path:
+    """Who did what, per condition: each seat role's share of the soup chain by partner, and hand-offs.
+
+    The bars are the shares; per partner, a matrix of the mean hand-offs in a game from each role (rows) to each
+    (columns), where the release has them.
+    """
+    conditions = sorted(work)
+    columns = 1 + len(PARTNERS)
+    figure, axes = plt.subplots(len(conditions), columns, figsize=(3.0 * columns, 2.8 * len(conditions)),
+                                squeeze=False)
+    for row, condition in enumerate(conditions):
+        bars = axes[row][0]
+        partners = [p for p in PARTNERS if p in work[condition]]
+        roles = max((work[condition][p]["roles"] for p in partners), key=len)
+        width = 0.8 / max(len(partners), 1)
+        for k, partner in enumerate(partners):
+            entry = work[condition][partner]
+            shares = [entry["share"][entry["roles"].index(r)] if r in entry["roles"] else None for r in roles]
+            bars.bar([i + k * width for i in range(len(roles))], [s or 0.0 for s in shares], width,
+                     color=COLOURS[partner], label=partner)
+        bars.set_xticks([i + width * (len(partners) - 1) / 2 for i in range(len(roles))], roles)
+        bars.set_ylim(0, 1)
+        bars.set_ylabel(f"{_CONDITION_TITLE.get(condition, condition)}\nshare of the chain")
+        bars.legend(fontsize=7)
+        for column, partner in enumerate(PARTNERS, start=1):
+            axis = axes[row][column]
+            entry = work[condition].get(partner)
+            if entry is None or "hand_offs" not in entry:
+                axis.set_axis_off()
+                continue
+            image = axis.imshow(entry["hand_offs"], cmap="Greens", vmin=0)
+            axis.set_xticks(range(len(entry["roles"])), entry["roles"])
+            axis.set_yticks(range(len(entry["roles"])), entry["roles"])
+            axis.set_title(f"{partner}: hand-offs, giver → taker", fontsize=8)
+            top = max((v for values in entry["hand_offs"] for v in values), default=0.0)
+            for i, values in enumerate(entry["hand_offs"]):
+                for j, value in enumerate(values):
+                    axis.text(j, i, f"{value:.1f}", ha="center", va="center", fontsize=7,
+                              color="white" if top and value > top / 2 else "black")
+            figure.colorbar(image, ax=axis, fraction=0.046)
+    figure.tight_layout()
+    figure.savefig(path, dpi=150)
+    plt.close(figure)
+    return path

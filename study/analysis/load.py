@@ -16,8 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -187,6 +188,36 @@ def measure_scores(games: pd.DataFrame, measures: pd.DataFrame) -> pd.DataFrame:
                                        value_vars=list(MEASURES), var_name="measure", value_name="value")
     long = long.dropna(subset=["value"]).assign(family=lambda f: f["measure"] + ":" + f["layout"])
     return long.groupby(["condition", "family", "unit", "partner"], as_index=False, sort=True)["value"].mean()
+
+
+def seat_work(games: pd.DataFrame, measures: pd.DataFrame) -> dict[str, dict[str, dict[str, Any]]]:
+    """Per condition and partner, by seat role (the AI, then the people P1, P2 in seat order): who did what.
+
+    The mean chain share of each role and, where measures.parquet has `hand_offs_from`, the mean hand-offs in a
+    game from each role to each (giver x taker).
+    """
+    seats = measures.merge(games[["game_id", "condition", "partner", "ai_seat"]], on="game_id")
+    seats = seats.assign(role=[("AI" if s == a else f"P{s + 1 - int(s > a)}")
+                               for s, a in zip(seats["seat"], seats["ai_seat"], strict=True)])
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for (condition, partner), rows in seats.groupby(["condition", "partner"], sort=True):
+        roles = ["AI", *sorted(r for r in rows["role"].unique() if r != "AI")]
+        share = rows.groupby("role")["share"].mean()
+        entry: dict[str, Any] = {"roles": roles, "share": [_defined(share.get(r)) for r in roles]}
+        if "hand_offs_from" in rows.columns:
+            matrix = np.zeros((len(roles), len(roles)))
+            for _, game in rows.groupby("game_id"):
+                role_of = dict(zip(game["seat"], game["role"], strict=True))
+                for taker, given in zip(game["role"], game["hand_offs_from"], strict=True):
+                    for giver_seat, n in enumerate(given):
+                        matrix[roles.index(role_of[giver_seat]), roles.index(taker)] += n
+            entry["hand_offs"] = (matrix / rows["game_id"].nunique()).round(2).tolist()
+        out.setdefault(str(condition), {})[str(partner)] = entry
+    return out
+
+
+def _defined(value: Any) -> float | None:
+    return None if value is None or pd.isna(value) else round(float(value), 4)
 
 
 def position_scores(games: pd.DataFrame, metric: Metric = "points") -> pd.DataFrame:

@@ -269,8 +269,12 @@ def add_measures(path, *, seed=1):
         share += rng.normal(0, 0.03)
         for seat in range(game.ai_seat + 1):
             mine = share if seat == game.ai_seat else (1 - share) / game.ai_seat
+            given = [0] * (game.ai_seat + 1)
+            if seat == game.ai_seat:
+                given[0] = 4  # the AI takes 4 items from seat 0 in every game
             rows.append(dict(game_id=game.game_id, seat=seat, share=mine, idle=rng.uniform(0.1, 0.3),
-                             hand_offs_given=int(rng.integers(0, 10)), team_concurrent=rng.uniform(0.5, 0.7)))
+                             hand_offs_given=int(rng.integers(0, 10)), team_concurrent=rng.uniform(0.5, 0.7),
+                             hand_offs_from=given))
     games.to_parquet(path / "games.parquet", index=False)
     pd.DataFrame(rows).to_parquet(path / "measures.parquet", index=False)
     return path
@@ -290,5 +294,9 @@ def test_teamwork_measures_are_tested_like_the_score_and_reported_as_exploratory
     paths = write_report(analysis, tmp_path / "report")
     report = paths["report"].read_text()
     assert "## Teamwork measures (exploratory)" in report and "ai_share PL-2" in report
+    assert paths["teamwork"].stat().st_size > 10_000 and "teamwork.png" in report
+    work = analysis.seat_work["2h1a"]["IBTS"]
+    assert work["roles"] == ["AI", "P1", "P2"] and work["hand_offs"][1][0] == 4.0  # P1 (seat 0) gives to the AI
+    assert sum(work["share"]) == pytest.approx(1.0, abs=0.05)
     plain = analyse(AnalysisConfig(release=write_release(tmp_path / "old")))
     assert plain.measures == [] and any("no measures.parquet" in note for note in plain.notes)
