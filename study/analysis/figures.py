@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -129,7 +130,7 @@ def _grouped_bars(axis: plt.Axes, summaries: Sequence[Summary], condition: str, 
     axis.spines[["top", "right"]].set_visible(False)
 
 
-def teamwork_figure(work: dict[str, dict[str, dict]], path: Path) -> Path:
+def teamwork_figure(work: dict[str, dict[str, dict[str, Any]]], path: Path) -> Path:
     """Who did what, per condition: each seat role's share of the soup chain by partner, and hand-offs.
 
     The bars are the shares; per partner, a matrix of the mean hand-offs in a game from each role (rows) to each
@@ -155,10 +156,11 @@ def teamwork_figure(work: dict[str, dict[str, dict]], path: Path) -> Path:
         bars.legend(fontsize=7)
         for column, partner in enumerate(PARTNERS, start=1):
             axis = axes[row][column]
-            entry = work[condition].get(partner)
-            if entry is None or "hand_offs" not in entry:
+            found = work[condition].get(partner)
+            if found is None or "hand_offs" not in found:
                 axis.set_axis_off()
                 continue
+            entry = found
             image = axis.imshow(entry["hand_offs"], cmap="Greens", vmin=0)
             axis.set_xticks(range(len(entry["roles"])), entry["roles"])
             axis.set_yticks(range(len(entry["roles"])), entry["roles"])
