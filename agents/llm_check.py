@@ -20,6 +20,7 @@ from typing import Any
 
 import tyro
 
+from agents.llm import LLMAgent, parse_action
 from agents.policy import History
 from agents.specs import load_agent
 from overcooked.enums import Action
@@ -125,9 +126,7 @@ def ask(spec: str, rules: RulesConfig, seed: int = 0) -> list[dict[str, Any]]:
         agent.reset(layout=layout, seat=situation.seat, n_agents=layout.n_agents, seed=seed + k, rules=rules)
         history = History(snapshots=[snapshot(situation, rules)])
         reply = None
-        if hasattr(agent, "client") and hasattr(agent, "messages"):  # an LLM: keep what it wrote
-            from agents.llm import parse_action
-
+        if isinstance(agent, LLMAgent):  # keep what it wrote
             reply = agent.client.ask_many([agent.messages(history)])[0]
             parsed = parse_action(reply)
             action = int(Action.STAY) if parsed is None else parsed

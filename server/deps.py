@@ -177,17 +177,16 @@ def throttle(request: Request, name: str, per_min: int, what: str, total_per_min
         limiters = state.throttles = {}
     limiter = limiters.setdefault(name, LoginLimiter(tries=per_min, window_s=60.0))
     address = client_address(request)
-    waits = [(limiter.retry_after(address), f"too many {what} from this address")]
+    counted = [(limiter, address, f"too many {what} from this address")]
     if total_per_min is not None:
         total = limiters.setdefault(f"{name}{TOTAL}", LoginLimiter(tries=total_per_min, window_s=60.0))
-        waits.append((total.retry_after(TOTAL), f"the server is taking too many {what} right now"))
-    for wait, why in waits:
-        if wait > 0:
+        counted.append((total, TOTAL, f"the server is taking too many {what} right now"))
+    for window, key, why in counted:
+        if (wait := window.retry_after(key)) > 0:
             seconds = math.ceil(wait)
             raise HTTPException(429, f"{why}: try again in {seconds} s", headers={"Retry-After": str(seconds)})
-    limiter.refuse(address)
-    if total_per_min is not None:
-        limiters[f"{name}{TOTAL}"].refuse(TOTAL)
+    for window, key, _ in counted:
+        window.refuse(key)
 
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})

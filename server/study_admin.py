@@ -402,7 +402,7 @@ def _csv(rows: Iterable[dict[str, Any]]) -> str:
     return out.getvalue()
 
 
-def short_games(db: Session, config: StudyConfig, assignments: Sequence[Assignment],
+def short_games(flow: StudyFlow, db: Session, config: StudyConfig, assignments: Sequence[Assignment],
                 people: Sequence[Participant]) -> dict[int, list[int]]:
     """Participant id -> the block games (database ids) in which they fell short of `config.minimum_play`."""
     minimum = config.minimum_play
@@ -421,9 +421,8 @@ def short_games(db: Session, config: StudyConfig, assignments: Sequence[Assignme
         seconds = (_aware(mine[-1].closed_at) - _aware(mine[0].opened_at)).total_seconds() if mine else 0.0
         human = [seat.seat for seat in game.seats if seat.kind == "human"]
         short = set(minimum.short_seats(human, [row.sources for row in mine], seconds))
-        humans = [seat for seat in range(len(game.seats)) if seat != a.ai_seat]
         for p in people:
-            if p.team_id == a.team_id and (p.team_seat or 0) < len(humans) and humans[p.team_seat or 0] in short:
+            if p.team_id == a.team_id and flow.human_seat(p, a) in short:
                 out.setdefault(p.id, []).append(a.game_id or 0)
     return out
 
@@ -440,7 +439,7 @@ def completions(flow: StudyFlow, run_id: int) -> str:
         config = flow.config(run)
         people = q.participants_of(db=db, study_run_id=run_id)
         excluded = {e.participant_id: e.reason for e in q.exclusions_of(db=db, participant_ids=[p.id for p in people])}
-        short = short_games(db, config, q.assignments_of(db=db, study_run_id=run_id), people)
+        short = short_games(flow, db, config, q.assignments_of(db=db, study_run_id=run_id), people)
         rows = [{"panel_id": p.external_id or "", "participant_code": p.code, "condition": p.condition,
                  "status": p.status, "completion_code": p.completion_code or "", "is_pilot": p.is_pilot,
                  "excluded": excluded.get(p.id, ""), "games_below_minimum": len(short.get(p.id, [])),
