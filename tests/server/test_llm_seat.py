@@ -66,6 +66,8 @@ def test_a_slow_llm_seat_holds_only_its_own_game_and_the_monitor_shows_it_thinki
                 await b.send(json.dumps({"type": "action", "t": state["t"], "action": 4}))
                 state = await state_after(b, state["t"])
                 steps_meanwhile += 1
+            # the view once the LLM has thought for over half a second (the other game may finish its steps sooner)
+            await asyncio.sleep(max(0.0, began + 0.6 * DELAY_S - time.monotonic()))
             live_view = live.api("GET", f"/api/admin/games/{slow['game_id']}/live").json()
             moved = await state_after(a, 0)
             return steps_meanwhile, live_view, moved, time.monotonic() - began
