@@ -23,7 +23,8 @@ seat, c_t), and the reward r_env + alpha * r_steer (`training.steering`).
 
 Named extra variants outside the paper (docs/partners.md): `--warmup-env-steps` (random partners first),
 `--scripted-partners SPEC --scripted-mix F` (scripted agents in a fraction of the slots) and
-`--mix-pool-run RUN --mix-pool-share F` (another pool's teams in a fraction of the slots), on any method.
+`--mix-pool-run RUN --mix-pool-share F` (another pool's teams in a fraction of the slots) and `--self-play-share F`
+(the learner's own copies in a fraction of the slots), on any method.
 """
 
 from __future__ import annotations
@@ -47,12 +48,14 @@ from training.gamma import load_decoder
 from training.loop import Iteration, LoopPlan, train_loop
 from training.partners import (
     GammaPartners,
+    LearnerCopy,
     MixedPool,
     Partners,
     Pool,
     PoolPartners,
     RandomWarmup,
     ScriptedPartners,
+    SelfCopy,
     check_scripted_flags,
 )
 from training.ppo import Population, PPOSettings, ValueNorm, update
@@ -124,6 +127,10 @@ class BestResponseConfig(PPOSettings):
     """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
     mix_pool_teams: int = 5
     """How many of --mix-pool-run's teams are partners (its first ones)."""
+    self_play_share: float = 0.0
+    """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
+    (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
+    paper, `training.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
 
 
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
@@ -215,11 +222,13 @@ def bc_pool(directory: Path, copies: int, n_agents: int) -> Pool:
     return Pool(pool, [f"bc#{k}" for k in range(copies)])
 
 
-def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> Partners:
+def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator,
+                  learner: LearnerCopy | None = None) -> Partners:
     """The partners a best response (or a teacher, or a distillation rollout) plays with.
 
     Wrappers, inside out: the method's partners, a second pool's teams in part of the slots, the scripted ones in
-    part of the slots, then the warm-up.
+    part of the slots, the learner's copies in part of the slots (`learner`, bound by the trainer once its actor
+    exists), then the warm-up.
     """
     check_scripted_flags(config.scripted_partners, config.scripted_mix)  # before any pool is loaded
     if bool(config.mix_pool_run) != bool(config.mix_pool_share):
@@ -235,6 +244,12 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
     if config.scripted_partners:  # plays the rules of `train`'s VectorEnv, the defaults
         partners = ScriptedPartners(partners, config.scripted_partners, config.scripted_mix, layout=layout,
                                     rules=RulesConfig(), games_per_slot=config.games_per_slot, generator=generator)
+    if config.self_play_share:
+        if learner is None:
+            raise ValueError(f"--self-play-share {config.self_play_share}: only a trainer's own partners can hold "
+                             "copies of its learner")
+        partners = SelfCopy(partners, learner, config.self_play_share, n_agents=layout.n_agents,
+                            games_per_slot=config.games_per_slot, generator=generator)
     if config.warmup_env_steps:
         return RandomWarmup(partners, config.warmup_env_steps, layout.n_agents,
                             partners.slots * config.games_per_slot)
@@ -359,12 +374,14 @@ def train(config: BestResponseConfig) -> Result:
         raise ValueError("--predictor (a steering teacher) needs a fixed --seat")
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
-    partners = make_partners(config, layout, generator)
+    copy = LearnerCopy()
+    partners = make_partners(config, layout, generator, copy)
     env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
     steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta) if config.predictor else None
     context = steering.context_size if steering else 0
     actors = StackedMLP(1, [vector_size(layout) + context, config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
     critics = StackedMLP(1, [global_vector_size(layout) + a + context, config.hidden, config.hidden, 1])
+    copy.actors, copy.context = actors, steering
     optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
     pop = Population(actors, critics, optimizer, ValueNorm(1))
     samples = env.num_games * config.rollout_steps

@@ -11,10 +11,12 @@ the learner takes one seat of every game (`seat`, (B,)). Implementations:
   fraction of the slots, the others' partners as above (`--scripted-partners`, `--scripted-mix`);
 * `MixedPool`: the final teams of another pool (such as HSP's hidden-utility teams) at the partner seats of a
   fraction of the slots (`--mix-pool-run`, `--mix-pool-share`);
+* `SelfCopy`: the learner's own current weights at the partner seats of a fraction of the slots
+  (`--self-play-share`);
 * `RandomWarmup`: uniformly random partners for the first env-steps of the budget, then any of the above
   (`--warmup-env-steps`). Warm-up wraps the scripted partners, not the other way round: during warm-up every
   slot plays random partners.
-The last three are named extra variants outside the paper (docs/partners.md). The first two share
+The last four are named extra variants outside the paper (docs/partners.md). The first two share
 `SlotPartners`: the learner's seat draw, the running return of each entry, and the pool's forward pass.
 """
 
@@ -382,6 +384,83 @@ class MixedPool(_Wrapper):
         self.inner.load_state_dict(state["inner"])
         self.mixed, self.team = state["mixed"], state["mixed_team"]
         self.returns, self.seen = state["mixed_returns"], state["mixed_seen"]
+
+
+@dataclass
+class LearnerCopy:
+    """The learner's own actor as a partner (`SelfCopy`): bound once the trainer has built the actor.
+
+    `context` is a steering teacher's `training.steering.Steering` (its c_t per game), or None.
+    """
+
+    actors: StackedMLP | None = None
+    context: Any = None
+
+    def logits(self, rows: torch.Tensor, games: torch.Tensor) -> torch.Tensor:
+        """(N, actions) logits of the learner's current weights on ego observations (N, F) of `games` (N,)."""
+        if self.actors is None:
+            raise RuntimeError("SelfCopy acted before the trainer bound the learner's actor (LearnerCopy.actors)")
+        if self.context is not None:
+            rows = torch.cat([rows, self.context.context[games]], dim=1)
+        return self.actors(rows[None])[0]
+
+
+class SelfCopy(_Wrapper):
+    """The learner's current weights at every partner seat of a `share` of the slots, `inner`'s partners elsewhere.
+
+    A named extra variant outside the paper (`--self-play-share F`, docs/partners.md). In those slots the learner
+    plays with copies of itself, as a self-play team does: nobody cooks unless it does, so it learns the whole
+    task, while the other slots teach it to fit the method's partners. The copies share the learner's weights at
+    every step (no gradient flows through them; the learner trains at its own seat only). Each episode
+    `scripted_slot_count(share, slots)` slots are drawn uniformly with the training generator; their scores stay
+    out of the inner partners' running returns.
+    """
+
+    def __init__(self, inner: Partners, learner: LearnerCopy, share: float, *, n_agents: int, games_per_slot: int,
+                 generator: torch.Generator) -> None:
+        if not 0 < share <= 1:
+            raise ValueError(f"--self-play-share {share}: must be in (0, 1] (the fraction of slots the learner's "
+                             "copies play)")
+        self.inner, self.learner, self.n_agents, self.generator = inner, learner, n_agents, generator
+        self.games_per_slot = games_per_slot
+        self.count = scripted_slot_count(share, inner.slots)
+        self._start_episode()
+
+    @property
+    def entries(self) -> list[str]:
+        return [*self.inner.entries, "self"]
+
+    def draw(self) -> None:
+        self.inner.draw()
+        self._start_episode()
+
+    def _start_episode(self) -> None:
+        self.copied = drawn_slots(self.slots, self.count, self.generator)
+        """(slots,) bool: the slots whose partner seats the learner's copies play this episode."""
+
+    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        actions = self.inner.act(obs, generator).clone()
+        games = torch.nonzero(self.copied.repeat_interleave(self.games_per_slot))[:, 0]
+        rows = obs[games].reshape(-1, obs.shape[-1])  # (G * A, F): every seat of the copied games
+        with torch.no_grad():
+            logits = self.learner.logits(rows, games.repeat_interleave(self.n_agents))
+        sampled = torch.multinomial(torch.softmax(logits, -1), 1, generator=generator)
+        actions[games] = sampled.reshape(-1, self.n_agents).to(actions.dtype)
+        return actions
+
+    def observe(self, joint: torch.Tensor, state: State) -> None:
+        self.inner.observe(joint, state)
+
+    def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
+        played = np.ones(self.slots, dtype=bool) if played is None else played
+        self.inner.record(scores, played & ~self.copied.numpy())
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"inner": self.inner.state_dict(), "copied": self.copied}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.inner.load_state_dict(state["inner"])
+        self.copied = state["copied"]
 
 
 def check_scripted_flags(spec: str, mix: float) -> None:

@@ -35,6 +35,8 @@ MIXED = {setting: ["mep-hsp", "gamma-hsp", "ibts-hsp"] for setting in SETTINGS}
 """Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
+SELFPLAY = ["mep-selfplay", "gamma-selfplay", "ibts-selfplay"]
+"""Variants with copies of their learner in part of the slots (tests/training/test_self_copy.py)."""
 
 
 @pytest.fixture
@@ -122,7 +124,7 @@ def test_the_fair_file_gives_every_method_the_same_budget(fair):
         for seed in (0, 1, 2):
             scope = f"{setting}/seed{seed}"
             by_method = budgets[scope]
-            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting]
+            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting] + SELFPLAY
             assert {m: b.total for m, b in by_method.items()} == {"sp": None, "fcp": env_steps, "mep": env_steps,
                                                                  "gamma": env_steps, "ibts": env_steps,
                                                                  **{v: env_steps for v in outside}}
@@ -291,7 +293,7 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     _finish(fair, "pipeline/seed1", "ibts", scores["ibts", 1], wall=36.0)
     summary = collect(fair, fair.settings["pipeline"])
     rows = summary["policies"]
-    assert list(rows) == METHODS + OUTSIDE["pipeline"] + VARIANTS + MIXED["pipeline"]
+    assert list(rows) == METHODS + OUTSIDE["pipeline"] + VARIANTS + MIXED["pipeline"] + SELFPLAY
     assert summary["seeds"] == [0, 1, 2] and summary["partners"] == partners
     assert rows["fcp-warmup"]["seeds_finished"] == []  # the variants' rows come after, empty until they finish
     assert rows["sp"]["seeds_finished"] == [0, 1, 2] and rows["fcp"]["seeds_finished"] == [0, 2]
