@@ -30,6 +30,7 @@ from agents.checkpoints import save_policy
 from agents.match import play_games
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import get_layout
+from training.evaluate import WORK, defined_mean, seat_work
 from training.export import policy_meta, run_actors, run_horizons
 
 HELDOUT_NAME = "sp-heldout-{team}"
@@ -112,13 +113,16 @@ def evaluate_replicate(config: EvaluationConfig) -> dict:
                 lineups.append(lineup)
                 seeds.append(config.seed + episode)
     results = play_games(layout, lineups, seeds=seeds)
+    measured = seat_work(layout, results)
     scores: dict[str, dict[str, list[int]]] = {name: {} for name in partners}
+    work: dict[str, dict[str, dict[str, float | None]]] = {name: {} for name in partners}
     for index, (name, seat) in enumerate(groups):
-        chunk = results[index * config.episodes:(index + 1) * config.episodes]
-        scores[name][str(seat)] = [r.score for r in chunk]
+        games = slice(index * config.episodes, (index + 1) * config.episodes)
+        scores[name][str(seat)] = [r.score for r in results[games]]
+        work[name][str(seat)] = {measure: defined_mean(measured[measure][games, seat]) for measure in WORK}
     report = {"layout": layout.name, "policy": config.policy, "method": config.method, "team": config.team,
               "config": asdict(config), "partners": {
-                  name: {"spec": partners[name], "scores_by_seat": by_seat,
+                  name: {"spec": partners[name], "scores_by_seat": by_seat, "work_by_seat": work[name],
                          "mean": float(np.mean([s for seat in by_seat.values() for s in seat]))}
                   for name, by_seat in scores.items()},
               "games": len(results), "wall_time_s": time.perf_counter() - began}

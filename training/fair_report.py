@@ -40,6 +40,7 @@ from typing import Annotated, Any
 import numpy as np
 import tyro
 
+from training.evaluate import WORK, defined_mean, work_text
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Setting, load, scope_id
 from training.methods import METHODS
 from training.variants import describe_flags
@@ -214,6 +215,7 @@ def collect(experiment: Experiment, setting: Setting, stored: dict[str, Any] | N
                 "partners": {p: result["scores"].get(p) for p in setting.partners},
                 "by_seat": {p: {seat: float(np.mean(values)) for seat, values in games[p]["scores_by_seat"].items()}
                             for p in setting.partners if p in games},
+                "work_with_greedy": (games.get(GREEDY) or {}).get("work_by_seat"),  # None: evaluated before it was kept
                 "pool_env_steps": (trained.get(budget.pool) or {}).get("env_steps") if budget.pool else None,
                 "stage_env_steps": sum(int(trained[n].get("env_steps") or 0) for n in budget.stage) or None,
                 "wall_time_s": sum(float(r.get("wall_time_s") or 0.0) for r in trained.values()),
@@ -228,9 +230,14 @@ def collect(experiment: Experiment, setting: Setting, stored: dict[str, Any] | N
         seats = sorted({seat for s in finished for by_seat in s["by_seat"].values() for seat in by_seat}, key=int)
         by_seat = {p: {seat: _summary([s["by_seat"][p][seat] for s in finished if seat in s["by_seat"].get(p, {})])
                        for seat in seats} for p in setting.partners}
+        work = {seat: {measure: defined_mean([w[seat][measure] for s in finished
+                                              if (w := s.get("work_with_greedy")) and w.get(seat)
+                                              and w[seat][measure] is not None] or [np.nan])
+                       for measure in WORK} for seat in seats}
         budget = budgets[scope_id(setting.name, setting.seeds[0])][variant or method]
         rows[policy] = {"method": method, "seeds_finished": [int(s) for s in per_seed], "per_seed": per_seed,
                         "partners": means, "mean_over_partners": _summary(overall), "by_seat": by_seat,
+                        "work_with_greedy": work,
                         "budget": {"pool_per_team": budget.pool_env_steps, "stage": budget.total},
                         "wall_time_s": _summary([s["wall_time_s"] for s in finished])}
     summary = {"experiment": experiment.name, "file": experiment.file.name, "setting": setting.name,
@@ -310,9 +317,13 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
         return []
     seats = sorted({seat for r in rows.values() for seat in r["by_seat"][GREEDY]}, key=int)
     first, last = reference["seeds"]
+    kept = any(w["share"] is not None for r in rows.values() for w in (r.get("work_with_greedy") or {}).values())
     lines = ["", f"**With greedy cooks at every other seat**, by the policy's seat (mean ± s.e. over seeds): issue "
              f"16's good-partner target is an all-greedy team's **{reference['mean']:.1f}** in the same games "
-             f"(seeds {first}–{last}); bold cells reach it.", "",
+             f"(seeds {first}–{last}); bold cells reach it." + (
+                 " In brackets, where the evaluation kept it: the policy's share of the team's soup chain · its share "
+                 "of idle steps at that seat (`overcooked.measures`, mean over seeds); a bystander's is near 0."
+                 if kept else ""), "",
              "| method | " + " | ".join(f"seat {seat}" for seat in seats) + " |", "|---" * (len(seats) + 1) + "|"]
     met = {False: [0, 0], True: [0, 0]}  # outside the paper or not: [cells at the target, cells]
     for policy, row in rows.items():
@@ -323,7 +334,9 @@ def _seat_table(summary: dict[str, Any]) -> list[str]:
                 cells.append("–")
                 continue
             reached = cell["mean"] >= reference["mean"]
-            cells.append(f"**{_cell(cell)}**" if reached else _cell(cell))
+            worked = (row.get("work_with_greedy") or {}).get(seat) or {}
+            shown = f" ({work_text(worked['share'], worked['idle'])})" if worked.get("share") is not None else ""
+            cells.append((f"**{_cell(cell)}**" if reached else _cell(cell)) + shown)
             if row["method"] not in METHODS or METHODS[row["method"]].best_response:  # a best response
                 outside = policy in summary.get("variants", {}) or (
                     row["method"] in METHODS and not METHODS[row["method"]].in_paper)

@@ -43,6 +43,7 @@ import tyro
 from scipy import stats
 
 from overcooked.rules import RulesConfig
+from training.evaluate import WORK, defined_mean, seat_work, work_text
 from training.heldout import HUMAN_PROXY, held_out_partners, method_order
 from training.methods import paper_methods
 
@@ -62,6 +63,9 @@ PAPER_IN_DISTRIBUTION = {("pipeline", "ibts"): 231.7, ("pipeline", "mep"): 198.8
                          ("asymmetric_advantages", "ibts"): 775.7}
 """The in-distribution scores the paper's text quotes from its Figure 3 (mean over 3 seeds)."""
 
+
+Work = dict[str, dict[str, dict[str, list[float | None]]]]
+"""method -> partner -> {share, idle} -> the method's seat in each game, as `scores` (None: its team did no chain)."""
 
 @dataclass(frozen=True)
 class Common:
@@ -126,8 +130,12 @@ class Job:
     horizon: int = 400
 
 
-def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
-    """Scores[method][partner] (seat-major, then episode) of one setting, and the seconds it took."""
+def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], Work, float]:
+    """Scores[method][partner] (seat-major, then episode) of one setting, its work and the seconds it took.
+
+    The work is how the method worked in each of those games: its seat's chain share and idle share
+    (`training.evaluate.seat_work`).
+    """
     import torch
 
     from agents.match import play_games
@@ -137,10 +145,12 @@ def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
     torch.set_num_threads(1)
     started = time.perf_counter()
     layout = get_layout(job.setting)
+    rules = RulesConfig(horizon=job.horizon)
     games = [(method, partner, seat, episode) for method in job.methods for partner, _ in job.partners
              for seat in range(layout.n_agents) for episode in range(job.episodes)]
     specs = dict(job.partners)
     scores: dict[str, dict[str, list[float]]] = {m: {p: [] for p, _ in job.partners} for m in job.methods}
+    work: Work = {m: {p: {measure: [] for measure in WORK} for p, _ in job.partners} for m in job.methods}
     for start in range(0, len(games), job.batch):
         chunk = games[start:start + job.batch]
         lineups = []
@@ -148,11 +158,14 @@ def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], float]:
             seats = [specs[partner]] * layout.n_agents
             seats[seat] = str(Path(job.zoo) / job.setting / method)
             lineups.append([load_agent(spec) for spec in seats])
-        results = play_games(layout, lineups, rules=RulesConfig(horizon=job.horizon),
-                             seeds=[job.seed + episode for *_, episode in chunk])
-        for (method, partner, _, _), result in zip(chunk, results, strict=True):
+        results = play_games(layout, lineups, rules=rules, seeds=[job.seed + episode for *_, episode in chunk])
+        measured = seat_work(layout, results, rules)
+        for k, ((method, partner, seat, _), result) in enumerate(zip(chunk, results, strict=True)):
             scores[method][partner].append(float(result.score))
-    return job.setting, scores, time.perf_counter() - started
+            for measure in WORK:
+                value = float(measured[measure][k, seat])
+                work[method][partner][measure].append(None if np.isnan(value) else round(value, 4))
+    return job.setting, scores, work, time.perf_counter() - started
 
 
 def git_commit(out: str) -> dict[str, Any]:
@@ -171,14 +184,15 @@ def git_commit(out: str) -> dict[str, Any]:
 
 
 def run_jobs(jobs: Sequence[Job], workers: int) -> tuple[dict[str, dict[str, dict[str, list[float]]]],
-                                                        dict[str, float]]:
-    """Every job's scores by setting, in `workers` processes (1: in this process)."""
+                                                        dict[str, Work], dict[str, float]]:
+    """Every job's scores, work and seconds by setting, in `workers` processes (1: in this process)."""
     if workers <= 1:
         done = [run_job(job) for job in jobs]
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             done = list(pool.map(run_job, jobs))
-    return {s: scores for s, scores, _ in done}, {s: seconds for s, _, seconds in done}
+    return ({s: scores for s, scores, _, _ in done}, {s: work for s, _, work, _ in done},
+            {s: seconds for s, *_, seconds in done})
 
 
 def present(config: Common) -> tuple[dict[str, tuple[str, ...]], list[str]]:
@@ -196,11 +210,12 @@ def simulated(config: Simulated, argv: Sequence[str]) -> dict[str, Any]:
     jobs = [Job(s, found[s], tuple(held_out_partners(Path(config.zoo) / s).items()), config.episodes, config.seed,
                 config.zoo, config.batch) for s in config.settings if found[s]]
     started, commit = time.perf_counter(), git_commit(config.out)  # the code that runs, not the tree at the end
-    scores, seconds = run_jobs(jobs, config.workers)
+    scores, work, seconds = run_jobs(jobs, config.workers)
     return {"kind": "simulated", "command": command(argv), **commit, "episodes": config.episodes,
             "seed": config.seed, "missing": missing, "wall_time_s": time.perf_counter() - started,
             "setting_time_s": seconds, "machine": machine(),
-            "scores": {s: scores[s] for s in config.settings if s in scores}}
+            "scores": {s: scores[s] for s in config.settings if s in scores},
+            "work": {s: work[s] for s in config.settings if s in work}}
 
 
 def synthetic(config: Synthetic, argv: Sequence[str]) -> dict[str, Any]:
@@ -216,12 +231,14 @@ def synthetic(config: Synthetic, argv: Sequence[str]) -> dict[str, Any]:
                 config.zoo, config.batch, config.horizon) for s in config.settings if found[s]]
     started, commit = time.perf_counter(), git_commit(config.out)  # the code that runs, not the tree at the end
     # LLM partners share one client (its cache, budget and rate limit) only within a process: one process.
-    scores, seconds = run_jobs(jobs, 1 if config.partners == "llm" else config.workers)
+    scores, work, seconds = run_jobs(jobs, 1 if config.partners == "llm" else config.workers)
     result = {"kind": "synthetic", "partners": config.partners, "command": command(argv), **commit,
               "episodes": config.episodes, "seed": config.seed, "horizon": config.horizon, "missing": missing,
               "wall_time_s": time.perf_counter() - started, "setting_time_s": seconds, "machine": machine(),
               "scores": {p: {s: {m: scores[s][m][p] for m in scores[s]} for s in config.settings if s in scores}
-                         for p in config.personas}}
+                         for p in config.personas},
+              "work": {p: {s: {m: work[s][m][p] for m in work[s]} for s in config.settings if s in work}
+                       for p in config.personas}}
     if config.partners == "llm":
         from agents.llm import LLMSettings, shared_client
 
@@ -291,6 +308,27 @@ def synthetic_means(result: dict[str, Any]) -> dict[str, tuple[float, int]]:
 # ---- tables and figures -----------------------------------------------------------------------------------
 
 
+def work_table(by_setting: dict[str, Work], methods: list[str]) -> list[str]:
+    """Markdown lines: each method's chain share · idle share at its seat, pooled over a setting's partners and games.
+
+    '–' where the result was made before they were kept.
+    """
+    settings = list(by_setting)
+    lines = ["| chain share · idle | " + " | ".join(SHORT.get(s, s) for s in settings) + " |",
+             "|---" * (len(settings) + 1) + "|"]
+    for method in methods:
+        cells = []
+        for s in settings:
+            by_partner = by_setting[s].get(method)
+            if not by_partner:
+                cells.append("–")
+                continue
+            pooled = {m: [v for work in by_partner.values() for v in work[m] if v is not None] for m in WORK}
+            cells.append(work_text(*(defined_mean(pooled[m] or [np.nan]) for m in WORK)))
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def simulated_table(result: dict[str, Any]) -> str:
     settings = list(result["scores"])
     methods = sorted({m for s in settings for m in result["scores"][s]}, key=method_order)
@@ -302,8 +340,12 @@ def simulated_table(result: dict[str, Any]) -> str:
             cells.append("–" if not by_partner else "{:.0f} ± {:.0f}".format(*partner_mean_se(by_partner)))
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     partners = sorted({p for s in settings for ms in result["scores"][s].values() for p in ms})
+    if "work" in result:
+        lines += ["", *work_table(result["work"], methods)]
     lines += ["", f"Mean over held-out partners ({', '.join(partners)}; `{HUMAN_PROXY}` where the setting has one) ± "
-              f"s.e.; {result['episodes']} episodes per partner and seat, every seat, one trained policy per method."]
+              f"s.e.; {result['episodes']} episodes per partner and seat, every seat, one trained policy per method."
+              + (" Below it, the policy's share of its team's soup chain · its share of idle steps at its seat, "
+                 "over the same games (`overcooked.measures`)." if "work" in result else "")]
     quoted = [f"{SHORT[s]} {m.upper()} {v}" for (s, m), v in PAPER_IN_DISTRIBUTION.items() if s in settings]
     if quoted:
         lines.append(f"The paper's Figure 3 (its own in-distribution partners, 3 seeds): {', '.join(quoted)}.")
@@ -333,6 +375,16 @@ def synthetic_table(result: dict[str, Any]) -> str:
                 row.append("–" if gain is None else f"{100 * gain:+.0f}%")
             lines.append(f"| IBTS vs {base.upper()} | " + " | ".join(row) + " |")
         lines.append("")
+    if "work" in result:
+        methods = sorted({m for settings in result["work"].values() for ms in settings.values() for m in ms},
+                         key=method_order)
+        pooled: dict[str, Work] = {}
+        for persona, settings in result["work"].items():
+            for s, by_method in settings.items():
+                for m, work in by_method.items():
+                    pooled.setdefault(s, {}).setdefault(m, {})[persona] = work
+        lines += ["How each policy worked with every persona (its share of the team's soup chain · its share of idle "
+                  "steps at its seat, `overcooked.measures`):", "", *work_table(pooled, methods), ""]
     means = synthetic_means(result)
     lines += ["Mean over the synthetic evaluation (every persona and setting, equally weighted):", "",
               "| method | ours | cells | paper (18 cells) |", "|---|---|---|---|"]

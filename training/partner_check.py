@@ -36,6 +36,7 @@ from agents.specs import load_agent
 from overcooked.layouts import get_layout
 from overcooked.measures import replay_many
 from study.protocol import StudyConfig, load_config
+from training.evaluate import defined_mean
 
 GOALS = {"greedy": 0.95, "personas": 0.95, "hproxy": 1.0}
 """The least share of the greedy-in-seat reference that each kind of teammate's score must reach."""
@@ -163,10 +164,8 @@ def check(config: PartnerCheckConfig) -> dict[str, Any]:
 
 
 def _mean(values: list[np.ndarray]) -> float | None:
-    """The mean of the defined values (a share is undefined in a game where the team did nothing); None if none."""
-    flat = np.concatenate(values)
-    flat = flat[~np.isnan(flat)]
-    return round(float(flat.mean()), 4) if flat.size else None
+    """The mean of the defined values of several games' arrays (`training.evaluate.defined_mean`)."""
+    return defined_mean(np.concatenate(values))
 
 
 def work_cell(row: dict[str, Any], kind: str = "greedy") -> str:

@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 from training.evaluate import EvaluateConfig, main
 from training.plot import main as plot_main
 from training.tracking import MetricsLog
@@ -9,7 +11,8 @@ def test_evaluate_json_and_errors(capsys):
     assert main(EvaluateConfig(layout="cramped_room", seat=["greedy", "greedy"], episodes=2, json=True)) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["episodes"] == 2 and out["seats"] == ["greedy", "greedy"] and out["score_mean"] > 0
-    assert set(out) == {"layout", "seats", "episodes", "score_mean", "score_std", "deliveries_mean"}
+    assert set(out) == {"layout", "seats", "episodes", "score_mean", "score_std", "deliveries_mean", "share", "idle"}
+    assert sum(out["share"]) == pytest.approx(1.0, abs=1e-3) and all(0 < idle < 1 for idle in out["idle"])
     assert main(EvaluateConfig(layout="cramped_room", seat=["greedy"], episodes=1)) == 2
     assert "2 seats" in capsys.readouterr().err
     assert main(EvaluateConfig(layout="no_such_layout", seat=["greedy", "greedy"])) == 2
@@ -52,3 +55,11 @@ def test_heldout_table_lists_every_partner_and_the_pooled_mean():
     results = {"pipeline": {"sp": {"self-play": [100.0], "greedy": [10.0, 30.0], "random": [0.0, 0.0]}}}
     text = table(results)
     assert "| sp | 100 | 20 ± 10 | 0 ± 0 | 10 |" in text and "paper SP: 112.8" in text
+
+
+def test_evaluate_shows_who_did_the_work(capsys):
+    assert main(EvaluateConfig(layout="cramped_room", seat=["greedy", "random"], episodes=2, json=True)) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["share"][0] > 0.8 > 0.2 > out["share"][1]  # the random partner does little of the chain
+    assert main(EvaluateConfig(layout="cramped_room", seat=["greedy", "random"], episodes=1)) == 0
+    assert "(chain share · idle: " in capsys.readouterr().out

@@ -262,10 +262,11 @@ def _write(path: Path, payload: dict) -> None:
 
 
 def _finish(experiment, scope: str, method: str, scores: dict[str, float], wall: float,
-            greedy_by_seat: list[list[int]] | None = None) -> None:
+            greedy_by_seat: list[list[int]] | None = None, work: list[tuple[float, float]] | None = None) -> None:
     """Fixture results: a replicate's training nodes of one method (env-steps, wall time) and its evaluation.
 
-    `greedy_by_seat`: the games' scores with greedy partners at each of the policy's seats (evaluation.json).
+    `greedy_by_seat`: the games' scores with greedy partners at each of the policy's seats (evaluation.json);
+    `work`: the policy's (chain share, idle) there, seat by seat.
     """
     stages = {"sp": ["sp"], "fcp": ["fcp"], "ibts": ["ibts_pool", "predictor", "teacher", "distill"]}[method]
     for node in experiment.nodes.values():
@@ -276,6 +277,9 @@ def _finish(experiment, scope: str, method: str, scores: dict[str, float], wall:
     _write(experiment.runs / f"evaluate/{scope}/{method}", {"scores": scores, "git_commit": "abc"})
     if greedy_by_seat is not None:
         games = {"greedy": {"scores_by_seat": {str(seat): list(g) for seat, g in enumerate(greedy_by_seat)}}}
+        if work is not None:
+            games["greedy"]["work_by_seat"] = {str(seat): {"share": share, "idle": idle}
+                                               for seat, (share, idle) in enumerate(work)}
         (experiment.runs / f"evaluate/{scope}/{method}/evaluation.json").write_text(json.dumps({"partners": games}))
 
 
@@ -288,8 +292,10 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
         _finish(fair, f"pipeline/seed{seed}", "sp", scores["sp", seed], wall=100.0 * (seed + 1))
     # FCP with greedy: seat 0 above the all-greedy team's 281.0 in the same games, seat 1 below it
     greedy_games = {0: [[290, 300, 310, 290, 300], [100, 90, 80, 100, 90]], 2: [[300, 280, 300, 300, 290], [150] * 5]}
+    work = {0: [(0.5, 0.1), (0.0, 0.6)], 2: [(0.3, 0.2), (None, 0.8)]}  # seed 2's seat 1: its team did no chain
     for seed in (0, 2):  # FCP's seed 1 has not finished
-        _finish(fair, f"pipeline/seed{seed}", "fcp", scores["fcp", seed], wall=10.0, greedy_by_seat=greedy_games[seed])
+        _finish(fair, f"pipeline/seed{seed}", "fcp", scores["fcp", seed], wall=10.0, greedy_by_seat=greedy_games[seed],
+                work=work[seed])
     _finish(fair, "pipeline/seed1", "ibts", scores["ibts", 1], wall=36.0)
     summary = collect(fair, fair.settings["pipeline"])
     rows = summary["policies"]
@@ -336,8 +342,9 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     table = render(summary)
     target = table[table.index("**With greedy cooks"):]
     assert "an all-greedy team's **281.0** in the same games (seeds 900–904)" in target
-    assert (f"| fcp | **{np.mean(seats[0]):.1f} ± {sem(seats[0]):.1f}** | {np.mean(seats[1]):.1f} ± "
-            f"{sem(seats[1]):.1f} |") in target
+    assert rows["fcp"]["work_with_greedy"] == {"0": {"share": 0.4, "idle": 0.15}, "1": {"share": 0.0, "idle": 0.7}}
+    assert (f"| fcp | **{np.mean(seats[0]):.1f} ± {sem(seats[0]):.1f}** (0.40 · 0.15) | {np.mean(seats[1]):.1f} ± "
+            f"{sem(seats[1]):.1f} (0.00 · 0.70) |") in target and "a bystander's is near 0" in target
     assert "| mep |" not in target  # nothing finished: no row
     assert "pairs at the target: the paper's methods 1 of 2." in target  # FCP's two seats; SP is not counted
     fcp = next(line for line in table.splitlines() if line.startswith("| fcp |"))

@@ -30,11 +30,16 @@ def test_simulated_plays_every_seat_with_every_held_out_partner_as_evaluate_does
     alone = evaluate("forced_coordination", [policy, partner], 1).scores + \
         evaluate("forced_coordination", [partner, policy], 1).scores
     assert fc["ibts"]["hproxy"] == [float(s) for s in alone]  # seat 0, then seat 1
+    work = result["work"]["forced_coordination"]["ibts"]["hproxy"]  # how the policy worked in those same games
+    by_seat = [evaluate("forced_coordination", [policy, partner], 1), evaluate("forced_coordination", [partner, policy], 1)]
+    assert work["share"] == [by_seat[0].share[0], by_seat[1].share[1]]
+    assert work["idle"] == [by_seat[0].idle[0], by_seat[1].idle[1]]
     assert result["missing"] == [] and result["git_commit"] and result["episodes"] == 1
     assert isinstance(result["git_dirty"], bool)
     table = (tmp_path / "simulated.md").read_text()
     mean, se = paper_eval.partner_mean_se(fc["ibts"])
     assert f"| ibts | {mean:.0f} ± {se:.0f} |" in table
+    assert "| chain share · idle | FC-2 | PL-2 |" in table
     assert (tmp_path / "simulated.png").read_bytes().startswith(b"\x89PNG")
 
 
@@ -51,6 +56,8 @@ def test_synthetic_personas_table_and_figure_come_from_the_json(tmp_path):
     table = (tmp_path / "synthetic_personas.md").read_text()
     assert f"| IBTS vs FCP | {100 * (ibts - fcp) / fcp:+.0f}% |" in table
     assert "| IBTS vs MEP | – |" in table  # not asked for: no ratio, not a zero
+    shares = [v for p in cells for v in result["work"][p]["pipeline"]["ibts"]["share"] if v is not None]
+    assert f"| ibts | {sum(shares) / len(shares):.2f} · " in table  # pooled over both personas' games
     first = table
     assert paper_eval.main(["render", "--out", str(tmp_path), "--names", "synthetic_personas"]) == 0
     assert (tmp_path / "synthetic_personas.md").read_text() == first
