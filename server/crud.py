@@ -62,6 +62,17 @@ def steps_of(*, db: Session, game_id: int) -> Sequence[Step]:
     return db.scalars(select(Step).where(Step.game_id == game_id).order_by(Step.t)).all()
 
 
+def actions_of(*, db: Session, game_ids: Sequence[int]) -> dict[int, list[list[int]]]:
+    """The joint actions of each game's committed steps, in step order (one query)."""
+    found: dict[int, list[list[int]]] = {game_id: [] for game_id in game_ids}
+    if game_ids:
+        rows = db.execute(select(Step.game_id, Step.actions).where(Step.game_id.in_(list(game_ids)))
+                          .order_by(Step.game_id, Step.t))
+        for game_id, actions in rows:
+            found[game_id].append(actions)
+    return found
+
+
 def seat_by_token(*, db: Session, token: str) -> Seat | None:
     return db.scalars(select(Seat).where(Seat.token_sha256 == token_hash(token))).first()
 

@@ -361,3 +361,9 @@ class SummaryRow(BaseModel):
     mean_points: float
     sem_points: float | None
     mean_score: float
+    ai_share: float | None = None
+    """The AI seats' part of the team's soup-chain sub-tasks, mean over games (`overcooked.measures`; None: none)."""
+    human_idle: float | None = None
+    """The human seats' share of idle steps, mean over seats and games."""
+    hand_offs: float = 0.0
+    """Items put on a counter by one seat and taken by another, mean per game."""

@@ -22,7 +22,8 @@ from sqlalchemy.orm import Session
 
 from agents.checkpoints import WEIGHTS_FILE
 from agents.specs import AgentSpecError, load_agent
-from overcooked.layouts import LAYOUTS
+from overcooked.layouts import LAYOUTS, parse_layout
+from overcooked.measures import replay_many
 from overcooked.rules import RulesConfig
 from server import crud
 from server import crud_study as q
@@ -336,11 +337,60 @@ def _participant(db: Session, participant_id: int) -> Participant:
     return participant
 
 
+@dataclass(frozen=True)
+class GameWork:
+    """How a finished game's team worked (`overcooked.measures`, docs/measures.md): what the admin summary shows."""
+
+    ai_share: float | None
+    """The AI seats' part of the team's soup-chain sub-tasks (None: nobody did any)."""
+    human_idle: float | None
+    """The human seats' mean share of idle steps (None: no human seat)."""
+    hand_offs: int
+    """Items one seat put on a counter that another took."""
+
+
+def game_work(flow: StudyFlow, db: Session, games: Sequence[Game]) -> dict[int, GameWork]:
+    """Each finished game's `GameWork`, replayed from its stored actions once (grouped by grid and rules) and kept."""
+    work = {g.id: flow.work[g.id, g.rules["horizon"]] for g in games if (g.id, g.rules["horizon"]) in flow.work}
+    missing = [g for g in games if g.id not in work]
+    actions = crud.actions_of(db=db, game_ids=[g.id for g in missing])
+    groups: dict[str, list[Game]] = {}
+    for game in missing:
+        if len(actions[game.id]) == game.rules["horizon"]:  # a finished game played its whole horizon
+            groups.setdefault(json.dumps([game.grid, game.rules], sort_keys=True), []).append(game)
+    for group in groups.values():
+        first = group[0]
+        measured = replay_many(parse_layout(first.grid, name=first.layout), [actions[g.id] for g in group],
+                               RulesConfig(**first.rules))
+        for k, game in enumerate(group):
+            ai = [s.seat for s in game.seats if s.kind == "agent"]
+            humans = [s.seat for s in game.seats if s.kind == "human"]
+            chain = measured["chain"][k]
+            work[game.id] = flow.work[game.id, game.rules["horizon"]] = GameWork(
+                ai_share=float(chain[ai].sum() / chain.sum()) if chain.sum() else None,
+                human_idle=float(measured["idle"][k, humans].mean()) if humans else None,
+                hand_offs=int(measured["hand_offs"][k].sum()))
+    return work
+
+
+def mean_of(values: Iterable[float | None]) -> float | None:
+    """The mean of the values that are not None (None if none is).
+
+    Examples:
+        >>> mean_of([0.25, None, 0.75]), mean_of([None])
+        (0.5, None)
+    """
+    defined = [v for v in values if v is not None]
+    return float(np.mean(defined)) if defined else None
+
+
 def summary(flow: StudyFlow, run_id: int, *, include_pilot: bool = False) -> list[SummaryRow]:
     """Per condition x layout x partner: finished games, units, mean ± SEM of the points, mean score; no pilots.
 
     Points are what participants saw (deliveries x the delivery reward); the score adds the shaped rewards. The
     SEM is over games (`scipy.stats.sem`; None for a single game); `python -m study.analysis` tests per unit.
+    Beside them, how the teams worked (`GameWork`): the AI's share of the soup chain, the humans' idle share and
+    the hand-offs per game.
     """
     with flow.sessions() as db:
         teams = {t.id: t for t in q.teams_of(db=db, study_run_id=run_id)}
@@ -348,21 +398,26 @@ def summary(flow: StudyFlow, run_id: int, *, include_pilot: bool = False) -> lis
         assignments = [a for a in q.assignments_of(db=db, study_run_id=run_id)
                        if a.block is not None and a.game_id and a.team_id not in pilots]
         games = q.games_by_id(db=db, game_ids=[a.game_id for a in assignments if a.game_id])
-        cells: dict[tuple[str, str, str], list[tuple[int, int, int]]] = {}
+        work = game_work(flow, db, [g for g in games.values() if g.status == GameStatus.FINISHED])
+        cells: dict[tuple[str, str, str], list[tuple[int, int, int, GameWork | None]]] = {}
         for a in assignments:
             assert a.team_id is not None and a.game_id is not None
             game = games[a.game_id]
             if game.status == GameStatus.FINISHED:
                 points = game.deliveries * RulesConfig(**game.rules).delivery_reward
                 key = (teams[a.team_id].condition, game.layout, a.partner_label)
-                cells.setdefault(key, []).append((points, game.score, a.team_id))
+                cells.setdefault(key, []).append((points, game.score, a.team_id, work.get(game.id)))
         rows = []
         for (condition, layout, partner), found in sorted(cells.items()):
-            shown = [x for x, _, _ in found]
+            shown = [x for x, *_ in found]
+            worked = [w for *_, w in found if w is not None]
             rows.append(SummaryRow(condition=condition, layout=layout, partner=partner, games_done=len(found),
-                                   units=len({unit for _, _, unit in found}), mean_points=float(np.mean(shown)),
+                                   units=len({unit for _, _, unit, _ in found}), mean_points=float(np.mean(shown)),
                                    sem_points=float(stats.sem(shown)) if len(shown) > 1 else None,
-                                   mean_score=float(np.mean([y for _, y, _ in found]))))
+                                   mean_score=float(np.mean([y for _, y, _, _ in found])),
+                                   ai_share=mean_of([w.ai_share for w in worked]),
+                                   human_idle=mean_of([w.human_idle for w in worked]),
+                                   hand_offs=float(np.mean([w.hand_offs for w in worked])) if worked else 0.0))
         return rows
 
 

@@ -74,6 +74,8 @@ class StudyFlow:
         self.sessions = sessions
         self.lock = threading.Lock()
         self._configs: dict[int, StudyConfig] = {}
+        self.work: dict[tuple[int, int], Any] = {}
+        """(game id, steps) -> a finished game's `study_admin.GameWork`: its measures are replayed once."""
         self._to_hold: set[int] = set()
         self._hold_lock = threading.Lock()
 

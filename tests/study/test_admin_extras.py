@@ -166,6 +166,15 @@ def test_the_summary_gives_the_points_participants_saw_beside_the_score(client):
     (row,) = client.get(f"/api/admin/runs/{run}/summary", headers=AUTH).json()
     assert row["games_done"] == 1 and row["units"] == 1 and row["layout"] == "forced_coordination"
     assert row["mean_points"] == 0.0 and row["sem_points"] is None and isinstance(row["mean_score"], float)
+    # how the team worked, as the replay viewer measures the same game: the human stayed, so it idled throughout
+    replay = client.get(f"/api/admin/games/{game['game_id']}/replay", headers=AUTH).json()
+    human = next(m for m, kind in zip(replay["measures"], replay["seat_kinds"], strict=True) if kind == "human")
+    assert row["human_idle"] == human["idle"] == 1.0
+    assert row["hand_offs"] == sum(m["hand_offs_given"] for m in replay["measures"]) == 0
+    assert row["ai_share"] is None  # nobody did any of the chain in two steps: no share, not 0
+    work = client.app.state.study.work
+    assert list(work) == [(game["game_id"], 2)]  # replayed once, then kept: a finished game does not change
+    assert client.get(f"/api/admin/runs/{run}/summary", headers=AUTH).json() == [row]
 
 
 def test_after_a_restart_the_monitor_shows_a_running_games_stored_steps_until_it_is_loaded_again(tmp_path):

@@ -87,6 +87,8 @@ $("make-links").addEventListener("click", async () => {
 /** How the page names a seat: people by seat number as participants know them (P1, P2, ...), the AI as "AI". */
 function seatLabel(seat, kind) { return kind === "agent" ? "AI" : `P${seat + 1}`; }
 
+function share(x) { return x === null || x === undefined ? "–" : `${Math.round(100 * x)}%`; }
+
 function seconds(s) { return s < 90 ? `${Math.round(s)} s` : `${Math.round(s / 60)} min`; }
 
 /** A human seat's liveness: "P1 online · last frame 2 s ago", "P1 offline 35 s", "P1 absent". */
@@ -182,7 +184,8 @@ async function refresh() {
   $("summary").tBodies[0].replaceChildren(...summary.map((s) => el("tr", {}, el("td", { text: s.condition }),
     el("td", { text: s.layout.replaceAll("_", " ") }), el("td", { text: s.partner }), el("td", { text: s.games_done }),
     el("td", { text: s.units }), el("td", { text: `${s.mean_points.toFixed(1)}${s.sem_points === null ? "" : ` ± ${s.sem_points.toFixed(1)}`}` }),
-    el("td", { text: s.mean_score.toFixed(1) }))));
+    el("td", { text: s.mean_score.toFixed(1) }), el("td", { text: share(s.ai_share) }), el("td", { text: share(s.human_idle) }),
+    el("td", { text: s.hand_offs.toFixed(1) }))));
 }
 
 function watch(gameId) {
