@@ -108,6 +108,9 @@ class BestResponseConfig(PPOSettings):
     warmup_env_steps: int = 0
     """Play the first this many env-steps of the budget with uniformly random partners, then the method's own
     (a named extra variant outside the paper, `training.partners.RandomWarmup`; docs/partners.md). 0: the paper's."""
+    warmup_partners: Literal["random", "self"] = "random"
+    """Who plays the warm-up's partner seats: uniformly random actions, or the learner's own current weights
+    (self-play first, then the method's partners; `training.partners.RandomWarmup`)."""
     steer_in_warmup: bool = True
     """A teacher's steering reward counts while the warm-up's random partners play; --no-steer-in-warmup: only
     with the pool, whose teams the predictor knows (docs/partners.md: on pipeline it keeps the learner from
@@ -251,8 +254,11 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
         partners = SelfCopy(partners, learner, config.self_play_share, n_agents=layout.n_agents,
                             games_per_slot=config.games_per_slot, generator=generator)
     if config.warmup_env_steps:
+        if config.warmup_partners == "self" and learner is None:
+            raise ValueError("--warmup-partners self: only a trainer's own partners can hold copies of its learner")
         return RandomWarmup(partners, config.warmup_env_steps, layout.n_agents,
-                            partners.slots * config.games_per_slot)
+                            partners.slots * config.games_per_slot,
+                            learner if config.warmup_partners == "self" else None)
     return partners
 
 

@@ -266,21 +266,52 @@ class _Wrapper:
         return self.inner.warming
 
 
+@dataclass
+class LearnerCopy:
+    """The learner's own actor as a partner (`SelfCopy`): bound once the trainer has built the actor.
+
+    `context` is a steering teacher's `training.steering.Steering` (its c_t per game), or None.
+    """
+
+    actors: StackedMLP | None = None
+    context: Any = None
+
+    def logits(self, rows: torch.Tensor, games: torch.Tensor) -> torch.Tensor:
+        """(N, actions) logits of the learner's current weights on ego observations (N, F) of `games` (N,)."""
+        if self.actors is None:
+            raise RuntimeError("SelfCopy acted before the trainer bound the learner's actor (LearnerCopy.actors)")
+        if self.context is not None:
+            rows = torch.cat([rows, self.context.context[games]], dim=1)
+        return self.actors(rows[None])[0]
+
+    def act(self, obs: torch.Tensor, games: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """(G, A) actions sampled from the learner's current weights at every seat of `games` (G,) of obs (B, A, F)."""
+        a = obs.shape[1]
+        with torch.no_grad():
+            logits = self.logits(obs[games].reshape(-1, obs.shape[-1]), games.repeat_interleave(a))
+        return torch.multinomial(torch.softmax(logits, -1), 1, generator=generator).reshape(-1, a)
+
+
 class RandomWarmup(_Wrapper):
     """Uniformly random partners for the first `env_steps` of training, then `inner` (`--warmup-env-steps`).
 
     A named extra variant outside the paper (docs/partners.md). A learner that meets competent partners
     before it can cook learns to keep out of their way and never takes up the task; with random partners
-    it must do the whole task itself, as a self-play team does at the start. The switch happens at the
-    first episode that starts after `env_steps`, so no episode mixes the two (a resumed run starts fresh
-    episodes, and so decides again). Warm-up episodes are not recorded into the inner partners' returns
-    (MEP's prioritized sampling ranks the real partners only).
+    it must do the whole task itself, as a self-play team does at the start. With a `learner`
+    (`--warmup-partners self`) the warm-up's partners are the learner's own current weights instead: self-play
+    first. The switch happens at the first episode that starts after `env_steps`, so no episode mixes the two
+    (a resumed run starts fresh episodes, and so decides again). Warm-up episodes are not recorded into the
+    inner partners' returns (MEP's prioritized sampling ranks the real partners only).
     """
 
-    def __init__(self, inner: Partners, env_steps: int, n_agents: int, games: int) -> None:
+    def __init__(self, inner: Partners, env_steps: int, n_agents: int, games: int,
+                 learner: LearnerCopy | None = None) -> None:
         if env_steps < 0:
             raise ValueError(f"--warmup-env-steps {env_steps}: must be >= 0")
         self.inner, self.env_steps, self.n_agents, self.games = inner, env_steps, n_agents, games
+        self.learner = learner
+        """With a learner, the warm-up's partners are its own current weights (`--warmup-partners self`)."""
+        self._all = torch.arange(games)
         self.done = 0
         """Env-steps played so far (warm-up or not)."""
         self._warming = env_steps > 0
@@ -296,6 +327,8 @@ class RandomWarmup(_Wrapper):
     def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         self.done += self.games
         if self.warming:
+            if self.learner is not None:
+                return self.learner.act(obs, self._all, generator)
             return torch.randint(0, N_ACTIONS, (self.games, self.n_agents), generator=generator)
         return self.inner.act(obs, generator)
 
@@ -386,25 +419,6 @@ class MixedPool(_Wrapper):
         self.returns, self.seen = state["mixed_returns"], state["mixed_seen"]
 
 
-@dataclass
-class LearnerCopy:
-    """The learner's own actor as a partner (`SelfCopy`): bound once the trainer has built the actor.
-
-    `context` is a steering teacher's `training.steering.Steering` (its c_t per game), or None.
-    """
-
-    actors: StackedMLP | None = None
-    context: Any = None
-
-    def logits(self, rows: torch.Tensor, games: torch.Tensor) -> torch.Tensor:
-        """(N, actions) logits of the learner's current weights on ego observations (N, F) of `games` (N,)."""
-        if self.actors is None:
-            raise RuntimeError("SelfCopy acted before the trainer bound the learner's actor (LearnerCopy.actors)")
-        if self.context is not None:
-            rows = torch.cat([rows, self.context.context[games]], dim=1)
-        return self.actors(rows[None])[0]
-
-
 class SelfCopy(_Wrapper):
     """The learner's current weights at every partner seat of a `share` of the slots, `inner`'s partners elsewhere.
 
@@ -441,11 +455,7 @@ class SelfCopy(_Wrapper):
     def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         actions = self.inner.act(obs, generator).clone()
         games = torch.nonzero(self.copied.repeat_interleave(self.games_per_slot))[:, 0]
-        rows = obs[games].reshape(-1, obs.shape[-1])  # (G * A, F): every seat of the copied games
-        with torch.no_grad():
-            logits = self.learner.logits(rows, games.repeat_interleave(self.n_agents))
-        sampled = torch.multinomial(torch.softmax(logits, -1), 1, generator=generator)
-        actions[games] = sampled.reshape(-1, self.n_agents).to(actions.dtype)
+        actions[games] = self.learner.act(obs, games, generator).to(actions.dtype)
         return actions
 
     def observe(self, joint: torch.Tensor, state: State) -> None:

@@ -31,7 +31,7 @@ def test_simulated_plays_every_seat_with_every_held_out_partner_as_evaluate_does
         evaluate("forced_coordination", [partner, policy], 1).scores
     assert fc["ibts"]["hproxy"] == [float(s) for s in alone]  # seat 0, then seat 1
     work = result["work"]["forced_coordination"]["ibts"]["hproxy"]  # how the policy worked in those same games
-    by_seat = [evaluate("forced_coordination", [policy, partner], 1), evaluate("forced_coordination", [partner, policy], 1)]
+    by_seat = [evaluate("forced_coordination", seats, 1) for seats in ([policy, partner], [partner, policy])]
     assert work["share"] == [by_seat[0].share[0], by_seat[1].share[1]]
     assert work["idle"] == [by_seat[0].idle[0], by_seat[1].idle[1]]
     assert result["missing"] == [] and result["git_commit"] and result["episodes"] == 1
