@@ -67,11 +67,14 @@ simulate-study: $(STAMP)
 	rm -rf $(SIM_DIR)
 	nice $(PY) -m study.simulate --out $(SIM_DIR) --units 10
 
-# overcooked-ai's human trials: download the pinned sdist once (pip), convert both splits, replay every frame.
+# overcooked-ai's human trials: download the pinned sdist once (pip), convert both splits, replay every frame, then
+# their teamwork measures and the human proxy's teams' beside them (results/human_data/).
 human-data: $(STAMP)
 	$(PY) -m overcooked.human_data import
 	$(PY) -m overcooked.human_data replay --json docs/human_data/replay.json
 	$(PY) -m overcooked.human_data replay --delivery-reward 20 --json docs/human_data/replay_delivery_reward_20.json
+	$(PY) -m overcooked.human_data measures --out results/human_data/measures
+	$(PY) -m training.proxy_measures --out results/human_data/with_proxy
 
 check-traces: $(STAMP)
 	$(PY) -m overcooked check-trace tests/data/engine-traces/*.jsonl.gz tests/data/human_traces/*/*.jsonl.gz

@@ -485,8 +485,11 @@ def trial_measures(trace: Trace) -> list[dict[str, Any]]:
     return out
 
 
-def measures_markdown(report: dict[str, list[dict[str, Any]]]) -> str:
-    """Per layout: the mean over trials (and over both seats) of each measure."""
+def measures_markdown(report: dict[str, list[dict[str, Any]]], ordered: bool = False) -> str:
+    """Per layout (or per team: any row name), the mean over trials (and over both seats) of each measure.
+
+    Rows are sorted by name, or in the report's order with `ordered`.
+    """
     lines = ["| layout | trials | larger seat's chain share | idle share | concurrent | hand-offs / 400 steps | "
              "hand-off wait [steps] | blocked moves / 400 steps | no-op interacts / 400 steps |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -498,7 +501,7 @@ def measures_markdown(report: dict[str, list[dict[str, Any]]]) -> str:
     def per_steps(trials: list[dict[str, Any]], field: str) -> float:
         return mean(sum(s[field] for s in t["seats"]) * PER_STEPS / t["steps"] for t in trials)
 
-    for name, trials in sorted(report.items()):
+    for name, trials in (report.items() if ordered else sorted(report.items())):
         lines.append(f"| {name} | {len(trials)} | {mean(t['max_share'] for t in trials):.2f} | "
                      f"{mean(s['idle'] for t in trials for s in t['seats']):.2f} | "
                      f"{mean(t['concurrent'] for t in trials):.2f} | {per_steps(trials, 'hand_offs_given'):.1f} | "

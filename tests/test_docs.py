@@ -235,9 +235,11 @@ def test_the_readme_held_out_tables_are_rendered_from_heldout_json():
     from training.heldout import table
 
     stored = json.loads((ROOT / "agents" / "zoo" / "heldout.json").read_text())
+    work = json.loads((ROOT / "agents" / "zoo" / "heldout_work.json").read_text())
+    assert set(work) == set(stored)  # every layout's tables show how its policies worked
     readme = _readme_block((ROOT / "README.md").read_text())
     for name in stored:
-        assert _readme_block(table({name: stored[name]})) in readme, name
+        assert _readme_block(table({name: stored[name]}, work)) in readme, name
 
 
 def test_the_readme_fair_tables_are_the_committed_reports():

@@ -8,6 +8,11 @@ episodes) and writes `agents/zoo/heldout.json`, merged per layout, method and pa
 method or one partner (`--partners hproxy`) keeps the others. The "held-out mean" pools the agent partners
 (SP teams, greedy, random) as before; the human proxy has its own column. `--render` prints the tables
 from heldout.json without playing; the README's held-out tables are exactly that output (a test checks it).
+
+How the policy worked goes beside its scores, in `agents/zoo/heldout_work.json` (merged the same way): for every
+partner, the policy's share of the team's soup chain and its share of idle steps at each seat it played
+(`training.evaluate.seat_work`). The tables show them with greedy (and with the human proxy): a bystander that
+scores what greedy scores alone has a chain share near 0 there.
 """
 
 from __future__ import annotations
@@ -16,12 +21,13 @@ import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import tyro
 
 from overcooked.layouts import get_layout
-from training.evaluate import evaluate
+from training.evaluate import WORK, defined_mean, evaluate, work_text
 from training.methods import METHODS
 
 PAPER_SP = {"forced_coordination": 287.8, "asymmetric_advantages": 596.0, "pipeline": 112.8}
@@ -45,6 +51,12 @@ class HeldoutConfig:
 
 
 HUMAN_PROXY = "hproxy"
+WORK_SHOWN = ("greedy", HUMAN_PROXY)
+"""The partners whose games' work (chain share · idle) the tables show."""
+Results = dict[str, dict[str, dict[str, list[float]]]]
+"""layout -> method -> partner -> values: the scores of heldout.json."""
+Work = dict[str, dict[str, dict[str, dict[str, list[float | None]]]]]
+"""layout -> method -> partner -> {share, idle} -> the policy's mean at each seat it played: heldout_work.json."""
 
 
 def held_out_partners(folder: Path) -> dict[str, str]:
@@ -62,36 +74,42 @@ def method_order(method: str) -> int:
     return order.index(method) if method in order else len(order)
 
 
-def heldout(config: HeldoutConfig) -> dict[str, dict[str, dict[str, list[float]]]]:
-    results: dict[str, dict[str, dict[str, list[float]]]] = {}
+def heldout(config: HeldoutConfig) -> tuple[Results, Work]:
+    """The scores of every zoo method with every held-out partner at every seat, and how the method worked there."""
+    results: Results = {}
+    work: Work = {}
     for name in config.layout:
         layout = get_layout(name)
         folder = Path(config.zoo) / name
         partners = held_out_partners(folder)
         if config.partners:
             partners = {name: spec for name, spec in partners.items() if name in config.partners}
-        results[name] = {}
+        results[name], work[name] = {}, {}
         for method in config.methods:
             policy = folder / method
             if not policy.exists():
                 continue
             scores: dict[str, list[float]] = {}
+            worked: dict[str, dict[str, list[float | None]]] = {}
             for partner, spec in partners.items():
-                scores[partner] = []
+                scores[partner], worked[partner] = [], {measure: [] for measure in WORK}
                 for seat in range(layout.n_agents):
                     seats = [spec] * layout.n_agents
                     seats[seat] = str(policy)
-                    scores[partner].extend(float(s) for s in evaluate(name, seats, config.episodes).scores)
+                    played = evaluate(name, seats, config.episodes)
+                    scores[partner].extend(float(s) for s in played.scores)
+                    for measure in WORK:
+                        worked[partner][measure].append(getattr(played, measure)[seat])
             if not config.partners:
                 self_play = evaluate(name, [str(policy)] * layout.n_agents, config.episodes).scores
                 scores["self-play"] = [float(s) for s in self_play]
-            results[name][method] = scores
-    return results
+            results[name][method], work[name][method] = scores, worked
+    return results, work
 
 
-def merge(previous: dict[str, dict[str, dict[str, list[float]]]],
-          results: dict[str, dict[str, dict[str, list[float]]]]) -> dict[str, dict[str, dict[str, list[float]]]]:
-    """Results over previous ones, per layout, method and partner: a new run replaces only what it measured.
+def merge(previous: dict[str, dict[str, dict[str, Any]]],
+          results: dict[str, dict[str, dict[str, Any]]]) -> dict[str, dict[str, dict[str, Any]]]:
+    """Results (or work) over previous ones, per layout, method and partner: a new run replaces only what it measured.
 
     Examples:
         >>> merge({"fc": {"sp": {"greedy": [1.0], "random": [2.0]}}}, {"fc": {"sp": {"hproxy": [3.0]}}})
@@ -104,43 +122,57 @@ def merge(previous: dict[str, dict[str, dict[str, list[float]]]],
     return merged
 
 
-def table(results: dict[str, dict[str, dict[str, list[float]]]]) -> str:
+def table(results: Results, work: Work | None = None) -> str:
+    """The markdown tables of some layouts' results, with the policy's chain share · idle beside greedy and hproxy."""
+    work = work or {}
     lines = []
     for name, methods in results.items():
         partners = sorted({p for scores in methods.values() for p in scores if p not in ("self-play", HUMAN_PROXY)})
         human = any(HUMAN_PROXY in scores for scores in methods.values())
+        shown = [p for p in WORK_SHOWN if p in partners or (p == HUMAN_PROXY and human)]
         lines.append(f"\n**{name}** (paper SP: {PAPER_SP.get(name, '–')})\n")
         extra = f" {HUMAN_PROXY} |" if human else ""
-        lines.append("| method | self-play | " + " | ".join(partners) + " | held-out mean |" + extra)
-        lines.append("|---" * (len(partners) + 3 + human) + "|")
+        lines.append("| method | self-play | " + " | ".join(partners) + " | held-out mean |" + extra +
+                     "".join(f" with {p}: share · idle |" for p in shown))
+        lines.append("|---" * (len(partners) + 3 + human + len(shown)) + "|")
 
         def cell(scores: dict[str, list[float]], partner: str) -> str:
             values = scores.get(partner)
             return f"{np.mean(values):.0f} ± {np.std(values):.0f}" if values else "–"
+
+        def work_cell(method: str, partner: str, name: str = name) -> str:
+            by_field = work.get(name, {}).get(method, {}).get(partner)
+            if not by_field:
+                return "–"
+            return work_text(*(defined_mean([v for v in by_field[f] if v is not None] or [np.nan]) for f in WORK))
 
         for method, scores in sorted(methods.items(), key=lambda item: method_order(item[0])):
             means = [np.mean(scores[p]) for p in partners if p in scores]
             pooled = f"{np.mean(means):.0f}" if means else "–"
             self_play = f"{np.mean(scores['self-play']):.0f}" if "self-play" in scores else "–"
             lines.append(f"| {method} | {self_play} | " + " | ".join(cell(scores, p) for p in partners) +
-                         f" | {pooled} |" + (f" {cell(scores, HUMAN_PROXY)} |" if human else ""))
+                         f" | {pooled} |" + (f" {cell(scores, HUMAN_PROXY)} |" if human else "") +
+                         "".join(f" {work_cell(method, p)} |" for p in shown))
     return "\n".join(lines)
 
 
 def main(config: HeldoutConfig) -> int:
-    out = Path(config.zoo) / "heldout.json"
+    out, work_out = Path(config.zoo) / "heldout.json", Path(config.zoo) / "heldout_work.json"
+    stored_work = json.loads(work_out.read_text()) if work_out.exists() else {}
     if config.render:
         stored = json.loads(out.read_text())
         unknown = [name for name in config.layout if name not in stored]
         if unknown:
             print(f"error: no held-out results for {', '.join(unknown)} in {out}", file=sys.stderr)
             return 2
-        print(table({name: stored[name] for name in (config.layout or stored)}))
+        print(table({name: stored[name] for name in (config.layout or stored)}, stored_work))
         return 0
-    results = heldout(config)
+    results, work = heldout(config)
     merged = merge(json.loads(out.read_text()) if out.exists() else {}, results)
+    merged_work = merge(stored_work, work)
     out.write_text(json.dumps(merged, indent=1) + "\n")
-    print(table({name: merged[name] for name in results}))
+    work_out.write_text(json.dumps(merged_work, indent=1) + "\n")
+    print(table({name: merged[name] for name in results}, merged_work))
     return 0
 
 
