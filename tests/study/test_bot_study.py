@@ -9,6 +9,7 @@ import zipfile
 
 import pytest
 
+from overcooked.rules import RulesConfig
 from study.assign import partner_orders
 from study.bots import Bot
 from study.instruments import INSTRUMENTS
@@ -148,3 +149,24 @@ def test_a_complete_small_study_with_bots(study_server):
         mean = sum(points) / len(points)
         sem = (sum((p - mean) ** 2 for p in points) / (len(points) - 1) / len(points)) ** 0.5
         assert row["sem_points"] == pytest.approx(sem)
+
+    # how the teams worked: each cell's AI share of the chain and human idle share, replayed here from the export
+    from overcooked.layouts import parse_layout
+    from overcooked.measures import replay
+
+    cell_work: dict[tuple[str, str, str], list[tuple[float | None, float]]] = {}
+    for a in block:
+        game = games[a["game_id"]]
+        measured = replay(parse_layout(json.loads(game["grid"]), name=game["layout"]),
+                          [json.loads(s["actions"]) for s in steps_per_game[a["game_id"]]],
+                          RulesConfig(**json.loads(game["rules"])))
+        ai, chain = int(a["ai_seat"]), measured["chain"][0]
+        humans = [seat for seat in range(len(chain)) if seat != ai]
+        key = (teams[a["team_id"]]["condition"], a["layout"], a["partner_label"])
+        cell_work.setdefault(key, []).append((chain[ai] / chain.sum() if chain.sum() else None,
+                                              float(measured["idle"][0, humans].mean())))
+    for row in summary:
+        found = cell_work[row["condition"], row["layout"], row["partner"]]
+        shares = [share for share, _ in found if share is not None]
+        assert row["ai_share"] == (pytest.approx(sum(shares) / len(shares)) if shares else None)
+        assert row["human_idle"] == pytest.approx(sum(idle for _, idle in found) / len(found))
