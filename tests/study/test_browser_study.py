@@ -1,6 +1,7 @@
 """Browser end to end (Playwright + Debian chromium): a 2h1a team from the link to the first block's questionnaires,
 watched live by the experimenter; a reload mid-block resumes the game; a wrong admin secret is refused."""
 
+import re
 import shutil
 import signal
 from pathlib import Path
@@ -109,6 +110,11 @@ def test_a_2h1a_team_through_one_block_in_the_browser(tmp_path):
                 expect(page.locator("h1")).to_contain_text("Partner B")
             pages[0].screenshot(path=str(ARTIFACTS / "study_block_two.png"))
             expect(admin.locator("#participants")).to_contain_text("game:2:1")  # at the next refresh (every 2 s)
+            # the summary: the block's finished games, with how the teams worked (the humans' idle share a percentage)
+            cells = admin.locator("#summary tbody tr").first.locator("td")
+            expect(cells).to_have_count(10)
+            expect(cells.nth(8)).to_have_text(re.compile(r"^\d+%$"))
+            admin.locator("#summary").screenshot(path=str(ARTIFACTS / "study_admin_summary.png"))
             # ending a team needs a reason: a blank one says so and ends nothing
             admin.once("dialog", lambda dialog: dialog.accept("   "))
             admin.locator("#teams button:has-text('End team')").first.click()
