@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from sqlalchemy.orm import Session, sessionmaker
 
+from agents.match import agent_seed
 from agents.policy import Agent, History
 from agents.specs import load_agent
 from overcooked.dynamics import step
@@ -80,8 +81,8 @@ class RoomRegistry:
             for seat in game.seats:
                 if seat.kind == "agent":
                     agent = load_agent(seat.agent_spec or "")
-                    agent.reset(layout=layout, seat=seat.seat, n_agents=layout.n_agents, seed=game.seed + seat.seat,
-                                rules=rules)
+                    agent.reset(layout=layout, seat=seat.seat, n_agents=layout.n_agents,
+                                seed=agent_seed(game.seed, seat.seat), rules=rules)
                     agents[seat.seat] = agent
             state = reset(layout, 1)
             history = History(snapshots=[to_snapshot(layout, state, rules)])

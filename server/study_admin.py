@@ -21,6 +21,7 @@ from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from agents.checkpoints import WEIGHTS_FILE
+from agents.match import agent_seed
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import LAYOUTS, parse_layout
 from overcooked.measures import replay_many
@@ -303,7 +304,7 @@ def replacement(flow: StudyFlow, game_id: int, seat: int) -> tuple[str, Any, int
         try:
             agent = load_agent(spec)
             layout = LAYOUTS[game.layout]
-            agent.reset(layout=layout, seat=seat, n_agents=layout.n_agents, seed=game.seed + seat,
+            agent.reset(layout=layout, seat=seat, n_agents=layout.n_agents, seed=agent_seed(game.seed, seat),
                         rules=RulesConfig(**game.rules))
         except (AgentSpecError, ValueError) as error:
             raise Invalid(f"replacement agent {spec!r}: {error}") from None

@@ -194,3 +194,33 @@ def test_a_flooding_client_is_throttled_and_the_game_survives(client, settings):
 def test_shipped_policies_are_warmed_up_at_start(client):
     assert any("agents/zoo" in spec for spec in client.app.state.warmed)
 
+
+
+def test_a_server_game_s_agents_act_as_in_the_same_seeded_game_played_offline(client):
+    """The server seeds a game's agents as `agents.match` does (`agent_seed`): its stored actions are reproducible."""
+    from agents.match import play_games
+    from agents.policy import Agent
+    from agents.specs import load_agent
+    from overcooked.enums import Action
+    from overcooked.layouts import get_layout
+    from overcooked.rules import RulesConfig
+    from server.models import Game
+
+    class Stay(Agent):
+        def act(self, history):
+            return int(Action.STAY)
+
+    game = new_game(client, seats=("human", "agent:random"), layout="cramped_room", horizon=6)
+    with client.websocket_connect("/ws") as ws:
+        hello(ws, game["seat_tokens"][0])
+        for t in range(6):
+            ws.send_text(json.dumps({"type": "action", "t": t, "action": int(Action.STAY)}))
+            while ws.receive_json()["type"] not in ("state", "game_over"):
+                pass
+    trajectory = client.get(f"/api/games/{game['game_id']}/trajectory", headers=AUTH).json()
+    stored = [step["actions"][1] for step in trajectory["steps"]]
+    with client.app.state.sessions() as db:
+        seed = db.get(Game, game["game_id"]).seed
+    (offline,) = play_games(get_layout("cramped_room"), [[Stay(), load_agent("random")]],
+                            rules=RulesConfig(horizon=6), seeds=[seed])
+    assert stored == [joint[1] for joint in offline.history.actions]
