@@ -211,6 +211,9 @@ def test_a_server_game_s_agents_act_as_in_the_same_seeded_game_played_offline(cl
             return int(Action.STAY)
 
     game = new_game(client, seats=("human", "agent:random"), layout="cramped_room", horizon=6)
+    with client.app.state.sessions() as db:  # a study game's seed, before its room is built on the first hello
+        db.get(Game, game["game_id"]).seed = seed = 7
+        db.commit()
     with client.websocket_connect("/ws") as ws:
         hello(ws, game["seat_tokens"][0])
         for t in range(6):
@@ -219,8 +222,6 @@ def test_a_server_game_s_agents_act_as_in_the_same_seeded_game_played_offline(cl
                 pass
     trajectory = client.get(f"/api/games/{game['game_id']}/trajectory", headers=AUTH).json()
     stored = [step["actions"][1] for step in trajectory["steps"]]
-    with client.app.state.sessions() as db:
-        seed = db.get(Game, game["game_id"]).seed
     (offline,) = play_games(get_layout("cramped_room"), [[Stay(), load_agent("random")]],
                             rules=RulesConfig(horizon=6), seeds=[seed])
     assert stored == [joint[1] for joint in offline.history.actions]
