@@ -35,8 +35,10 @@ MIXED = {setting: ["mep-hsp", "gamma-hsp", "ibts-hsp"] for setting in SETTINGS}
 """Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
-SELFPLAY = ["mep-selfplay", "gamma-selfplay", "ibts-selfplay", "mep-selfwarmup", "gamma-selfwarmup", "ibts-selfwarmup"]
-"""Variants with copies of their learner in part of the slots, or as the warm-up's partners (test_self_copy.py)."""
+SELFPLAY = ["mep-selfplay", "gamma-selfplay", "ibts-selfplay", "mep-selfwarmup", "gamma-selfwarmup", "ibts-selfwarmup",
+            "ibts-warmup-gentle"]
+"""Variants with copies of their learner in part of the slots, or as the warm-up's partners (test_self_copy.py), and
+IBTS with a gentler steering reward."""
 
 
 @pytest.fixture

@@ -60,7 +60,8 @@ def paper_only() -> str:
     start, end = text.index("# ---- named variants"), text.index("# ---- the settings where")
     text = text[:start] + text[end:]
     start, end = text.index("# ---- HSP"), text.index("[stages.evaluate]")  # a method outside the paper
-    text = re.sub(r',\s*"(?:(?:[a-z]+-)?hsp|[a-z]+-self(?:play|warmup))"', "", text[:start] + text[end:])
+    outside = r',\s*"(?:(?:[a-z]+-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle)"'  # the other variants' names
+    text = re.sub(outside, "", text[:start] + text[end:])
     text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
     assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
     return text.replace(f"methods = {WITH_VARIANTS}", f"methods = {METHODS}")
@@ -80,8 +81,9 @@ def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, var
     shipped = load(FAIR, runs=tmp_path)
     # HSP and the variants that play its pool (tests/training/test_mixed_pool.py) or copies of their learner
     # (tests/training/test_self_copy.py)
+    others = ("-hsp", "-selfplay", "-selfwarmup", "-gentle")
     hsp = {node_id for node_id, node in shipped.nodes.items() if node.stage in ("hsp_pool", "hsp")
-           or node_id.endswith("/hsp") or (node.variant or "").endswith(("-hsp", "-selfplay", "-selfwarmup"))}
+           or node_id.endswith("/hsp") or (node.variant or "").endswith(others)}
     assert [n for n in shipped.nodes if n not in hsp] == list(varied.nodes)
     for node_id, node in varied.nodes.items():
         assert (node.command, node.deps, node.flags) == (shipped.nodes[node_id].command,
