@@ -423,9 +423,10 @@ class SelfCopy(_Wrapper):
     """The learner's current weights at every partner seat of a `share` of the slots, `inner`'s partners elsewhere.
 
     A named extra variant outside the paper (`--self-play-share F`, docs/partners.md). In those slots the learner
-    plays with copies of itself, as a self-play team does: nobody cooks unless it does, so it learns the whole
-    task, while the other slots teach it to fit the method's partners. The copies share the learner's weights at
-    every step (no gradient flows through them; the learner trains at its own seat only). Each episode
+    plays with copies of itself, as a self-play team does: nobody cooks unless it does, while the other slots are
+    the method's partners. (On pipeline, measured, this alone does not make MEP's learner cook; self-play first,
+    `RandomWarmup` with a learner, does.) The copies share the learner's weights at every step (no gradient flows
+    through them; the learner trains at its own seat only). Each episode
     `scripted_slot_count(share, slots)` slots are drawn uniformly with the training generator; their scores stay
     out of the inner partners' running returns.
     """
