@@ -344,8 +344,8 @@ def simulated_table(result: dict[str, Any]) -> str:
         lines += ["", *work_table(result["work"], methods)]
     lines += ["", f"Mean over held-out partners ({', '.join(partners)}; `{HUMAN_PROXY}` where the setting has one) ± "
               f"s.e.; {result['episodes']} episodes per partner and seat, every seat, one trained policy per method."
-              + (" The second table: the policy's share of its team's soup chain · its share of idle steps at its seat, "
-                 "over the same games (`overcooked.measures`)." if "work" in result else "")]
+              + (" The second table: the policy's share of its team's soup chain · its share of idle steps at its "
+                 "seat, over the same games (`overcooked.measures`)." if "work" in result else "")]
     quoted = [f"{SHORT[s]} {m.upper()} {v}" for (s, m), v in PAPER_IN_DISTRIBUTION.items() if s in settings]
     if quoted:
         lines.append(f"The paper's Figure 3 (its own in-distribution partners, 3 seeds): {', '.join(quoted)}.")

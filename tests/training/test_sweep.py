@@ -373,7 +373,7 @@ def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
 
 
 def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_below_them(tmp_path):
-    from training.sweep import ranked, work
+    from training.sweep_plan import ranked, work
 
     fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
     order = ranked(fair, list(fair.nodes.values()))
@@ -396,7 +396,7 @@ def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_b
 
 def test_measured_wall_times_rank_a_stage_that_is_slow_per_env_step_first(tmp_path):
     """IBTS's pool has the fewest env-steps below it, but once seed 0 shows it slow, seed 1's starts first."""
-    from training.sweep import ranked
+    from training.sweep_plan import ranked
 
     fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
     pools = [fair.nodes[f"{stage}/pipeline/seed1"] for stage in ("ibts_pool", "sp", "mep_pool")]
@@ -424,7 +424,8 @@ def _downstream(nodes: list[Node], node_id: str) -> set[str]:
 def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a_failure_blocks(tmp_path, capsys):
     """The sweep's queue on a real local Ray with fake stages: order, the core limit, failures."""
     ray = pytest.importorskip("ray")
-    from training.sweep import _run_queue, ranked
+    from training.sweep import _run_queue
+    from training.sweep_plan import ranked
 
     smoke = load(SMOKE, runs=tmp_path)
     todo = list(smoke.nodes.values())
@@ -467,7 +468,7 @@ def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a
 
 def test_the_dry_run_estimates_the_work_left_from_the_finished_nodes(tmp_path, capsys, monkeypatch):
     from tests.training.tiny import tiny_toml
-    from training.sweep import estimate
+    from training.sweep_plan import estimate
 
     file = tmp_path / "tiny.toml"
     file.write_text(tiny_toml(seeds=(0, 1)))
@@ -613,7 +614,7 @@ def test_a_node_fits_the_deadline_by_the_time_its_stage_took_before(tmp_path):
     from datetime import datetime, timedelta
 
     from tests.training.tiny import tiny_toml
-    from training.sweep import fits_by
+    from training.sweep_plan import fits_by
 
     tiny = parse(tiny_toml(seeds=(0, 1)), tmp_path / "tiny.toml", runs=tmp_path)
     sp0, sp1 = tiny.nodes["sp/forced_coordination/seed0"], tiny.nodes["sp/forced_coordination/seed1"]
