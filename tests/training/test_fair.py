@@ -35,10 +35,9 @@ MIXED = {setting: ["mep-hsp", "gamma-hsp", "ibts-hsp"] for setting in SETTINGS}
 """Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
-SELFPLAY = ["mep-selfplay", "gamma-selfplay", "ibts-selfplay", "mep-selfwarmup", "gamma-selfwarmup", "ibts-selfwarmup",
-            "ibts-warmup-gentle"]
-"""Variants with copies of their learner in part of the slots, or as the warm-up's partners (test_self_copy.py), and
-IBTS with a gentler steering reward."""
+SELFPLAY = {"pipeline": ["mep-selfplay", "mep-selfwarmup", "ibts-warmup-gentle"], "forced_coordination_3": []}
+"""Variants run on pipeline seed 0 only: MEP with copies of its learner in part of the slots or as the warm-up's
+partners (test_self_copy.py), and IBTS with a gentler steering reward."""
 
 
 @pytest.fixture
@@ -126,7 +125,7 @@ def test_the_fair_file_gives_every_method_the_same_budget(fair):
         for seed in (0, 1, 2):
             scope = f"{setting}/seed{seed}"
             by_method = budgets[scope]
-            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting] + SELFPLAY
+            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting] + SELFPLAY[setting]
             assert {m: b.total for m, b in by_method.items()} == {"sp": None, "fcp": env_steps, "mep": env_steps,
                                                                  "gamma": env_steps, "ibts": env_steps,
                                                                  **{v: env_steps for v in outside}}
@@ -301,7 +300,7 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     _finish(fair, "pipeline/seed1", "ibts", scores["ibts", 1], wall=36.0)
     summary = collect(fair, fair.settings["pipeline"])
     rows = summary["policies"]
-    assert list(rows) == METHODS + OUTSIDE["pipeline"] + VARIANTS + MIXED["pipeline"] + SELFPLAY
+    assert list(rows) == METHODS + OUTSIDE["pipeline"] + VARIANTS + MIXED["pipeline"] + SELFPLAY["pipeline"]
     assert summary["seeds"] == [0, 1, 2] and summary["partners"] == partners
     assert rows["fcp-warmup"]["seeds_finished"] == []  # the variants' rows come after, empty until they finish
     assert rows["sp"]["seeds_finished"] == [0, 1, 2] and rows["fcp"]["seeds_finished"] == [0, 2]

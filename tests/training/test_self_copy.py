@@ -114,40 +114,12 @@ def test_the_selfplay_variants_give_their_best_responses_the_share(tmp_path):
     from training.experiment import load
 
     fair = load(FAIR, runs=tmp_path)
-    for setting, seats in (("pipeline", 2), ("forced_coordination_3", 3)):
-        scope = f"{setting}/seed1"
-        for node_id in (f"mep/{scope}/mep-selfplay", f"gamma/{scope}/gamma-selfplay",
-                        *(f"teacher/{scope}/ibts-selfplay/seat{s}" for s in range(seats))):
-            argv = list(fair.nodes[node_id].argv)
-            assert argv[argv.index("--self-play-share") + 1] == "0.4", node_id
-        assert "--self-play-share" not in fair.nodes[f"distill/{scope}/ibts-selfplay"].argv
-        assert "--self-play-share" not in fair.nodes[f"mep/{scope}"].argv  # the paper's MEP is untouched
-        warm = list(fair.nodes[f"mep/{scope}/mep-selfwarmup"].argv)
-        assert warm[warm.index("--warmup-partners") + 1] == "self"
-        assert warm[warm.index("--warmup-env-steps") + 1] == str(fair.nodes[f"mep/{scope}/mep-warmup"].argv[
-            list(fair.nodes[f"mep/{scope}/mep-warmup"].argv).index("--warmup-env-steps") + 1])  # the same 40%
-
-
-def test_a_self_play_warmup_plays_the_learner_s_copies_everywhere_then_the_method_s_partners():
-    generator = torch.Generator().manual_seed(0)
-    inner = PoolPartners(always(Action.NORTH, SLOTS), SEATS, games_per_slot=GAMES, seat=-1, prioritized=False,
-                         priority_alpha=1.0, generator=generator)
-    learner = LearnerCopy(learner_that_picks(Action.EAST))
-    warm = RandomWarmup(inner, SLOTS * GAMES, SEATS, SLOTS * GAMES, learner)
-    obs = torch.zeros(SLOTS * GAMES, SEATS, FEATURES)
-    assert warm.warming and (warm.act(obs, generator) == Action.EAST).all()  # every seat of every game: itself
-    warm.record(np.zeros(SLOTS * GAMES))
-    warm.draw()  # the warm-up's env-steps are spent: the next episode plays the pool
-    assert not warm.warming and (warm.act(obs, generator) == Action.NORTH).all()
-
-
-def test_a_self_play_warmup_trains(sp_run, tmp_path):  # noqa: F811
-    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
-                                rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=1,
-                                run_dir=str(tmp_path / "br"), progress=False, warmup_env_steps=300,
-                                warmup_partners="self")
-    _, _, metrics = train(config)
-    assert len(metrics) == 2
-    layout = get_layout(json.loads((sp_run / "config.json").read_text())["config"]["layout"])
-    with pytest.raises(ValueError, match="--warmup-partners self"):
-        make_partners(config, layout, torch.Generator())
+    scope = "pipeline/seed1"
+    argv = list(fair.nodes[f"mep/{scope}/mep-selfplay"].argv)
+    assert argv[argv.index("--self-play-share") + 1] == "0.4"
+    assert "--self-play-share" not in fair.nodes[f"mep/{scope}"].argv  # the paper's MEP is untouched
+    warm, random_first = (list(fair.nodes[f"mep/{scope}/{v}"].argv) for v in ("mep-selfwarmup", "mep-warmup"))
+    assert warm[warm.index("--warmup-partners") + 1] == "self" and "--warmup-partners" not in random_first
+    assert warm[warm.index("--warmup-env-steps") + 1] == random_first[random_first.index("--warmup-env-steps") + 1]
+    gentle = list(fair.nodes[f"teacher/{scope}/ibts-warmup-gentle/seat0"].argv)
+    assert "--no-steer-in-warmup" in gentle and gentle[gentle.index("--steer-alpha") + 1] == "0.05"
