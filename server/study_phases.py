@@ -17,7 +17,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
@@ -40,15 +40,32 @@ from server.study_views import (
 from study.instruments import INSTRUMENTS, AnswerError, score_answers
 from study.protocol import Phase, PhaseKind, Progress, QuestionConfig, StudyConfig
 
-if TYPE_CHECKING:
-    from server.study_flow import StudyFlow
+
+class Flow(Protocol):
+    """What a phase asks of the study flow (`server.study_flow.StudyFlow`): units, games and their views.
+
+    Phases see the flow through this protocol only, so this module does not import the flow that walks them.
+    """
+
+    def match(self, db: Session, run: StudyRun, participant: Participant) -> None: ...
+
+    def form_team(self, db: Session, run: StudyRun, condition: str, people: list[Participant]) -> Team: ...
+
+    def assignment(self, db: Session, run: StudyRun, participant: Participant, phase: Phase) -> Assignment: ...
+
+    def create_game(self, db: Session, run: StudyRun, assignment: Assignment, *, human_seats: list[int],
+                    horizon: int, replaced: dict[int, str] | None = None) -> None: ...
+
+    def game_view(self, db: Session, run: StudyRun, assignment: Assignment, human_seat: int) -> StudyGame: ...
+
+    def human_seat(self, participant: Participant, assignment: Assignment) -> int: ...
 
 
 @dataclass(frozen=True)
 class PhaseContext:
     """A participant at their current phase, inside the flow's lock and transaction."""
 
-    flow: StudyFlow
+    flow: Flow
     db: Session
     run: StudyRun
     config: StudyConfig
