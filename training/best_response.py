@@ -45,7 +45,7 @@ from overcooked.layouts import Layout, get_layout
 from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
 from training.gamma import load_decoder
-from training.loop import Iteration, LoopPlan, train_loop
+from training.loop import CHECKPOINT_FILE, Iteration, LoopPlan, train_loop
 from training.partners import (
     GammaPartners,
     LearnerCopy,
@@ -130,10 +130,40 @@ class BestResponseConfig(PPOSettings):
     """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
     mix_pool_teams: int = 5
     """How many of --mix-pool-run's teams are partners (its first ones)."""
+    init_from: str = ""
+    """A finished best response's run directory whose actor (and critic, where its checkpoint kept one) the learner
+    starts from: a fresh run copies their weights, the inputs the source lacked (a teacher's c_t) start at zero, so
+    the learner first ignores them (a named extra variant outside the paper, `warm_start`; docs/partners.md).
+    A resumed run continues from its own checkpoint."""
     self_play_share: float = 0.0
     """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
     (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
     paper, `training.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
+
+
+def warm_start(target: StackedMLP, source: dict[str, torch.Tensor], what: str) -> None:
+    """Copy a single-member network's weights `source` (a state dict) into `target`.
+
+    `target`'s first layer may take more inputs, at the end: their rows stay zero, so the copy first computes what
+    the source did.
+
+    Raises:
+        ValueError: the networks differ in anything but the first layer's extra inputs (the message names it).
+    """
+    layers = len(target.weights)
+    if sum(key.startswith("weights.") for key in source) != layers:
+        raise ValueError(f"--init-from: the {what} has {layers} layers, the source a different number")
+    with torch.no_grad():
+        for i, (weight, bias) in enumerate(zip(target.weights, target.biases, strict=True)):
+            given, given_bias = source[f"weights.{i}"], source[f"biases.{i}"]
+            inputs = given.shape[1]
+            if given.shape[0] != 1 or given.shape[2] != weight.shape[2] or inputs > weight.shape[1] or (
+                    i > 0 and inputs != weight.shape[1]):
+                raise ValueError(f"--init-from: the {what}'s layer {i} is {tuple(weight.shape)}, the source's "
+                                 f"{tuple(given.shape)}")
+            weight.zero_()
+            weight[:, :inputs] = given
+            bias.copy_(given_bias)
 
 
 def _check_teams(run: Path, actors: dict[str, torch.Tensor], teams: int, n_agents: int) -> None:
@@ -388,6 +418,11 @@ def train(config: BestResponseConfig) -> Result:
     actors = StackedMLP(1, [vector_size(layout) + context, config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
     critics = StackedMLP(1, [global_vector_size(layout) + a + context, config.hidden, config.hidden, 1])
     copy.actors, copy.context = actors, steering
+    if config.init_from and not (Path(config.run_dir) / CHECKPOINT_FILE).exists():
+        source = torch.load(Path(config.init_from) / CHECKPOINT_FILE, weights_only=False)
+        warm_start(actors, source["actors"], "actor")
+        if "critics" in source:  # an archived run keeps its actors only: the critic then starts fresh
+            warm_start(critics, source["critics"], "critic")
     optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
     pop = Population(actors, critics, optimizer, ValueNorm(1))
     samples = env.num_games * config.rollout_steps

@@ -123,3 +123,38 @@ def test_the_selfplay_variants_give_their_best_responses_the_share(tmp_path):
     assert warm[warm.index("--warmup-env-steps") + 1] == random_first[random_first.index("--warmup-env-steps") + 1]
     gentle = list(fair.nodes[f"teacher/{scope}/ibts-warmup-gentle/seat0"].argv)
     assert "--no-steer-in-warmup" in gentle and gentle[gentle.index("--steer-alpha") + 1] == "0.05"
+
+
+def test_a_learner_warm_started_from_a_best_response_acts_as_it_did_and_ignores_new_inputs():
+    from training.best_response import warm_start
+
+    source = StackedMLP(1, [FEATURES, 8, N_ACTIONS])
+    target = StackedMLP(1, [FEATURES + 3, 8, N_ACTIONS])  # a teacher: its c_t after the observation
+    warm_start(target, source.state_dict(), "actor")
+    obs = torch.randn(1, 10, FEATURES)
+    context = torch.randn(1, 10, 3)
+    assert torch.allclose(target(torch.cat([obs, context], dim=-1)), source(obs))
+    target.weights[0].data[0, FEATURES:] += 1.0  # the new inputs do count once the learner trains them
+    assert not torch.allclose(target(torch.cat([obs, context], dim=-1)), source(obs))
+    with pytest.raises(ValueError, match="layer 0 is"):
+        warm_start(StackedMLP(1, [FEATURES, 16, N_ACTIONS]), source.state_dict(), "actor")
+    with pytest.raises(ValueError, match="layers"):
+        warm_start(StackedMLP(1, [FEATURES, 8, 8, N_ACTIONS]), source.state_dict(), "actor")
+
+
+def test_a_best_response_starts_from_another_run_s_weights(sp_run, tmp_path):  # noqa: F811
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=1,
+                                run_dir=str(tmp_path / "first"), progress=False)
+    first, trained, _ = train(dataclasses.replace(config, seed=1))  # another seed: another initial actor
+
+    def distance(actors: StackedMLP) -> float:
+        return sum(float((a - b).abs().sum()) for a, b in zip(actors.state_dict().values(),
+                                                               trained.state_dict().values(), strict=True))
+
+    one_update = dataclasses.replace(config, total_env_steps=300)
+    _, started, _ = train(dataclasses.replace(one_update, run_dir=str(tmp_path / "second"), init_from=str(first)))
+    _, fresh, _ = train(dataclasses.replace(one_update, run_dir=str(tmp_path / "fresh")))
+    assert distance(started) < distance(fresh) / 10  # one update away from the source, not from a fresh start
+    with pytest.raises(FileNotFoundError):
+        train(dataclasses.replace(config, run_dir=str(tmp_path / "third"), init_from=str(tmp_path / "nowhere")))
