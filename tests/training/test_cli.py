@@ -63,3 +63,22 @@ def test_evaluate_shows_who_did_the_work(capsys):
     assert out["share"][0] > 0.8 > 0.2 > out["share"][1]  # the random partner does little of the chain
     assert main(EvaluateConfig(layout="cramped_room", seat=["greedy", "random"], episodes=1)) == 0
     assert "(chain share · idle: " in capsys.readouterr().out
+
+
+def test_the_held_out_tables_show_how_the_policy_worked_beside_greedy():
+    from pathlib import Path
+
+    from training.evaluate import evaluate
+    from training.heldout import HeldoutConfig, heldout, table
+
+    zoo = Path(__file__).parents[2] / "agents" / "zoo"
+    results, work = heldout(HeldoutConfig(layout=["pipeline"], methods=("fcp",), partners=("greedy",), episodes=1,
+                                          zoo=str(zoo)))
+    policy = str(zoo / "pipeline" / "fcp")
+    by_seat = [evaluate("pipeline", seats, 1) for seats in ([policy, "greedy"], ["greedy", policy])]
+    assert work["pipeline"]["fcp"]["greedy"] == {"share": [by_seat[0].share[0], by_seat[1].share[1]],
+                                                 "idle": [by_seat[0].idle[0], by_seat[1].idle[1]]}
+    rendered = table(results, work)
+    share = sum(work["pipeline"]["fcp"]["greedy"]["share"]) / 2
+    assert "with greedy: share · idle |" in rendered and f"| {share:.2f} · " in rendered
+    assert table(results).endswith(" | – |")  # results made before the work was kept: a dash, not a number
