@@ -13,15 +13,15 @@ setting=$1 seed=$2 budget=$3 warmup=$4 alpha=${5:-0.05}
 runs=${IBTS_RUNS_DIR:-$HOME/.cache/ibts/runs}
 python=${PYTHON:-.venv/bin/python}
 fair=$runs/fair
-shared=$runs/shared_warmup/$setting/seed$seed
-out=$shared/alpha$alpha
+base=$runs/shared_warmup/$setting/seed$seed
+out=$base/alpha$alpha
 seats=$($python -c "from overcooked.layouts import get_layout; print(get_layout('$setting').n_agents)")
 read -r teacher_seed distill_seed eval_seed < <($python -c "from training.methods import derived_seed
 print(derived_seed($seed, 'teacher'), derived_seed($seed, 'distill'), derived_seed($seed, 'evaluate'))")
 per_teacher=$(( (budget - warmup - 64000 * seats) / seats ))
 pool=$fair/ibts_pool/$setting/seed$seed
-if [ ! -f "$shared/warmup/done.json" ]; then  # every env-step with random partners: the pool never plays
-  $python -m training.best_response --pool-run "$pool" --method mep --pool-teams 5 --run-dir "$shared/warmup" \
+if [ ! -f "$base/warmup/done.json" ]; then  # every env-step with random partners: the pool never plays
+  $python -m training.best_response --pool-run "$pool" --method mep --pool-teams 5 --run-dir "$base/warmup" \
     --no-progress --threads 1 --total-env-steps "$warmup" --warmup-env-steps "$warmup" --seed "$teacher_seed"
 fi
 teachers=()
@@ -31,7 +31,7 @@ for seat in $(seq 0 $((seats - 1))); do
   if [ ! -f "$run/done.json" ]; then
     $python -m training.best_response --pool-run "$pool" --method mep --seat "$seat" --predictor \
       "$fair/predictor/$setting/seed$seed" --run-dir "$run" --no-progress --threads 1 --total-env-steps \
-      "$per_teacher" --pool-teams 5 --games-per-slot 8 --steer-alpha "$alpha" --init-from "$shared/warmup" \
+      "$per_teacher" --pool-teams 5 --games-per-slot 8 --steer-alpha "$alpha" --init-from "$base/warmup" \
       --seed $((teacher_seed + seat))
   fi
 done
