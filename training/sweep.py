@@ -502,8 +502,10 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
     running: dict[str, Any] = {}
     failed: list[str] = []
     later: list[str] = []
+    # on a terminal the bar redraws in place; into a log file each redraw is a new line, so it redraws once a minute
+    tty = sys.stderr.isatty()
     bar = tqdm(total=total, initial=total - len(todo), unit="node", desc=experiment.name, disable=not progress,
-               file=sys.stderr)
+               file=sys.stderr, mininterval=0.1 if tty else 60.0)
     while waiting or running:
         free = cores() - sum(experiment.nodes[node_id].cpus for node_id in running)
         left = len(waiting)
@@ -544,7 +546,7 @@ def _run_queue(experiment: Experiment, todo: list[Node], total: int, submit: Any
                 failed.append(node_id)
                 cause = getattr(error, "cause", None) or error
                 tqdm.write(f"failed   {node_id}: {str(cause).strip().splitlines()[-1][:500]}", file=sys.stderr)
-        bar.set_postfix_str(_postfix(experiment, running, len(waiting), session))
+        bar.set_postfix_str(_postfix(experiment, running, len(waiting), session), refresh=tty)
     bar.set_postfix_str(f"{len(todo) - len(failed) - len(later)} run, {len(failed)} did not finish")
     bar.close()
     if later:
