@@ -25,6 +25,7 @@ from agents.specs import load_agent
 from overcooked.human_data import measures_markdown
 from overcooked.layouts import get_layout
 from overcooked.measures import replay_many, seat_rows
+from training.evaluate import defined_mean
 from training.heldout import HUMAN_PROXY, method_order
 from training.methods import METHODS
 
@@ -99,7 +100,7 @@ def markdown(report: dict[str, dict[str, list[dict[str, Any]]]], humans: dict[st
         rows.update(teams)
         table = measures_markdown(rows, ordered=True).replace("| layout | trials |", "| team | games |")
         ai = ["AI's chain share"] + ["–" if team in (HUMANS, f"{HUMAN_PROXY} + {HUMAN_PROXY}") else
-                                      _mean([t["ai_share"] for t in trials]) for team, trials in rows.items()]
+                                      _share([t["ai_share"] for t in trials]) for team, trials in rows.items()]
         scores = ["score"] + ["–" if team == HUMANS else f"{np.mean([t['score'] for t in trials]):.0f}"
                               for team, trials in rows.items()]
         lines = table.split("\n")
@@ -115,9 +116,10 @@ def markdown(report: dict[str, dict[str, list[dict[str, Any]]]], humans: dict[st
             "lockstep games below; their division of labour and hand-offs are.\n\n" + "\n".join(parts))
 
 
-def _mean(values: list[float | None]) -> str:
-    kept = [v for v in values if v is not None]
-    return f"{np.mean(kept):.2f}" if kept else "–"
+def _share(values: list[float | None]) -> str:
+    """The mean of the defined shares as a table cell (`training.evaluate.defined_mean`; '–' if none)."""
+    mean = defined_mean([v for v in values if v is not None] or [np.nan])
+    return "–" if mean is None else f"{mean:.2f}"
 
 
 def main(config: ProxyMeasuresConfig) -> int:
