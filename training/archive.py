@@ -12,8 +12,9 @@ trains on it, and then only those FCP takes (the first, the last and every team'
 `training.best_response.fcp_middle`). A trainer's checkpoint.pt keeps its actors and counters only, as
 every reader of a finished run's checkpoint takes its actors; the critics, optimizer state, environments
 and an IBTS pool's influence model are what only resuming the run would read (an FC-3 IBTS pool's
-checkpoint: 8.1 MB, its actors 0.65 MB). Such a checkpoint is marked (`training.loop.ACTORS_ONLY`), and a
-trainer refuses to resume from it. Nodes that write into a zoo are not packed; the zoo is their artefact.
+checkpoint: 8.1 MB, its actors 0.65 MB). A run that a dependent starts from (`--init-from`, IBTS's shared
+warm-up) keeps its critics too, as the dependent copies them. Such a checkpoint is marked
+(`training.loop.ACTORS_ONLY`), and a trainer refuses to resume from it. Nodes that write into a zoo are not packed; the zoo is their artefact.
 The packed run keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked
 under another runs root, the JSON files have the old root replaced by the new one.
 """
@@ -120,17 +121,27 @@ def pack(experiment: Experiment, archive: Path, node: Node, commit: str) -> Path
         _add_bytes(tar, MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
         for relative in sorted(members(experiment, node), key=lambda path: str(path) != RESULT_FILE):
             if str(relative) == CHECKPOINT_FILE:
-                _add_bytes(tar, CHECKPOINT_FILE, actors_only(node.run_dir / CHECKPOINT_FILE))
+                _add_bytes(tar, CHECKPOINT_FILE, actors_only(node.run_dir / CHECKPOINT_FILE,
+                                                             critics=started_from(experiment, node)))
             else:
                 tar.add(node.run_dir / relative, arcname=str(relative), recursive=False)
     partial.replace(target)
     return target
 
 
-def actors_only(checkpoint: Path) -> bytes:
-    """A finished trainer's checkpoint cut down to what its readers take: the actors, and its counters."""
+def started_from(experiment: Experiment, node: Node) -> bool:
+    """Whether a dependent of the node starts from its weights (`--init-from` its run), critics included."""
+    return any(d.flags.get("init_from") == str(node.run_dir) for d in _dependents(experiment, node))
+
+
+def actors_only(checkpoint: Path, critics: bool = False) -> bytes:
+    """A finished trainer's checkpoint cut down to what its readers take: its actors and counters.
+
+    `critics`: keep the critics too (a run that a dependent starts from, `started_from`).
+    """
     payload = torch.load(checkpoint, weights_only=False)
-    kept = {key: payload[key] for key in ("actors", "counters") if key in payload} | {ACTORS_ONLY: True}
+    keys = ("actors", "critics", "counters") if critics else ("actors", "counters")
+    kept = {key: payload[key] for key in keys if key in payload} | {ACTORS_ONLY: True}
     buffer = io.BytesIO()
     torch.save(kept, buffer)
     return buffer.getvalue()

@@ -70,7 +70,7 @@ def test_the_shipped_registry_holds_the_paper_s_methods_and_their_stages():
     assert list(METHODS) == ["sp", "fcp", "mep", "gamma", "ibts", "ppo_bc", "hsp"] == [m.name for m in REGISTRY]
     assert paper_methods() == ("sp", "fcp", "mep", "gamma", "ibts")  # PPO_BC and HSP are not the paper's methods
     assert METHODS["hsp"].pipeline == ("hsp_pool", "hsp") and METHODS["hsp"].needs is None
-    assert METHODS["ibts"].chain == ("ibts_pool", "predictor", "teacher", "distill")
+    assert METHODS["ibts"].chain == ("ibts_pool", "predictor", "teacher_warmup", "teacher", "distill")
     assert METHODS["gamma"].pipeline == ("mep_pool", "gamma_vae", "gamma") and METHODS["gamma"].needs == "mep"
     assert METHODS["sp"].best_response == () and METHODS["ibts"].exports == "bundle"
     for method in METHODS.values():  # every stage is known, and no two stages share a seed offset

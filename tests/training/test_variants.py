@@ -60,7 +60,8 @@ def paper_only() -> str:
     start, end = text.index("# ---- named variants"), text.index("# ---- the settings where")
     text = text[:start] + text[end:]
     start, end = text.index("# ---- HSP"), text.index("[stages.evaluate]")  # a method outside the paper
-    outside = r',\s*"(?:(?:[a-z]+-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle)"'  # the other variants' names
+    outside = (r',\s*"(?:(?:[a-z]+-)?(?:warmup-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle|'
+               r'ibts-shared-warmup)"')  # the other variants' names
     text = re.sub(outside, "", text[:start] + text[end:])
     text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
     assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
@@ -81,7 +82,7 @@ def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, var
     shipped = load(FAIR, runs=tmp_path)
     # HSP and the variants that play its pool (tests/training/test_mixed_pool.py) or copies of their learner
     # (tests/training/test_self_copy.py)
-    others = ("-hsp", "-selfplay", "-selfwarmup", "-gentle")
+    others = ("-hsp", "-selfplay", "-selfwarmup", "-gentle", "-shared-warmup")
     hsp = {node_id for node_id, node in shipped.nodes.items() if node.stage in ("hsp_pool", "hsp")
            or node_id.endswith("/hsp") or (node.variant or "").endswith(others)}
     assert [n for n in shipped.nodes if n not in hsp] == list(varied.nodes)
@@ -201,7 +202,7 @@ fcp = { warmup_env_steps = 1 }
                                         r"flags of fcp only"),
     (ONE.replace('"fcp"', '"ibts"').replace("fcp = ", "ibts_pool = "), "v",
      r"'ibts_pool' is a pool stage of ibts, which a variant shares and never varies: a variant of ibts sets flags "
-     r"of teacher, distill only"),
+     r"of teacher_warmup, teacher, distill only"),
     (ONE.replace('"fcp"', '"gamma"').replace("fcp = ", "gamma_vae = "), "v", r"'gamma_vae' is a pool stage"),
     (ONE.replace('"fcp"', '"ibts"').replace("fcp = ", "predictor = "), "v", r"'predictor' is a pool stage"),
     (ONE.replace("warmup_env_steps = 1", "cpus = 2"), "v", r"\[variants.v\].fcp: 'cpus' is read by the sweep"),
