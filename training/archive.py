@@ -14,8 +14,8 @@ every reader of a finished run's checkpoint takes its actors; the critics, optim
 and an IBTS pool's influence model are what only resuming the run would read (an FC-3 IBTS pool's
 checkpoint: 8.1 MB, its actors 0.65 MB). A run that a dependent starts from (`--init-from`, IBTS's shared
 warm-up) keeps its critics too, as the dependent copies them. Such a checkpoint is marked
-(`training.loop.ACTORS_ONLY`), and a trainer refuses to resume from it. Nodes that write into a zoo are not packed; the zoo is their artefact.
-The packed run keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked
+(`training.loop.ACTORS_ONLY`), and a trainer refuses to resume from it. Nodes that write into a zoo are not
+packed; the zoo is their artefact. The packed run keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked
 under another runs root, the JSON files have the old root replaced by the new one.
 """
 
