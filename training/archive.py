@@ -6,17 +6,17 @@ it starts anything: the node then counts as finished, and what depends on it tra
 archive is what carries the work from one machine to the next; the runs root carries it only while the
 machine is kept (docs/experiments.md, "Archived nodes").
 
-A packed node is its run directory as it finished, less what is only this machine's (`.sweep.lock`,
-`task.json`) and less the snapshots no dependent reads: a pool keeps its snapshots only when an FCP node
-trains on it, and then only those FCP takes (the first, the last and every team's middle one,
-`training.best_response.fcp_middle`). A trainer's checkpoint.pt keeps its actors and counters only, as
-every reader of a finished run's checkpoint takes its actors; the critics, optimizer state, environments
-and an IBTS pool's influence model are what only resuming the run would read (an FC-3 IBTS pool's
-checkpoint: 8.1 MB, its actors 0.65 MB). A run that a dependent starts from (`--init-from`, IBTS's shared
-warm-up) keeps its critics too, as the dependent copies them. Such a checkpoint is marked
-(`training.loop.ACTORS_ONLY`), and a trainer refuses to resume from it. Nodes that write into a zoo are not
-packed; the zoo is their artefact. The packed run keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked
-under another runs root, the JSON files have the old root replaced by the new one.
+A packed node is its run directory as it finished, less what is only this machine's (`.sweep.lock`, `task.json`)
+and less the snapshots no dependent reads: a pool keeps its snapshots only when an FCP node trains on it, and
+then only those FCP takes (the first, the last and every team's middle one,
+`training.best_response.fcp_middle`). A trainer's checkpoint.pt keeps its actors and counters only, as every
+reader of a finished run's checkpoint takes its actors; the critics, optimizer state, environments and an IBTS
+pool's influence model are what only resuming the run would read (an FC-3 IBTS pool's checkpoint: 8.1 MB, its
+actors 0.65 MB). A run that a dependent starts from (`--init-from`, IBTS's shared warm-up) keeps its critics
+too, as the dependent copies them. Such a checkpoint is marked (`training.loop.ACTORS_ONLY`), and a trainer
+refuses to resume from it. Nodes that write into a zoo are not packed; the zoo is their artefact. The packed run
+keeps its absolute paths (a teacher's config.json names its pool and predictor); unpacked under another runs
+root, the JSON files have the old root replaced by the new one.
 """
 
 from __future__ import annotations
