@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test test-pg-restart lint pytest bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
+.PHONY: serve test test-pg-restart lint pytest docs docs-serve bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check torch==2.13.0
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench,study,llm,sweep]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench,study,llm,sweep,docs]'
 	touch $(STAMP)
 
 # The study server on 127.0.0.1:8000 (SQLite under ./data/) with the demo study open; prints the admin secret.
@@ -19,7 +19,15 @@ serve: $(STAMP)
 	IBTS_ADMIN_SECRET=$$secret IBTS_STUDY_CONFIG=$${IBTS_STUDY_CONFIG:-study/configs/demo.toml} \
 	$(PY) -m server --host 127.0.0.1 --port 8000
 
-test: lint pytest
+test: lint pytest docs
+
+# The documentation site (mkdocs.yml: tutorials, how-tos, reference with the API from the docstrings, results) into
+# site/; --strict fails on any warning, so a page that breaks the build fails `make test`.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+
+docs-serve: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs serve --dev-addr 127.0.0.1:8001
 
 pytest: $(STAMP)
 	$(PY) -m pytest -q -rfEs -n 2 --durations=15 -m "not pg_restart"

@@ -1,9 +1,9 @@
 """The docs cannot rot: their examples run, their links resolve, and the repository stands alone.
 
-- Every fenced `python` example in README.md and docs/*.md runs, in a fresh namespace from the repository
-  root. An example is skipped only when it reads a file that a run writes and the checkout does not have
+- Every fenced `python` example in README.md, CHANGELOG.md and docs/**/*.md runs, in a fresh namespace from the
+  repository root. An example is skipped only when it reads a file that a run writes and the checkout does not have
   (a quoted relative path such as "release/games.parquet" that does not exist); the skip names the path.
-- Every relative Markdown link in README.md and docs/*.md points to an existing file, and every
+- Every relative Markdown link in README.md, CHANGELOG.md and docs/**/*.md points to an existing file, and every
   `docs/<file>` named anywhere in the code or docs exists.
 - No file refers to documents outside the repository (the `shared/` folder beside the checkout, or the
   documents it held): what the code relies on is in docs/ in our own words.
@@ -26,7 +26,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCS = [ROOT / "README.md", ROOT / "CHANGELOG.md", *sorted((ROOT / "docs").rglob("*.md"))]
+RESULTS = ROOT / "docs" / "results"
+"""The site's results pages, whose tables are the committed result files' renders (the tests below)."""
 OUR_PACKAGES = {"overcooked", "agents", "training", "server", "study", "benchmarks"}
 SKIPPED_DIRS = {".git", ".venv", ".venv-ref", ".venv-jaxmarl", "node_modules", "data", "runs", "artifacts", "build",
                 "__pycache__", ".pytest_cache", ".mypy_cache", ".ruff_cache", ".hypothesis"}
@@ -215,8 +217,8 @@ def _readme_block(text: str) -> str:
 
 
 @pytest.mark.parametrize("name", ["simulated", "synthetic_personas"])
-def test_the_readme_shows_the_committed_paper_evaluation(name: str):
-    """The README's paper-evaluation tables are `training.paper_eval render`'s output for the committed JSON."""
+def test_the_results_page_shows_the_committed_paper_evaluation(name: str):
+    """The results page's paper-evaluation tables are `training.paper_eval render`'s output for the committed JSON."""
     import json
 
     from training import paper_eval
@@ -224,12 +226,13 @@ def test_the_readme_shows_the_committed_paper_evaluation(name: str):
     result = json.loads((ROOT / "results" / "paper_eval" / f"{name}.json").read_text())
     draw = paper_eval.simulated_table if result["kind"] == "simulated" else paper_eval.synthetic_table
     rendered = draw(result)
-    assert _readme_block(rendered) in _readme_block((ROOT / "README.md").read_text())
+    assert _readme_block(rendered) in _readme_block((RESULTS / "paper-evaluations.md").read_text())
     assert rendered == (ROOT / "results" / "paper_eval" / f"{name}.md").read_text()
 
 
-def test_the_readme_held_out_tables_are_rendered_from_heldout_json():
-    """Every layout's held-out table in the README is `training.heldout --render`'s output, from the committed JSON."""
+def test_the_zoo_page_s_held_out_tables_are_rendered_from_heldout_json():
+    """Every layout's held-out table on the zoo's results page is `training.heldout --render`'s output, from the
+    committed JSON."""
     import json
 
     from training.heldout import table
@@ -237,32 +240,32 @@ def test_the_readme_held_out_tables_are_rendered_from_heldout_json():
     stored = json.loads((ROOT / "agents" / "zoo" / "heldout.json").read_text())
     work = json.loads((ROOT / "agents" / "zoo" / "heldout_work.json").read_text())
     assert set(work) == set(stored)  # every layout's tables show how its policies worked
-    readme = _readme_block((ROOT / "README.md").read_text())
+    readme = _readme_block((RESULTS / "zoo.md").read_text())
     for name in stored:
         assert _readme_block(table({name: stored[name]}, work)) in readme, name
 
 
-def test_the_readme_fair_tables_are_the_committed_reports():
-    """Each committed fair-comparison table is `training.fair_report`'s render of its JSON, and the README shows it."""
+def test_the_fair_page_s_tables_are_the_committed_reports():
+    """Each committed fair-comparison table is `training.fair_report`'s render of its JSON, and its page shows it."""
     import json
 
     from training.fair_report import render
 
     reports = sorted((ROOT / "results" / "fair").glob("*.json"))
     assert reports, "results/fair holds no report"
-    readme = (ROOT / "README.md").read_text()
+    readme = (RESULTS / "fair.md").read_text()
     for path in reports:
         rendered = render(json.loads(path.read_text()))
         assert rendered == path.with_suffix(".md").read_text(), path.name
         block = re.search(rf"<!-- fair:{path.stem} -->\n(.*?)<!-- /fair:{path.stem} -->", readme, re.S)
-        if block:  # the README shows the settings it names
+        if block:  # the page shows the settings it names
             assert _readme_block(block.group(1)) == _readme_block(rendered), path.name
         figure = path.with_suffix(".png")
         if any(row["seeds_finished"] for row in json.loads(path.read_text())["policies"].values()):
-            # `draw` made it from this JSON (test_fair checks what it plots); the README shows it under its table
+            # `draw` made it from this JSON (test_fair checks what it plots); the page shows it under its table
             assert figure.exists(), f"{figure.name}: run the report again"
             if block:
-                assert f"](results/fair/{figure.name})" in readme[block.end():block.end() + 600], figure.name
+                assert f"](../../results/fair/{figure.name})" in readme[block.end():block.end() + 600], figure.name
         else:
             assert not figure.exists(), f"{figure.name}: a figure of a setting with nothing finished"
     assert "<!-- fair:pipeline -->" in readme

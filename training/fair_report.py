@@ -2,7 +2,8 @@ r"""Fair comparisons: each method's budget, and the tables over seeds: `python -
 
     python -m training.fair_report experiments/fair.toml --out results/fair   # collect, write JSON, markdown, PNG
     python -m training.fair_report experiments/fair.toml --out results/fair --render   # print the stored tables
-    python -m training.fair_report experiments/fair.toml --out results/fair --readme README.md   # and refill its blocks
+    python -m training.fair_report experiments/fair.toml --out results/fair --readme docs/results/fair.md
+    # (the last also refills the tables of the fair comparison's page)
 
 Budgets (`method_budgets`, checked by `budget_problems`, which `training.sweep` runs for a file with
 `equal_budgets = true`): a method's best-response stage is its best response (FCP, MEP, GAMMA, PPO_BC),
@@ -437,7 +438,7 @@ class ReportConfig:
     render: bool = False
     """Collect nothing: print the tables from the JSON files in --out."""
     readme: str = ""
-    """Also write each setting's table into this file's `<!-- fair:<setting> -->` block (e.g. README.md)."""
+    """Also write each setting's table into this file's `<!-- fair:<setting> -->` block (e.g. docs/results/fair.md)."""
     fresh: bool = False
     """Collect from the runs alone: drop the seeds the stored JSON holds whose runs are gone."""
 

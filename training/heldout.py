@@ -7,7 +7,8 @@ trials, `training.bc`) - at every seat. Prints a markdown table (mean ± std ove
 episodes) and writes `agents/zoo/heldout.json`, merged per layout, method and partner, so evaluating one
 method or one partner (`--partners hproxy`) keeps the others. The "held-out mean" pools the agent partners
 (SP teams, greedy, random) as before; the human proxy has its own column. `--render` prints the tables
-from heldout.json without playing; the README's held-out tables are exactly that output (a test checks it).
+from heldout.json without playing; the held-out tables of docs/results/zoo.md are exactly that output (a test
+checks it).
 
 How the policy worked goes beside its scores, in `agents/zoo/heldout_work.json` (merged the same way): for every
 partner, the policy's share of the team's soup chain and its share of idle steps at each seat it played
@@ -47,7 +48,8 @@ class HeldoutConfig:
     """Evaluate only these partners (e.g. hproxy); default every partner of the layout."""
     zoo: str = "agents/zoo"
     render: bool = False
-    """Play nothing: print the tables of `--layout` (default every layout) from heldout.json, as in the README."""
+    """Play nothing: print the tables of `--layout` (default every layout) from heldout.json, as the zoo's results
+    page shows them (docs/results/zoo.md)."""
 
 
 HUMAN_PROXY = "hproxy"

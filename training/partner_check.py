@@ -14,7 +14,7 @@ seeds (`seed`, `seed + 1`, ...): for greedy teammates that is the all-greedy tea
 agent reaches `GOALS` of its reference on all three (a missing human proxy does not count against it).
 
 Writes `<out>.json` (every score, the references, and each agent's files' digests, so a test can tell that
-the study config still deploys the agents measured) and `<out>.md`, the table the README embeds.
+the study config still deploys the agents measured) and `<out>.md`, the table docs/results/partner-check.md embeds.
 `--render` prints the table from the JSON without playing.
 """
 

@@ -97,7 +97,7 @@ def test_render_without_results_says_what_to_run(tmp_path, capsys):
     assert "run without --render" in capsys.readouterr().err
 
 
-def test_the_committed_check_measured_the_agents_the_study_deploys_and_the_readme_shows_it():
+def test_the_committed_check_measured_the_agents_the_study_deploys_and_its_page_shows_it():
     document = json.loads(SHIPPED.with_suffix(".json").read_text())
     measured = {(row["layout"], row["label"]): row for row in document["rows"]}
     study = load_config(Path(document["config"]))
@@ -107,4 +107,4 @@ def test_the_committed_check_measured_the_agents_the_study_deploys_and_the_readm
         assert row["digest"] == partner_check.digest(agent["spec"]), f"{agent['spec']} changed since it was checked"
     assert {(row["layout"], row["label"]) for row in document["rows"]} == {
         (agent["layout"], agent["label"]) for agent in partner_check.deployed(study)}
-    assert partner_check.table(document) in Path("README.md").read_text()
+    assert partner_check.table(document) in Path("docs/results/partner-check.md").read_text()
