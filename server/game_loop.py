@@ -15,6 +15,7 @@ import logging
 import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, Literal
 
 import numpy as np
@@ -84,6 +85,30 @@ STORE_DOWN = "the game's moves cannot be saved right now; it waits and tries aga
 """The pause reason participants and the monitor see while the store refuses a step's write."""
 
 
+class RoomPhase(StrEnum):
+    """What a game is doing. `GameRoom.phase` derives it from the room's facts, so it cannot drift from them.
+
+    Where several hold, the first of these wins: over, the store refusing writes, the experimenter's hold, an
+    absent person whose seat is not filled, and running. Every paused phase ends once its fact is gone: the store
+    takes the write (`_retry_store`), the experimenter releases the game (`release`), the person comes back or an
+    agent takes the seat (`attach`, `replace`); the room then says `resumed` (`_resume`).
+    """
+
+    RUNNING = "running"
+    """Steps open and close as every seat acts."""
+    WAITING = "waiting"
+    """Paused: a human seat is absent past its grace period and the dropout rule waits for it."""
+    HELD = "held"
+    """Paused by the experimenter; only the experimenter resumes it."""
+    STORE_DOWN = "store_down"
+    """Paused: the store refused the open step's write, which is written again until it is taken."""
+    OVER = "over"
+    """The last step is stored."""
+
+
+PAUSED = frozenset({RoomPhase.WAITING, RoomPhase.HELD, RoomPhase.STORE_DOWN})
+
+
 @dataclass
 class _Open:
     t: int
@@ -109,11 +134,11 @@ class GameRoom:
         self.last_seen: dict[int, float] = {}
         """Per human seat: `time.monotonic()` of the last frame from its current connection."""
         self.absent: set[int] = set()
-        self.paused = False
-        self.pause_reason = ""
-        """Why the game is paused, as the last `paused` message said (sent again to a seat that reconnects)."""
-        self.is_held = False
-        """Paused by the experimenter: only the experimenter resumes it."""
+        """Human seats gone past their grace period (or whose participant left), until they come back."""
+        self.absent_reason = ""
+        """Why the last absent seat is missing, as its `paused` message said."""
+        self.hold_reason: str | None = None
+        """The experimenter's reason while they hold the game; None when they do not."""
         self.played_without: set[int] = set()
         """Absent seats the experimenter resumed the game without: they get STAY (`absent_fill`) until they return."""
         self.open: _Open | None = None
@@ -192,18 +217,38 @@ class GameRoom:
     def game_over(self) -> messages.GameOver:
         return messages.GameOver(score=self.points, deliveries=self.deliveries)
 
+    @property
+    def phase(self) -> RoomPhase:
+        """What the game is doing now (`RoomPhase`, whose order decides where several facts hold)."""
+        if self.is_over:
+            return RoomPhase.OVER
+        if self.store_error:
+            return RoomPhase.STORE_DOWN
+        if self.hold_reason is not None:
+            return RoomPhase.HELD
+        if self.missing():
+            return RoomPhase.WAITING
+        return RoomPhase.RUNNING
+
+    @property
+    def paused(self) -> bool:
+        """Whether the game waits (`PAUSED`): no step closes, and actions are refused."""
+        return self.phase in PAUSED
+
+    @property
+    def is_held(self) -> bool:
+        """Paused by the experimenter: only the experimenter resumes it."""
+        return self.hold_reason is not None
+
+    def missing(self) -> list[int]:
+        """The absent human seats the game waits for (one the experimenter released the game without plays STAY)."""
+        return [seat for seat in sorted(self.absent) if self.seat_kinds[seat] == "human" and not self._is_filled(seat)]
+
     def pause_message(self) -> messages.Paused:
-        """The `paused` message for the game as it stands: its reason, and the absent people it waits for."""
-        waiting = [] if self.is_held else [seat for seat in sorted(self.absent) if not self._is_filled(seat)]
-        return messages.Paused(reason=STORE_DOWN if self.store_error else self.pause_reason, waiting_for=waiting)
-
-    def may_resume(self) -> bool:
-        """Whether nothing keeps a paused game paused: no hold, no store refusing writes, no unfilled absent person.
-
-        An absent seat the experimenter released the game without plays STAY, so it no longer holds the game.
-        """
-        missing = {seat for seat in self.absent & set(self.humans()) if not self._is_filled(seat)}
-        return not self.is_held and not self.store_error and not missing
+        """The `paused` message for the game as it stands: why it waits, and the absent people it waits for."""
+        reasons = {RoomPhase.STORE_DOWN: STORE_DOWN, RoomPhase.HELD: self.hold_reason or ""}
+        return messages.Paused(reason=reasons.get(self.phase, self.absent_reason),
+                               waiting_for=[] if self.is_held else self.missing())
 
     def seen(self, seat: int, send: Send) -> None:
         """A frame arrived from `send`'s socket: the seat is alive (when that socket still holds it)."""
@@ -244,10 +289,10 @@ class GameRoom:
             if self.is_over:
                 await _quietly(send, self.game_over())
                 return
-            was_absent = seat in self.absent
+            was_paused = self.paused
             self.absent.discard(seat)
             self.played_without.discard(seat)  # if it leaves again, the dropout rule applies again
-            if self.paused and was_absent and self.may_resume():
+            if was_paused and not self.paused:
                 await self._resume(seat, "the seat is back")
             elif self.paused:  # a reloaded page learns at once that the game waits (and for whom)
                 await _quietly(send, self.pause_message())
@@ -291,8 +336,7 @@ class GameRoom:
         """Mark a seat absent and apply the dropout rule: pause, or fill with STAY (call with the lock held)."""
         self.absent.add(seat)
         if not self._is_filled(seat):
-            self.paused = True
-            self.pause_reason = reason
+            self.absent_reason = reason
             await self._broadcast(self.pause_message())
             await self.log("paused", seat, detail)
         elif self.open and seat not in self.open.actions:
@@ -300,8 +344,11 @@ class GameRoom:
             await self._maybe_close()
 
     async def _resume(self, seat: int | None, detail: str) -> None:
-        """Unpause and re-send the open step: an action refused while paused must be sent again (lock held)."""
-        self.paused = False
+        """Say that the game runs again, and re-send the open step (lock held, once nothing keeps it paused).
+
+        An action refused while the game was paused must be sent again.
+        """
+        assert self.phase is RoomPhase.RUNNING, self.phase
         await self._broadcast(messages.Resumed())
         await self.log("resumed", seat, detail)
         if self.open is not None:
@@ -334,8 +381,7 @@ class GameRoom:
     async def hold(self, reason: str) -> None:
         """The experimenter pauses the game; it stays paused until `release`."""
         async with self._lock:
-            self.is_held = self.paused = True
-            self.pause_reason = reason
+            self.hold_reason = reason
             await self._broadcast(self.pause_message())
             await self.log("paused", None, f"experimenter: {reason}")
 
@@ -348,7 +394,7 @@ class GameRoom:
         async with self._lock:
             if self.is_over:
                 return
-            self.is_held = False
+            self.hold_reason = None
             self.played_without |= self.absent
             if self.open:
                 for seat in self.absent:
@@ -362,6 +408,7 @@ class GameRoom:
     async def replace(self, seat: int, agent: Agent, spec: str) -> None:
         """Put an agent (already reset for this seat) in a human seat; the game resumes if nobody else is missing."""
         async with self._lock:
+            was_paused = self.paused
             self.agents[seat], self.seat_kinds[seat] = agent, "agent"
             self._log_rules_warning(seat, agent)
             self.absent.discard(seat)
@@ -372,7 +419,7 @@ class GameRoom:
             await self.log("replaced", seat, f"experimenter: seat taken by agent {spec}")
             if self.open and seat not in self.open.actions:
                 self.open.actions[seat] = await self._agent_action(seat, agent, self.open.opened_at)
-            if self.paused and self.may_resume():
+            if was_paused and not self.paused:
                 await self._resume(seat, "the seat is played by an agent")
             if not self.paused:
                 await self._maybe_close()
@@ -488,7 +535,7 @@ class GameRoom:
             return True
         await self._open_step()
         if recovered:
-            if self.may_resume():
+            if not self.paused:
                 await self._resume(None, "the store accepts writes again")
                 await self._maybe_close()
             else:  # still paused, now for its other reason (a hold, an absent person)
@@ -499,7 +546,6 @@ class GameRoom:
         """The open step's write failed: pause the game for everyone (once) and write it again later (lock held)."""
         first = not self.store_error
         self.store_error = f"{type(error).__name__}: {error}"[:300] or type(error).__name__
-        self.paused = True
         if first:
             log.error("game %d: the store refused step %s: %s", self.game_id, self.open.t if self.open else None,
                       self.store_error)

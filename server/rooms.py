@@ -152,6 +152,6 @@ def describe(room: GameRoom) -> dict[str, Any]:
               "last_seen_s": round(now - room.last_seen[seat], 1) if seat in room.last_seen else None}
              for seat, kind in enumerate(room.seat_kinds)]
     return {"game_id": room.game_id, "t": room.t, "score": room.score, "points": room.points,
-            "deliveries": room.deliveries, "is_over": room.is_over, "paused": room.paused,
+            "deliveries": room.deliveries, "is_over": room.is_over, "paused": room.paused, "phase": room.phase.value,
             "waiting_for": room.people_awaited(), "agents_waiting": room.agents_awaited(),
             "step_open_s": room.step_open_s(), "seats": seats}

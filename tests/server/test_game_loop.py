@@ -404,3 +404,39 @@ def test_a_release_during_the_outage_plays_the_absent_seat_with_stay_once_the_st
         assert [r.t for r in store.stored] == [0, 1] and store.stored[1].sources[1] == "absent_fill"
 
     asyncio.run(scenario())
+
+
+def test_the_phase_follows_the_facts_and_the_strongest_one_names_the_pause():
+    """Waiting for a person, held, the store down: each ends on its own, and the pause always says the strongest."""
+    from server.game_loop import RoomPhase
+
+    async def scenario():
+        clock, store = FakeClock(), FlakyStore()
+        room, a, b = await flaky_game(store, clock, horizon=3)
+        room.config.grace_s = 0.5
+        assert room.phase is RoomPhase.RUNNING and not room.paused
+        await room.detach(1, b.send)
+        await clock.advance(0.5)
+        assert room.phase is RoomPhase.WAITING and a.last("paused").reason == "P2 disconnected"
+        await room.hold("a break")
+        assert room.phase is RoomPhase.HELD and a.last("paused").reason == "a break"
+        assert a.last("paused").waiting_for == []  # held: the experimenter decides, not the absent seat
+        store.refuse = 1
+        await room.attach(1, b.send)  # back during the hold: still held
+        assert room.phase is RoomPhase.HELD and b.last("paused").reason == "a break"
+        await room.release()
+        assert room.phase is RoomPhase.RUNNING and a.last("resumed")
+        await room.submit(0, 0, 4)
+        await room.submit(1, 0, 4)  # the write is refused
+        assert room.phase is RoomPhase.STORE_DOWN and a.last("paused").reason == STORE_DOWN
+        await room.hold("checking")  # the store outranks the hold
+        assert room.phase is RoomPhase.STORE_DOWN and a.last("paused").reason == STORE_DOWN
+        await clock.advance(1.0)  # stored: the hold is what is left
+        assert room.phase is RoomPhase.HELD and a.last("paused").reason == "checking"
+        await room.release()
+        for t in (1, 2):
+            await room.submit(0, t, 4)
+            await room.submit(1, t, 4)
+        assert room.phase is RoomPhase.OVER and not room.paused and [r.t for r in store.stored] == [0, 1, 2]
+
+    asyncio.run(scenario())
