@@ -22,7 +22,6 @@ humans' own rate in the data.
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -45,6 +44,7 @@ from overcooked.state import stack
 from overcooked.trace import Trace, read_trace
 from training.evaluate import evaluate
 from training.rollout import N_ACTIONS
+from training.tracking import head
 
 ROLE = {"train": "bc", "test": "hproxy"}
 """Which zoo entry each split makes: `bc` from the train split, `hproxy` (evaluation only) from the test split."""
@@ -189,13 +189,6 @@ def human_rate(trace: Trace, per_steps: int = 400) -> dict[str, float]:
             "score_per_trial": float(np.mean([s * trace.rules.delivery_reward for s in soups]))}
 
 
-def _git_commit() -> str | None:
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def train(config: BCConfig) -> Path:
     """Clone, evaluate and write the policy directory; returns it."""
     torch.set_num_threads(config.threads)
@@ -219,7 +212,7 @@ def train(config: BCConfig) -> Path:
                  "frames_used": int(len(data.actions) // layout.n_agents), "idle_frames": config.idle_frames,
                  "held_out_split": other, "held_out_trials": len(held_trials)},
         "train_config": asdict(config), "fitting": fitting, "wall_time_s": round(time.time() - started, 1),
-        "git_commit": _git_commit(), "unstuck": True,
+        "git_commit": head(), "unstuck": True,
         "accuracy": {"held_out": asdict(score(actor, held, majority)),
                      "training_split": asdict(score(actor, data, majority))},
         "humans": {config.split: human_rate(trace), other: human_rate(held_trace)},

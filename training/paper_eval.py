@@ -29,7 +29,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -46,6 +45,7 @@ from overcooked.rules import RulesConfig
 from training.evaluate import WORK, defined_mean, seat_work, work_text
 from training.heldout import HUMAN_PROXY, held_out_partners, method_order
 from training.methods import paper_methods
+from training.tracking import dirty_paths, head, toplevel
 
 SETTINGS = ("forced_coordination", "pipeline", "asymmetric_advantages",
             "forced_coordination_3", "pipeline_3", "asymmetric_advantages_3")
@@ -170,17 +170,10 @@ def run_job(job: Job) -> tuple[str, dict[str, dict[str, list[float]]], Work, flo
 
 def git_commit(out: str) -> dict[str, Any]:
     """The commit the results were made at, and whether the tree had changes outside `out` (earlier results)."""
-    def git(*args: str) -> str:
-        return subprocess.run(["git", *args], capture_output=True, text=True, check=True).stdout
-
-    try:
-        head, top = git("rev-parse", "HEAD").strip(), git("rev-parse", "--show-toplevel").strip()
-        changed = [line[3:] for line in git("status", "--porcelain", "--untracked-files=no").splitlines()]
-    except (OSError, subprocess.CalledProcessError):
+    commit, top = head(), toplevel()
+    if commit is None or top is None:
         return {"git_commit": None, "git_dirty": None}
-    results = os.path.relpath(Path(out).resolve(), top)
-    dirty = any(path != results and not path.startswith(results + "/") for path in changed)
-    return {"git_commit": head, "git_dirty": dirty}
+    return {"git_commit": commit, "git_dirty": bool(dirty_paths(top, Path(out), untracked=False))}
 
 
 def run_jobs(jobs: Sequence[Job], workers: int) -> tuple[dict[str, dict[str, dict[str, list[float]]]],

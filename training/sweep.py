@@ -59,6 +59,7 @@ from training.sweep_plan import (
     ranked,
     read_json,
 )
+from training.tracking import dirty_paths, git_commit
 
 TASK_FILE = "task.json"
 """Written by a node's task when its subprocess starts: pids, host, start time (what `--dry-run` and tests read)."""
@@ -118,29 +119,6 @@ def status(node: Node, finished: set[str], archive: Path | None = None) -> str:
         return f"resumes after update {int(row.get('update', 0))} ({int(row.get('env_steps', 0)):,} env-steps)"
     waiting = [dep for dep in node.deps if dep not in finished]
     return f"waiting for {', '.join(waiting)}" if waiting else "ready"
-
-
-def git_commit(repo: Path, archive: Path | None = None) -> str:
-    """The work tree's commit, `-dirty` when it has changes besides the `archive` ("unknown" outside git)."""
-    try:
-        head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head + ("-dirty" if dirty_paths(repo, archive) else "")
-
-
-def dirty_paths(repo: Path, *exclude: Path | None) -> list[str]:
-    """`git status --porcelain` lines of the work tree, less the `exclude` folders in it (zoo, archive)."""
-    repo = repo.resolve()
-    inside = [path.resolve() for path in exclude if path is not None and path.resolve().is_relative_to(repo)]
-    pathspec = ["--", ".", *(f":(exclude){path.relative_to(repo)}" for path in inside)]
-    try:
-        out = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", *pathspec], capture_output=True,
-                             text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return []
-    return [line for line in out.splitlines() if line.strip()]
 
 
 def check_clean(node: Node, repo: Path, archive: Path | None = None) -> None:

@@ -10,14 +10,46 @@ from pathlib import Path
 from typing import Any
 
 
-def git_commit() -> str:
-    """The current commit (with `-dirty` when the tree has changes), or "unknown" outside git."""
+def _git(repo: Path | None, *args: str) -> str | None:
+    """A git command's output in `repo` (the current directory when None), or None outside git."""
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], capture_output=True, text=True, check=True).stdout
-        return head + ("-dirty" if dirty.strip() else "")
+        return subprocess.run(["git", *(["-C", str(repo)] if repo is not None else []), *args], capture_output=True,
+                              text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def head(repo: Path | None = None) -> str | None:
+    """The commit checked out in `repo` (or the current directory), or None outside git."""
+    out = _git(repo, "rev-parse", "HEAD")
+    return out.strip() if out is not None else None
+
+
+def toplevel(repo: Path | None = None) -> Path | None:
+    """The root of the work tree holding `repo` (or the current directory), or None outside git."""
+    out = _git(repo, "rev-parse", "--show-toplevel")
+    return Path(out.strip()) if out is not None else None
+
+
+def dirty_paths(repo: Path, *exclude: Path | None, untracked: bool = True) -> list[str]:
+    """`git status --porcelain` lines of the work tree at `repo`, less the `exclude` folders in it; [] outside git.
+
+    The excluded folders are what the caller writes itself (a zoo, an archive, a results folder); untracked files
+    count unless `untracked` is False.
+    """
+    repo = repo.resolve()
+    inside = [path.resolve() for path in exclude if path is not None and path.resolve().is_relative_to(repo)]
+    pathspec = ["--", ".", *(f":(exclude){path.relative_to(repo)}" for path in inside)]
+    out = _git(repo, "status", "--porcelain", *([] if untracked else ["--untracked-files=no"]), *pathspec)
+    return [line for line in (out or "").splitlines() if line.strip()]
+
+
+def git_commit(repo: Path | None = None, *exclude: Path | None) -> str:
+    """The commit, with `-dirty` when the work tree has changes outside `exclude`, or "unknown" outside git."""
+    commit = head(repo)
+    if commit is None:
         return "unknown"
+    return commit + ("-dirty" if dirty_paths(repo or Path.cwd(), *exclude) else "")
 
 
 def write_config(run_dir: Path, config: Any, **extra: Any) -> None:
