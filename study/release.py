@@ -1,5 +1,8 @@
 """The study dataset release: write it from plain records, read it, verify it from its files alone.
 
+The reader and the format are `study.release_format`, the checks `study.release_verify`; this module writes a
+release and is the command line, and keeps the names other code imports from it (`read_release`, ...).
+
 `python -m study.release verify DIR` replays every game from grid + rules + actions and checks every stored
 snapshot, reward and score, the manifest's hashes, the counts per design cell and the de-identification rules;
 it exits 0 only when everything holds and otherwise names the first failure (file, game, step, field).
@@ -11,9 +14,7 @@ from __future__ import annotations
 
 import argparse
 import gzip
-import hashlib
 import json
-import math
 import re
 import sys
 from collections.abc import Iterator
@@ -22,27 +23,38 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from overcooked.layouts import Layout, parse_layout
-from overcooked.measures import CHAIN, replay, seat_rows
-from overcooked.rules import RulesConfig
-from overcooked.snapshot import Snapshot, to_snapshot
+from overcooked.snapshot import to_snapshot
 from overcooked.state import reset
 from study.release_docs import write_documents
+from study.release_format import (
+    FORMAT,
+    FORMAT_VERSION,
+    ReleaseError,
+    count_cells,
+    file_sha256,
+    layout_of,
+    mdp_params,
+    measure_rows,
+    oai_joint_action,
+    oai_state,
+    read_manifest,
+    read_release,
+    read_table,
+    rules_of,
+)
 from study.release_schema import TABLES, Column, arrow_schema, columns_of
+from study.release_verify import verify_release
 
-FORMAT = "ibts-study-release"
-FORMAT_VERSION = 2
-"""2: measures.parquet, games.below_minimum and participants.games_below_minimum (1 had none of them)."""
-_ORIENTATION = ([0, -1], [0, 1], [1, 0], [-1, 0])  # Direction order NORTH, SOUTH, EAST, WEST as overcooked-ai vectors
+__all__ = ["FORMAT", "FORMAT_VERSION", "ReleaseError", "ReleaseRecords", "main", "read_manifest", "read_release",
+           "read_table", "verify_release", "write_manifest", "write_release"]
+"""What other code imports from here: the writer, and the reader and verifier it brings together."""
+
 _IPV4 = re.compile(r"(?<![\d.])(?:\d{1,3}\.){3}\d{1,3}(?![\d.])")
 
 
-class ReleaseError(ValueError):
-    """A release that does not hold: the message names the file and, where it applies, game, step and field."""
 
 
 @dataclass
@@ -70,56 +82,22 @@ class ReleaseRecords:
 
 
 # --- encodings ------------------------------------------------------------------------------------------------------
-def mdp_params(rules: RulesConfig) -> dict[str, Any]:
-    """overcooked-ai `OvercookedGridworld` kwargs for these rules (the trace header's `mdp_params`)."""
-    return {"old_dynamics": True, "cook_time": rules.cook_time, "delivery_reward": rules.delivery_reward,
-            "start_all_orders": [{"ingredients": ["onion"] * 3}],
-            "rew_shaping_params": {"PLACEMENT_IN_POT_REW": rules.onion_in_pot_reward,
-                                   "SOUP_PICKUP_REWARD": rules.soup_pickup_reward,
-                                   "DISH_PICKUP_REWARD": rules.dish_pickup_reward}}
 
 
-def _oai_object(obj: dict[str, Any], pos: list[int]) -> dict[str, Any]:
-    if obj["name"] == "soup":
-        return {"name": "soup", "position": pos, "state": ["onion", len(obj["ingredients"]), obj["cooking_tick"]]}
-    return {"name": obj["name"], "position": pos}
 
 
-def oai_state(snapshot: Snapshot) -> str:
-    """A snapshot in the encoding of overcooked-ai 1.1.0's human data (`state` column): a Python dict repr."""
-    players = []
-    for player in snapshot["players"]:
-        pos = list(player["pos"])
-        entry: dict[str, Any] = {"position": pos, "orientation": _ORIENTATION[player["orient"]]}
-        if player["held"] is not None:
-            entry["held_object"] = _oai_object(player["held"], pos)
-        players.append(entry)
-    objects = {f"{o['pos'][0]},{o['pos'][1]}": _oai_object(o, list(o["pos"])) for o in snapshot["counter_objects"]}
-    for pot in snapshot["pots"]:
-        if pot["num_onions"]:
-            objects[f"{pot['pos'][0]},{pot['pos'][1]}"] = {
-                "name": "soup", "position": list(pot["pos"]),
-                "state": ["onion", pot["num_onions"], max(pot["cooking_tick"], 0)]}
-    return repr({"players": players, "objects": objects, "order_list": None, "pot_explosion": False})
 
 
-def oai_joint_action(actions: list[int]) -> str:
-    """A joint action as overcooked-ai's human data writes it: [dx, dy] per seat, [0, 0] for stay, 'INTERACT'."""
-    return repr([_ORIENTATION[a] if a < 4 else [0, 0] if a == 4 else "INTERACT" for a in actions])
 
 
-def _layout_of(game: dict[str, Any]) -> Layout:
-    return parse_layout(list(game["grid"]), name=str(game["layout"]))
 
 
-def _rules_of(game: dict[str, Any]) -> RulesConfig:
-    return RulesConfig(**json.loads(game["rules"]))
 
 
 # --- writer ---------------------------------------------------------------------------------------------------------
 def _step_columns(game: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str, list[Any]]:
     """The steps.parquet columns of one game, our own and overcooked-ai's."""
-    layout, rules = _layout_of(game), _rules_of(game)
+    layout, rules = layout_of(game), rules_of(game)
     previous = oai_state(to_snapshot(layout, reset(layout, 1), rules))
     grid, number = repr(list(game["grid"])), int(game["unit"][1:])
     out: dict[str, list[Any]] = {c.name: [] for c in TABLES["steps"]}
@@ -141,35 +119,11 @@ def _step_columns(game: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str
     return out
 
 
-def measure_rows(game: dict[str, Any], actions: list[list[int]]) -> list[dict[str, Any]]:
-    """The measures.parquet rows of one game (one per seat), from its grid, rules and actions."""
-    m = replay(_layout_of(game), actions, _rules_of(game))
-    seats = {s["seat"]: s for s in game["seats"]}
-
-    def defined(value: float) -> float | None:
-        return None if math.isnan(value) else float(value)
-
-    rows: list[dict[str, Any]] = []
-    for row in seat_rows(m):
-        seat = len(rows)
-        enabled = m["enabled"][0, :, seat]
-        rows.append({"game_id": game["game_id"], "seat": seat, "kind": seats[seat]["kind"],
-                     "participant": seats[seat]["participant"],
-                     **{name: int(row[name]) for name in (*CHAIN, "chain", "put_down", "picked_up", "blocked",
-                                                          "noop_interacts", "still")},
-                     "share": defined(row["share"]), "idle": float(row["idle"]),
-                     "hand_offs_given": int(row["hand_offs_given"]),
-                     "hand_offs_received": int(row["hand_offs_received"]),
-                     "hand_offs_from": [int(v) for v in m["hand_offs"][0, :, seat]],
-                     "enabled_by": None if np.isnan(enabled).all() else [float(v) for v in enabled],
-                     "team_concurrent": float(m["concurrent"][0]),
-                     "team_hand_off_wait": defined(float(m["hand_off_wait"][0]))})
-    return rows
 
 
 def _trace_lines(game: dict[str, Any], steps: list[dict[str, Any]]) -> Iterator[str]:
     """The game in the engine's trace schema (overcooked/trace.py), so `python -m overcooked check-trace` replays it."""
-    layout, rules = _layout_of(game), _rules_of(game)
+    layout, rules = layout_of(game), rules_of(game)
     yield json.dumps({"type": "header", "game_id": game["game_id"], "layout": game["layout"],
                       "grid": list(game["grid"]), "num_players": layout.n_agents, "dynamics": "old",
                       "horizon": rules.horizon, "mdp_params": mdp_params(rules)})
@@ -190,21 +144,8 @@ def _rows_to_columns(rows: list[dict[str, Any]], columns: tuple[Column, ...]) ->
     return {c.name: [row.get(c.name) for row in rows] for c in columns}
 
 
-def count_cells(games: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, int]]]:
-    """Games per condition x layout x partner."""
-    counts: dict[str, dict[str, dict[str, int]]] = {}
-    for g in games:
-        cell = counts.setdefault(g["condition"], {}).setdefault(g["layout"], {})
-        cell[g["partner"]] = cell.get(g["partner"], 0) + 1
-    return counts
 
 
-def file_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def write_manifest(root: Path, manifest: dict[str, Any]) -> None:
@@ -249,44 +190,10 @@ def write_release(records: ReleaseRecords, out: str | Path) -> Path:
 
 
 # --- reader ---------------------------------------------------------------------------------------------------------
-def read_manifest(root: str | Path) -> dict[str, Any]:
-    path = Path(root) / "manifest.json"
-    if not path.is_file():
-        raise ReleaseError(f"{path}: missing (not a release directory?)")
-    try:
-        manifest: dict[str, Any] = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise ReleaseError(f"{path}: not valid JSON ({error}): corrupt or truncated") from None
-    if manifest.get("format") != FORMAT or manifest.get("format_version") != FORMAT_VERSION:
-        raise ReleaseError(f"{path}: format {manifest.get('format')!r} version {manifest.get('format_version')!r}, "
-                           f"expected {FORMAT!r} version {FORMAT_VERSION}")
-    return manifest
 
 
-def read_table(root: str | Path, name: str, demographics: list[dict[str, Any]] | None = None) -> pa.Table:
-    """Read `<name>.parquet` and check its schema against the code's; a corrupt or edited file is refused."""
-    path = Path(root) / f"{name}.parquet"
-    if not path.is_file():
-        raise ReleaseError(f"{path.name}: missing")
-    try:
-        table = pq.read_table(path)
-    except (pa.ArrowException, OSError) as error:
-        raise ReleaseError(f"{path.name}: not a readable parquet file ({error}): corrupt or truncated") from None
-    expected = arrow_schema(columns_of(name, demographics or []))
-    if not table.schema.equals(expected):
-        have = {f.name: str(f.type) for f in table.schema}
-        want = {f.name: str(f.type) for f in expected}
-        extra, missing = sorted(set(have) - set(want)), sorted(set(want) - set(have))
-        wrong = sorted(n for n in set(have) & set(want) if have[n] != want[n])
-        raise ReleaseError(f"{path.name}: schema differs from the code's: extra columns {extra}, missing {missing}, "
-                           f"wrong type {[(n, have[n], want[n]) for n in wrong]}")
-    return table
 
 
-def read_release(root: str | Path) -> dict[str, pa.Table]:
-    """Every table of a release, schema-checked (no hash or replay check: that is `verify_release`)."""
-    manifest = read_manifest(root)
-    return {name: read_table(root, name, manifest.get("demographics", [])) for name in TABLES}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -296,12 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     verify = commands.add_parser("verify", help="check a release from its files alone")
     verify.add_argument("directory")
     args = parser.parse_args(argv)
-    import study.release as module  # under `python -m` this file is __main__: catch the class the verifier raises
-    from study.release_verify import verify_release  # builds on this module's reader
-
     try:
         summary = verify_release(args.directory)
-    except module.ReleaseError as error:
+    except ReleaseError as error:
         print(f"FAIL {args.directory}: {error}", file=sys.stderr)  # noqa: T201
         return 1
     print(f"ok {args.directory}: {summary}")  # noqa: T201

@@ -25,17 +25,17 @@ from overcooked.snapshot import to_snapshot
 from overcooked.state import reset
 from overcooked.trace import first_difference
 from study.protocol import MinimumPlay
-from study.release import (
+from study.release_format import (
     ReleaseError,
-    _layout_of,
-    _rules_of,
     count_cells,
     file_sha256,
+    layout_of,
     measure_rows,
     oai_joint_action,
     oai_state,
     read_manifest,
     read_table,
+    rules_of,
 )
 from study.release_schema import TABLES, Column, columns_of
 
@@ -166,8 +166,8 @@ def _check_games(games: list[dict[str, Any]], steps: dict[str, dict[str, list[An
 
 def _simulate_group(games: list[dict[str, Any]], steps: dict[str, dict[str, list[Any]]]) -> None:
     try:
-        layout = _layout_of(games[0])
-        rules = _rules_of(games[0])
+        layout = layout_of(games[0])
+        rules = rules_of(games[0])
     except (LayoutError, TypeError, ValueError) as error:
         raise ReleaseError(f"games.parquet: game {games[0]['game_id']}: grid or rules unusable: {error}") from None
     n = layout.n_agents
@@ -223,7 +223,7 @@ def _check_totals(game: dict[str, Any], steps: dict[str, list[Any]] | None) -> N
     if game["status"] == "complete" and game["n_steps"] != game["horizon"]:
         raise ReleaseError(f"games.parquet: game {gid}: status complete but {game['n_steps']} of "
                            f"{game['horizon']} steps")
-    if game["horizon"] != _rules_of(game).horizon:
+    if game["horizon"] != rules_of(game).horizon:
         raise ReleaseError(f"games.parquet: game {gid}: horizon {game['horizon']} differs from the rules'")
 
 
