@@ -16,12 +16,14 @@ ZOO = Path(__file__).parents[2] / "agents" / "zoo"
 
 
 class SlowAgent(GreedyAgent):
-    """Greedy, but every action takes `delay` seconds of (GIL-free) waiting."""
+    """Greedy, but every action waits (GIL-free, in its worker thread) until the test lets it go."""
 
-    delay = 0.4
+    def __init__(self, go: threading.Event):
+        super().__init__()
+        self.go = go
 
     def act(self, history):
-        time.sleep(self.delay)
+        assert self.go.wait(timeout=60), "the test never let the slow agent act"
         return super().act(history)
 
 
@@ -61,9 +63,12 @@ async def play_human(game, steps):
 
 
 def test_a_slow_agent_never_delays_another_games_steps():
+    """The other games play all their steps while the slow agents are stuck in their first action."""
+    go = threading.Event()
+
     async def scenario():
         inference = Inference(workers=1, solo_workers=4)
-        slow = [room(i, SlowAgent(), inference, horizon=2) for i in range(3)]  # more slow games than workers
+        slow = [room(i, SlowAgent(go), inference, horizon=2) for i in range(3)]  # more slow games than workers
         fast, _ = room(9, load_agent(str(ZOO / "forced_coordination" / "mep")), inference, horizon=20)
         scripted, _ = room(10, GreedyAgent(), inference, horizon=20)
         for game, _ in slow:
@@ -71,14 +76,16 @@ def test_a_slow_agent_never_delays_another_games_steps():
         await fast.start()
         await scripted.start()
         slow_tasks = [asyncio.create_task(play_human(game, 2)) for game, _ in slow]
-        fast_times = await play_human(fast, 20) + await play_human(scripted, 20)
-        assert all(len(commits) < 2 for _, commits in slow)  # the slow games are still thinking
+        # a slow agent holding up the others would hang here: the wait turns that into a failure
+        await asyncio.wait_for(asyncio.gather(play_human(fast, 20), play_human(scripted, 20)), timeout=30)
+        assert fast.is_over and scripted.is_over
+        assert all(not commits for _, commits in slow)  # the slow games are still in their first step
+        go.set()
         await asyncio.gather(*slow_tasks)
         inference.close()
-        return fast_times
+        return [game for game, _ in slow]
 
-    fast_times = asyncio.run(scenario())
-    assert sum(fast_times) < SlowAgent.delay, fast_times  # 40 steps of the other games within one slow action
+    assert all(game.is_over for game in asyncio.run(scenario()))
 
 
 def test_games_waiting_at_the_same_moment_share_one_forward_pass():
