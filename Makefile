@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test test-pg-restart lint pytest docs docs-serve bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
+.PHONY: serve test test-soak test-pg-restart lint pytest docs docs-serve bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -30,8 +30,12 @@ docs-serve: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs serve --dev-addr 127.0.0.1:8001
 
 pytest: $(STAMP)
-	$(PY) -m pytest -q -rfEs -n 2 --durations=15 -m "not pg_restart"
+	$(PY) -m pytest -q -rfEs -n 2 --durations=15 -m "not pg_restart and not soak"
 	cd web && node --test test/
+
+# The long randomized runs (`soak` marker): the websocket fuzz at full length. make test runs their quick versions.
+test-soak: $(STAMP)
+	$(PY) -m pytest -q -rfEs -m soak
 
 # A PostgreSQL server restarted mid-game loses no acknowledged step: it restarts the local cluster, so it runs alone.
 test-pg-restart: $(STAMP)

@@ -1,8 +1,8 @@
 """Websocket lifecycle under random abuse, on a real uvicorn server over loopback.
 
-Thousands of short randomized sequences (connect, hello, abrupt drop at any moment, clean close,
-duplicate hello, a superseding tab, hostile frames, actions), run concurrently on every human seat of
-several games. After every sequence each seat must be joinable at once; at the end, the database must
+Short randomized sequences (connect, hello, abrupt drop at any moment, clean close, duplicate hello, a
+superseding tab, hostile frames, actions), run concurrently on every human seat of several games: hundreds in
+`make test`, thousands in the soak run (`make test-soak`). After every sequence each seat must be joinable at once; at the end, the database must
 hold every step exactly once, with every action the server acknowledged, and the server log must hold
 no traceback. A silent socket (network cut without a close) is closed by the heartbeat rule.
 """
@@ -20,8 +20,10 @@ import websockets
 
 from tests.server.live import LiveServer
 
-SEQUENCES = 2000
-TIME_BUDGET_S = 60.0
+SOAK = (2000, 60.0, 600)
+"""The soak run (`make test-soak`, its own CI step): sequences, time budget [s], sequences it must reach."""
+QUICK = (400, 15.0, 120)
+"""`make test`'s run: the same sequences and checks, fewer of them."""
 """The fuzz run stops early (and still checks everything) on a slow machine."""
 
 
@@ -135,13 +137,13 @@ class Seat:
                 await ws.close()
 
 
-async def fuzz(server: LiveServer, seats: list[Seat], seed: int) -> int:
+async def fuzz(server: LiveServer, seats: list[Seat], seed: int, sequences: int, budget_s: float) -> int:
     rng = random.Random(seed)
     began, done = time.monotonic(), 0
     games: dict[int, list[Seat]] = {}
     for seat in seats:
         games.setdefault(seat.game_id, []).append(seat)
-    while done < SEQUENCES and time.monotonic() - began < TIME_BUDGET_S:
+    while done < sequences and time.monotonic() - began < budget_s:
         # Every seat of every game at once: the races across seats and games are part of the test.
         await asyncio.gather(*(seat.sequence(random.Random(rng.random())) for seat in seats))
         done += len(seats)
@@ -151,7 +153,9 @@ async def fuzz(server: LiveServer, seats: list[Seat], seed: int) -> int:
     return done
 
 
-def test_no_sequence_of_connects_drops_and_hostile_frames_strands_a_seat(tmp_path):
+@pytest.mark.parametrize(("sequences", "budget_s", "at_least"),
+                         [pytest.param(*QUICK, id="quick"), pytest.param(*SOAK, id="soak", marks=pytest.mark.soak)])
+def test_no_sequence_of_connects_drops_and_hostile_frames_strands_a_seat(tmp_path, sequences, budget_s, at_least):
     server = LiveServer(tmp_path / "db.sqlite3", env={"IBTS_GRACE_S": "30", "IBTS_RATE_PER_S": "1000",
                                                        "IBTS_HEARTBEAT_S": "2"}).start()
     try:
@@ -161,8 +165,8 @@ def test_no_sequence_of_connects_drops_and_hostile_frames_strands_a_seat(tmp_pat
             game = server.api("POST", "/api/games", json={"layout": "cramped_room_3", "horizon": 5000,
                                                           "seats": ["human", "human", "agent:greedy"]}).json()
             seats += [Seat(url, game["game_id"], s, game["seat_tokens"][s]) for s in (0, 1)]
-        done = asyncio.run(fuzz(server, seats, seed=12))
-        assert done >= 600, f"only {done} sequences in {TIME_BUDGET_S} s"
+        done = asyncio.run(fuzz(server, seats, seed=12, sequences=sequences, budget_s=budget_s))
+        assert done >= at_least, f"only {done} sequences in {budget_s} s"
 
         async def final_states() -> dict[int, dict]:
             out = {}
@@ -187,7 +191,7 @@ def test_no_sequence_of_connects_drops_and_hostile_frames_strands_a_seat(tmp_pat
                     assert steps[step_t]["actions"][seat.seat] == action
                     assert steps[step_t]["sources"][seat.seat] == "human"
             played += t
-        assert played >= 20, f"the fuzz run completed only {played} steps in {done} sequences"
+        assert played >= at_least // 30, f"the fuzz run completed only {played} steps in {done} sequences"
     finally:
         server.kill()
     server.log.seek(0)
