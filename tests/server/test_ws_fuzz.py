@@ -2,9 +2,10 @@
 
 Short randomized sequences (connect, hello, abrupt drop at any moment, clean close, duplicate hello, a
 superseding tab, hostile frames, actions), run concurrently on every human seat of several games: hundreds in
-`make test`, thousands in the soak run (`make test-soak`). After every sequence each seat must be joinable at once; at the end, the database must
-hold every step exactly once, with every action the server acknowledged, and the server log must hold
-no traceback. A silent socket (network cut without a close) is closed by the heartbeat rule.
+`make test`, thousands in the soak run (`make test-soak`). After every sequence each seat must be joinable at
+once; at the end, the database must hold every step exactly once, with every action the server acknowledged,
+and the server log must hold no traceback. A silent socket (network cut without a close) is closed by the
+heartbeat rule.
 """
 
 from __future__ import annotations
