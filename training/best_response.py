@@ -141,6 +141,42 @@ class BestResponseConfig(PPOSettings):
     paper, `training.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
 
 
+def outside_the_paper(config: dict[str, Any]) -> list[str]:
+    """How a best response's recorded config departs from the paper's recipe, in words (its model card's list).
+
+    Examples:
+        >>> for change in outside_the_paper({"warmup_env_steps": 2_000_000, "predictor": "p", "steer_alpha": 0.05}):
+        ...     print(change)
+        its first 2,000,000 env-steps with uniformly random partners
+        steering weight alpha = 0.05 (the paper: 0.5)
+        >>> outside_the_paper({"method": "mep", "pool_run": "runs/mep_pool/pipeline"})
+        []
+    """
+    paper, out = BestResponseConfig(pool_run=""), []
+    if config.get("warmup_env_steps"):
+        who = "its own current weights" if config.get("warmup_partners") == "self" else "uniformly random partners"
+        out.append(f"its first {config['warmup_env_steps']:,} env-steps with {who}")
+        if config.get("predictor") and not config.get("steer_in_warmup", True):
+            out.append("no steering reward while the warm-up's partners play")
+    if config.get("init_from"):
+        done = Path(config["init_from"]) / "done.json"
+        steps = json.loads(done.read_text()).get("env_steps") if done.exists() else None
+        out.append(f"started from the run `{config['init_from']}`" + (f" ({steps:,} env-steps)" if steps else ""))
+    if config.get("predictor") and config.get("steer_alpha", paper.steer_alpha) != paper.steer_alpha:
+        out.append(f"steering weight alpha = {config['steer_alpha']} (the paper: {paper.steer_alpha})")
+    if config.get("predictor") and not config.get("steer_clamp", True):
+        out.append("r_steer not clamped at 0")
+    if config.get("reward", paper.reward) != paper.reward:
+        out.append(f"reward {config['reward']!r} (the paper: the team's)")
+    if config.get("scripted_partners"):
+        out.append(f"{config.get('scripted_mix', 0.0):.0%} of its slots with `{config['scripted_partners']}`")
+    if config.get("mix_pool_run"):
+        out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of `{config['mix_pool_run']}`")
+    if config.get("self_play_share"):
+        out.append(f"{config['self_play_share']:.0%} of its slots with copies of itself")
+    return out
+
+
 def warm_start(target: StackedMLP, source: dict[str, torch.Tensor], what: str) -> None:
     """Copy a single-member network's weights `source` (a state dict) into `target`.
 

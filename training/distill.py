@@ -33,8 +33,8 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
-from training.best_response import BestResponseConfig, make_partners
-from training.export import evaluate_partners, model_card_rows, policy_meta
+from training.best_response import BestResponseConfig, make_partners, outside_the_paper
+from training.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta
 from training.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
 from training.steering import Steering
 
@@ -186,7 +186,8 @@ def distill(config: DistillConfig) -> Path:
         predictor={"shape": predictor_meta["shape"], "quality": predictor_meta["quality"],
                    "pool_run": predictor_meta.get("pool_run"), "report": predictor_meta.get("report")},
         distillation={**report, "config": dataclasses.asdict(config), "wall_time_s": time.perf_counter() - began},
-        teachers=[str(run) for run in runs])
+        teachers=[str(run) for run in runs],
+        outside_the_paper=outside_the_paper(dataclasses.asdict(teacher_config)))
     member = student.member(0)
     save_policy(out, {"any": member}, meta, card="(evaluating)\n", extra_files=(PREDICTOR_FILE,))
     meta["evaluation"] = {"episodes": config.eval_episodes,
@@ -209,6 +210,7 @@ agents, plus the pool's quality scores S(m) = {[round(s, 2) for s in meta['predi
 - Student: {d['samples']:,} teacher steps, held-out accuracy {d['heldout_accuracy']:.3f} against the teachers
   ({', '.join(f'seat {k}: {v:.3f}' for k, v in d['heldout_accuracy_by_teacher'].items())}).
 
+{outside_paragraph(meta)}
 Reproduce: `{command or 'see meta.json'}`
 
 Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all sparse + shaped rewards):

@@ -26,6 +26,7 @@ from agents.checkpoints import DEFAULT_TRAINED_HORIZONS, save_policy
 from agents.networks import StackedMLP
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
+from training.best_response import outside_the_paper
 from training.evaluate import evaluate
 
 
@@ -100,6 +101,8 @@ def export(config: ExportConfig) -> Path:
                        env_steps=done.get("env_steps"), wall_time_s=done.get("wall_time"),
                        seeds={"train": train_config["seed"], "team": config.team}, trained_horizons=run_horizons(info),
                        git_commit=info.get("git_commit"), train_config=train_config)
+    if config.method != "sp":
+        meta["outside_the_paper"] = outside_the_paper(train_config)
     if train_config.get("gamma_vae"):  # partners decoded from a GAMMA VAE
         meta["vae"] = _vae_summary(Path(train_config["gamma_vae"]))
     save_policy(out, actors, meta, card="(evaluating)\n")
@@ -186,12 +189,18 @@ def made_by(meta: dict) -> str:
             f"2 CPU cores, seed {meta['seeds']['train']}, git {meta['git_commit']}.")
 
 
+def outside_paragraph(meta: dict) -> str:
+    """The card's list of how its recipe departs from the paper's ("" for the paper's own recipe)."""
+    changes = meta.get("outside_the_paper") or []
+    return f"\nOutside the paper: {'; '.join(changes)} (docs/partners.md).\n" if changes else ""
+
+
 def _card(meta: dict, command: str) -> str:
     rows = model_card_rows(meta)
     return f"""# {meta['method'].upper()} on {meta['layout']} ({meta['n_agents']} agents)
 
 {made_by(meta)}
-{_vae_paragraph(meta)}
+{_vae_paragraph(meta)}{outside_paragraph(meta)}
 Reproduce: `{command or 'see meta.json train_config'}`
 
 Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all sparse + shaped rewards):

@@ -133,4 +133,8 @@ def test_the_smoke_ibts_trains_its_teachers_from_one_warmup(tmp_path):
         assert first.shape[1] > source.shape[1] and first.shape[2] == source.shape[2]
         own = first[:, :source.shape[1]].flatten()
         assert torch.nn.functional.cosine_similarity(own, source.flatten(), dim=0) > 0.9
-    assert (chosen[-1].run_dir / "bundle" / "meta.json").exists()
+    bundle = chosen[-1].run_dir / "bundle"
+    meta = json.loads((bundle / "meta.json").read_text())  # the card says how the recipe departs from the paper's
+    assert meta["outside_the_paper"] == [f"started from the run `{chosen[2].run_dir}` (600 env-steps)"]
+    assert f"Outside the paper: started from the run `{chosen[2].run_dir}` (600 env-steps)" in (
+        bundle / "README.md").read_text()
