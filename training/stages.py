@@ -82,7 +82,7 @@ COMMON_STAGES: dict[str, Stage] = {
 EVALUATION_STAGES = ("export", "heldout", "heldout_hproxy", "ablation", "evaluate")
 GENERAL_SWEEP_KEYS = {"cpus", "gpus", "after"}
 """Keys of any stage's table that the sweep reads itself (resources, ordering); a stage's `sweep_keys` add more."""
-SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds", "variants"}
+SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds", "variants", "partner_pool"}
 TOP_KEYS = {"name", "description", "zoo", "defaults", "stages", "settings", "equal_budgets", "variants", "archive"}
 NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 """What the names of experiments, settings, pools, policies and variants may hold (they become paths)."""

@@ -55,6 +55,8 @@ class Scope:
     layout: str
     n_agents: int
     replicate: int | None = None
+    partner_pool: str = ""
+    """The setting's `partner_pool`: a method whose pool's teams play the slots a stage's `mix_pool_share` gives."""
 
     @property
     def id(self) -> str:
@@ -132,10 +134,14 @@ class Builder:
         flags.update(flags_extra or {})
         run_dir = self.runs / node_id
         fields = {f.name for f in dataclasses.fields(spec.options)}
-        if variant is not None and variant.partner_pool and "mix_pool_run" in fields and \
-                variant.table(stage).get("mix_pool_share"):
-            pool = METHODS[variant.partner_pool].pool
-            assert pool is not None  # parse_variants refuses a method without one
+        partner = variant.partner_pool if variant is not None and variant.partner_pool else scope.partner_pool
+        if "mix_pool_run" in fields and flags.get("mix_pool_share"):
+            if not partner:
+                raise ExperimentError(f"{self.file}: {node_id}: mix_pool_share = {flags['mix_pool_share']} needs "
+                                      f"partner_pool = \"<method>\" in [settings.{scope.setting}] (or a variant's), "
+                                      "the method whose pool plays those slots")
+            pool = METHODS[partner].pool
+            assert pool is not None  # parse_variants and `setting` refuse a method without one
             wiring = {**wiring, "mix_pool_run": self.run_of(scope, pool)}
             deps = [*deps, f"{pool}/{scope.id}"]
         prefix = []
@@ -201,6 +207,13 @@ class Builder:
         if not isinstance(table.get("human_proxy", False), bool):
             raise ExperimentError(f"{where}: human_proxy = {table['human_proxy']!r}, expected true or false")
         seeds = self.seeds(where, table)
+        partner_pool = table.get("partner_pool", "")
+        if partner_pool and (partner_pool not in METHODS or METHODS[partner_pool].pool is None):
+            pooled = ", ".join(m for m, record in METHODS.items() if record.pool is not None)
+            raise ExperimentError(f"{where}: partner_pool = {partner_pool!r}: a method that trains a pool ({pooled})")
+        if partner_pool and partner_pool not in methods:
+            raise ExperimentError(f"{where}: missing dependency: partner_pool = {partner_pool!r} plays the pool of "
+                                  f"{partner_pool!r}; add {partner_pool!r} to methods")
         variants = setting_variants(self.variants, where, methods, table.get("variants", {}))
         methods = [m for m in methods if m not in self.variants]
         if variants and not seeds:
@@ -218,7 +231,7 @@ class Builder:
                 raise ExperimentError(f"{where}: [settings.{name}.{stage}] is not a stage of the setting's methods "
                                       f"{methods}{hint}")
         if not seeds:
-            scope = Scope(name, layout.name, layout.n_agents)
+            scope = Scope(name, layout.name, layout.n_agents, partner_pool=partner_pool)
             policies = self.methods(scope, methods, table, budget)
             for pool, pool_table in table_of(f"{where}.pools", table.get("pools", {})).items():
                 if not NAME.match(pool):
@@ -238,7 +251,7 @@ class Builder:
                                       "partners name the human proxy)")
         partners: tuple[str, ...] = ()
         for seed in seeds:
-            scope = Scope(name, layout.name, layout.n_agents, seed)
+            scope = Scope(name, layout.name, layout.n_agents, seed, partner_pool=partner_pool)
             policies = self.methods(scope, methods, table, budget)
             for variant in variants:  # after the paper's methods, on their pools
                 if variant.name in policies:

@@ -91,3 +91,39 @@ def test_a_partner_pool_variant_that_does_not_hold_together_is_refused(tmp_path,
     text = paper_only().replace('methods = ["sp", "fcp", "mep", "gamma", "ibts"]', f"methods = [{methods}]")
     with pytest.raises(ExperimentError, match=message):
         parse(text + VARIANT.format(body=body), FAIR, runs=tmp_path)
+
+
+STUDY_LIKE = """
+name = "s"
+[stages.sp]
+preset = "smoke"
+[stages.hsp_pool]
+preset = "smoke"
+hidden_utility = 3.0
+[settings.forced_coordination_3]
+env_steps = 3_000_000
+methods = ["sp", "mep", "hsp"]
+{extra}
+"""
+
+
+def test_a_setting_s_partner_pool_plays_the_mixed_slots_of_its_methods_stages(tmp_path):
+    """Outside variants (a study's shipped recipe), the setting names the pool and a stage the share of its slots."""
+    text = STUDY_LIKE.format(extra='partner_pool = "hsp"\n[settings.forced_coordination_3.mep]\nmix_pool_share = 0.5\n')
+    study = parse(text, tmp_path / "s.toml", runs=tmp_path)
+    mep = study.nodes["mep/forced_coordination_3"]
+    argv = list(mep.argv)
+    assert argv[argv.index("--mix-pool-run") + 1] == str(tmp_path / "s" / "hsp_pool" / "forced_coordination_3")
+    assert argv[argv.index("--mix-pool-share") + 1] == "0.5" and "hsp_pool/forced_coordination_3" in mep.deps
+    assert "--mix-pool-run" not in study.nodes["hsp/forced_coordination_3"].argv  # a stage without a share
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    ("[settings.forced_coordination_3.mep]\nmix_pool_share = 0.5\n",
+     r"mep/forced_coordination_3: mix_pool_share = 0.5 needs partner_pool"),
+    ('partner_pool = "ppo_bc"\n', r"partner_pool = 'ppo_bc': a method that trains a pool"),
+    ('partner_pool = "ibts"\n', r"missing dependency: partner_pool = 'ibts' plays the pool of 'ibts'; add 'ibts'"),
+])
+def test_a_setting_s_partner_pool_that_does_not_hold_together_is_refused(tmp_path, extra, message):
+    with pytest.raises(ExperimentError, match=message):
+        parse(STUDY_LIKE.format(extra=extra), tmp_path / "s.toml", runs=tmp_path)

@@ -203,13 +203,14 @@ def test_the_order_puts_dependencies_first_and_only_pulls_them_in(study):
     assert all(order.index(dep) < order.index(node.id) for node in study.nodes.values() for dep in node.deps)
     assert [n.id for n in select(study, ["fcp/pipeline_3"])] == ["sp/pipeline_3", "fcp/pipeline_3"]
     chosen = [n.id for n in select(study, ["heldout/pipeline/ibts"])]
-    assert set(chosen) == {"ibts_pool/pipeline", "predictor/pipeline", "teacher/pipeline/seat0",
-                           "teacher/pipeline/seat1", "distill/pipeline", "export/pipeline/ibts", "sp/pipeline",
+    assert set(chosen) == {"ibts_pool/pipeline", "predictor/pipeline", "teacher_warmup/pipeline",
+                           "teacher/pipeline/seat0", "teacher/pipeline/seat1", "distill/pipeline",
+                           "export/pipeline/ibts", "sp/pipeline",
                            "export/pipeline/sp-heldout-3", "export/pipeline/sp-heldout-4", "heldout/pipeline/ibts"}
     assert all(chosen.index(dep) < chosen.index(n) for n in chosen for dep in study.nodes[n].deps)
     teachers = select(study, ["teacher"])  # a stage name: every teacher, with pools and predictors
     assert sum(n.stage == "teacher" for n in teachers) == 15 and {n.stage for n in teachers} == {
-        "teacher", "ibts_pool", "predictor"}
+        "teacher", "ibts_pool", "predictor", "teacher_warmup"}  # a stage name: its nodes and what they need
     assert {n.setting for n in select(study, ["pipeline_3"])} == {"pipeline_3"}
     assert len(select(study, [])) == len(study.nodes)
 
@@ -381,7 +382,7 @@ def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_b
     paper = [n for n in order if n.variant is None]
     variants = [n for n in order if n.variant is not None]
     assert paper and variants and order == paper + variants  # every paper node before any variant's
-    assert {n.stage for n in variants} == {"fcp", "mep", "gamma", "teacher", "distill", "evaluate"}
+    assert {n.stage for n in variants} == {"fcp", "mep", "gamma", "teacher_warmup", "teacher", "distill", "evaluate"}
     scopes = list(dict.fromkeys(n.scope for n in fair.nodes.values()))
     for group in (paper, variants):  # replicate by replicate, in the file's order, within each
         assert [scopes.index(n.scope) for n in group] == sorted(scopes.index(n.scope) for n in group)
