@@ -13,7 +13,7 @@ import torch
 import tyro
 
 from overcooked.layouts import get_layout
-from training.best_response import BestResponseConfig
+from training.best_response import BestResponseConfig, outside_the_paper
 from training.distill import DistillConfig
 from training.experiment import ExperimentError, Node, load, parse, select, topological
 from training.gamma import GammaConfig
@@ -25,7 +25,7 @@ STUDY = ROOT / "experiments" / "study.toml"
 SMOKE = ROOT / "experiments" / "smoke.toml"
 SETTINGS = ["forced_coordination", "pipeline", "asymmetric_advantages", "forced_coordination_3", "pipeline_3",
             "asymmetric_advantages_3"]
-PATHS = {"run_dir", "pool_run", "gamma_vae", "predictor", "progress"}
+PATHS = {"run_dir", "pool_run", "gamma_vae", "predictor", "progress", "init_from", "mix_pool_run"}
 """Config fields that name where a run lives, not how it trains."""
 
 
@@ -68,9 +68,15 @@ def test_the_study_has_every_setting_and_stage(study):
     assert "heldout_hproxy/forced_coordination/ibts" in nodes and "heldout_hproxy/pipeline/ibts" not in nodes
 
 
-def _same(where: str, config: object, recorded: dict) -> None:
+def _same(where: str, config: object, recorded: dict, complete: bool = False) -> None:
+    """The node's config is the recorded one. Where the record is a trainer's `complete` config, a flag it lacks (newer
+    than the policy, which was made without it) must be at its default."""
     values = dataclasses.asdict(config)
     differ = {k: (values[k], v) for k, v in recorded.items() if k in values and k not in PATHS and values[k] != v}
+    for f in dataclasses.fields(config) if complete else ():  # type: ignore[arg-type]
+        if f.name not in recorded and f.name not in PATHS and f.default is not dataclasses.MISSING and \
+                values[f.name] != f.default:
+            differ[f.name] = (values[f.name], f"absent: made with the default {f.default!r}")
     assert not differ, f"{where}: (study.toml, shipped): {differ}"
 
 
@@ -86,7 +92,7 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             continue
         trained = nodes[export.deps[0]]
         if "train_config" in meta:  # sp, fcp, mep, gamma, ppo_bc: the trainer's whole config
-            _same(str(meta_file), parsed(trained), meta["train_config"])
+            _same(str(meta_file), parsed(trained), meta["train_config"], complete=True)
             assert export.argv[export.argv.index("--team") + 1] == str(meta["seeds"]["team"])
             checked += 1
         if "vae" in meta:
@@ -119,6 +125,9 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             seeds = [parsed(nodes[t]).seed for t in nodes if t.startswith(f"teacher/{setting}/")]
             assert seeds[0] == meta["seeds"]["train"] and seeds == list(range(201, 201 + len(seeds)))
             assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
+            teacher = dataclasses.asdict(parsed(nodes[f"teacher/{setting}/seat0"]))
+            unpathed = [change.split(" `")[0] for change in outside_the_paper(teacher)]  # runs roots differ
+            assert unpathed == [change.split(" `")[0] for change in meta.get("outside_the_paper", [])], meta_file
             checked += 1
     assert checked >= 30
 
