@@ -56,7 +56,8 @@ class PartnerCheckConfig:
     human_proxy: str = "agents/zoo/{layout}/hproxy"
     """The human proxy's policy directory; layouts without one get no hproxy column."""
     layouts: tuple[str, ...] = ()
-    """Only these layouts of the config (default all)."""
+    """Only these layouts of the config (default all). An --out that exists keeps its rows of the other layouts
+    (with the same games and seeds; else the check refuses): one layout checked again after its agents changed."""
     replace: tuple[str, ...] = ()
     """LABEL=SPEC ...: play SPEC (`{layout}` is filled in) in the place of the config's partner LABEL, to check a
     candidate before the config deploys it; write such a check to another --out."""
@@ -231,6 +232,25 @@ def table(document: dict[str, Any]) -> str:
             + "\n".join(lines) + "\n")
 
 
+def merge(old: dict[str, Any], new: dict[str, Any], layouts: tuple[str, ...]) -> dict[str, Any]:
+    """`new`'s rows for `layouts` in place of `old`'s, and `old`'s rows of every other layout.
+
+    It is one layout checked again after its agents changed. The two must have the same config, games, seeds and
+    goals.
+
+    Raises:
+        ValueError: they differ in any of these (the message names which); then check every layout again.
+    """
+    differ = [key for key in ("config", "episodes", "seeds", "goals", "reference") if old.get(key) != new[key]]
+    if differ:
+        raise ValueError(f"--layouts: the stored check differs in {', '.join(differ)}; run every layout again "
+                         "(without --layouts)")
+    order = dict.fromkeys([row["layout"] for row in old["rows"]] + [row["layout"] for row in new["rows"]])
+    rows = [row for layout in order for row in (new if layout in layouts else old)["rows"] if row["layout"] == layout]
+    return {**new, "command": old["command"], "updated_by": [*old.get("updated_by", []), new["command"]],
+            "rows": rows}
+
+
 def main(config: PartnerCheckConfig) -> int:
     out = Path(config.out)
     if config.render:
@@ -241,12 +261,15 @@ def main(config: PartnerCheckConfig) -> int:
         return 0
     try:
         document = check(config)
+        if config.layouts and out.with_suffix(".json").is_file():  # the other layouts' rows stay as they were
+            document = merge(json.loads(out.with_suffix(".json").read_text()), document, config.layouts)
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(document, indent=1) + "\n")
-    out.with_suffix(".md").write_text(f"<!-- made by: {document['command']} -->\n\n" + table(document))
+    made = "; ".join([document["command"], *document.get("updated_by", [])])
+    out.with_suffix(".md").write_text(f"<!-- made by: {made} -->\n\n" + table(document))
     print(table(document), end="")
     return 0
 

@@ -108,3 +108,23 @@ def test_the_committed_check_measured_the_agents_the_study_deploys_and_its_page_
     assert {(row["layout"], row["label"]) for row in document["rows"]} == {
         (agent["layout"], agent["label"]) for agent in partner_check.deployed(study)}
     assert partner_check.table(document) in Path("docs/results/partner-check.md").read_text()
+
+
+def _document(layouts: dict[str, list[str]], command: str = "python -m training.partner_check", episodes: int = 5):
+    rows = [{"layout": layout, "label": label, "seat": 0} for layout, labels in layouts.items() for label in labels]
+    return {"command": command, "config": "c.toml", "episodes": episodes, "seeds": list(range(900, 900 + episodes)),
+            "goals": partner_check.GOALS, "reference": "greedy", "rows": rows}
+
+
+def test_one_layout_checked_again_replaces_its_rows_and_keeps_the_others():
+    old = _document({"forced_coordination": ["MEP", "IBTS"], "pipeline": ["MEP", "IBTS"], "pipeline_3": ["MEP"]})
+    new = _document({"pipeline": ["MEP", "IBTS"]}, command="python -m training.partner_check --layouts pipeline")
+    for row in new["rows"]:
+        row["new"] = True
+    merged = partner_check.merge(old, new, ("pipeline",))
+    assert [(r["layout"], r["label"], r.get("new", False)) for r in merged["rows"]] == [
+        ("forced_coordination", "MEP", False), ("forced_coordination", "IBTS", False), ("pipeline", "MEP", True),
+        ("pipeline", "IBTS", True), ("pipeline_3", "MEP", False)]  # in the config's order
+    assert merged["command"] == old["command"] and merged["updated_by"] == [new["command"]]
+    with pytest.raises(ValueError, match="differs in episodes, seeds"):
+        partner_check.merge(old, _document({"pipeline": ["MEP"]}, episodes=2), ("pipeline",))
