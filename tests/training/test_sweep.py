@@ -116,12 +116,17 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             _same(str(meta_file), parsed(nodes[f"distill/{setting}"]),
                   {k: v for k, v in meta["distillation"]["config"].items() if k not in ("teacher", "out", "command")})
             ibts = meta["distillation"]["config"]["command"].split()  # the command the shipped bundle came from
-            baseline = ibts[ibts.index("--influence-baseline") + 1] if "--influence-baseline" in ibts else "classifier"
-            gate = float(ibts[ibts.index("--shaping-after-score") + 1]) if "--shaping-after-score" in ibts else 0.0
             pool_config = parsed(nodes[f"ibts_pool/{setting}"])
-            assert (pool_config.influence_baseline, pool_config.shaping_after_score, pool_config.seed,
-                    pool_config.influence_lambda, pool_config.mep_lambda, pool_config.teams) == (
-                baseline, gate, 200, 5.0, 0.01, 5), meta_file
+            assert (pool_config.seed, pool_config.influence_lambda, pool_config.mep_lambda, pool_config.teams) == (
+                200, 5.0, 0.01, 5), meta_file
+            if "training.sweep" in ibts:  # made by this file's own node: the pool is the file's
+                assert ibts[ibts.index("--only") + 1] == export.id, meta_file
+                assert Path(meta["predictor"]["pool_run"]).parts[-2:] == ("ibts_pool", setting), meta_file
+            else:  # made before the sweep, by a command that names the pool's flags
+                baseline = ibts[ibts.index("--influence-baseline") + 1] if "--influence-baseline" in ibts \
+                    else "classifier"
+                gate = float(ibts[ibts.index("--shaping-after-score") + 1]) if "--shaping-after-score" in ibts else 0.0
+                assert (pool_config.influence_baseline, pool_config.shaping_after_score) == (baseline, gate), meta_file
             seeds = [parsed(nodes[t]).seed for t in nodes if t.startswith(f"teacher/{setting}/")]
             assert seeds[0] == meta["seeds"]["train"] and seeds == list(range(201, 201 + len(seeds)))
             assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
