@@ -10,8 +10,9 @@ The paper's pipeline as the graph wires it (the trainers are `training.mappo --i
 Outside the paper, a file may give the teachers one warm-up to share (`[stages.teacher_warmup]` or a variant's
 `teacher_warmup = { warmup_env_steps = N }`; docs/partners.md): `teacher_warmup/<s>` is a seat-agnostic learner
 that plays uniformly random partners for N env-steps (`--warmup-env-steps` over its whole run), and every teacher
-starts from its actor and critic (`--init-from`). The task is then learned once, not once per seat; its N
-env-steps come out of the teachers' share of the budget.
+starts from its actor and critic (`--init-from`). The task is then learned once, not once per seat. Its N
+env-steps come out of the teachers' share of the budget where that share is derived, and on top of the teachers'
+where the file states their budget.
 """
 
 from __future__ import annotations
@@ -102,13 +103,13 @@ def shared_warmup(builder: Builder, scope: Scope, table: dict[str, Any], budget:
     Raises:
         ExperimentError: its table sets total_env_steps (its env-steps are its warmup_env_steps), or init_from.
     """
-    where = f"{builder.file}: [settings.{scope.setting}.teacher_warmup]"
+    where = f"[settings.{scope.setting}.teacher_warmup]"
     warm_table = table.get("teacher_warmup", {})
     for key in ("total_env_steps", "init_from"):
         if builder.sets("teacher_warmup", warm_table, key, variant):
-            raise ExperimentError(f"{where}: {key} is not for the shared warm-up: its env-steps are its "
-                                  "warmup_env_steps, all of them with random partners (or the learner's own "
-                                  "weights, warmup_partners = \"self\")")
+            raise ExperimentError(f"{builder.file}: {where}: {key} is not for the shared warm-up: its env-steps "
+                                  "are its warmup_env_steps, all of them with random partners (or the learner's "
+                                  "own weights, warmup_partners = \"self\")")
     flags, _ = builder.resolve(scope, "teacher_warmup", warm_table, budget, where, variant)
     steps = int(flags.get("warmup_env_steps", 0))
     if not steps:
