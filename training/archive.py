@@ -131,7 +131,10 @@ def pack(experiment: Experiment, archive: Path, node: Node, commit: str) -> Path
 
 def started_from(experiment: Experiment, node: Node) -> bool:
     """Whether a dependent of the node starts from its weights (`--init-from` its run), critics included."""
-    return any(d.flags.get("init_from") == str(node.run_dir) for d in _dependents(experiment, node))
+    def starts_from(argv: list[str]) -> str | None:
+        return argv[argv.index("--init-from") + 1] if "--init-from" in argv[:-1] else None
+
+    return any(starts_from(list(d.argv)) == str(node.run_dir) for d in _dependents(experiment, node))
 
 
 def actors_only(checkpoint: Path, critics: bool = False) -> bytes:

@@ -63,7 +63,8 @@ def _config_class(module: str, name: str) -> type:
 
 POOL_WIRED = frozenset({"layout", "run_dir", "progress", "device"})
 """What the graph sets of a population trainer (`training.mappo`)."""
-BEST_RESPONSE_WIRED = frozenset({"pool_run", "method", "run_dir", "progress", "seat", "predictor", "gamma_vae"})
+BEST_RESPONSE_WIRED = frozenset({"pool_run", "method", "run_dir", "progress", "seat", "predictor", "gamma_vae",
+                                 "init_from"})
 """What the graph sets of a best response (`training.best_response`)."""
 _HELDOUT = frozenset({"layout", "methods", "partners", "zoo"})
 COMMON_STAGES: dict[str, Stage] = {

@@ -48,6 +48,7 @@ def test_the_variant_warms_up_once_and_every_teacher_starts_from_it(fair):
             teacher = fair.nodes[f"teacher/{scope}/ibts-shared-warmup/seat{seat}"]
             own = parsed(teacher)
             assert own.init_from == str(warmup.run_dir) and warmup.id in teacher.deps
+            assert "init_from" not in teacher.flags  # a path, wired as pool_run is: archives move between roots
             assert (own.total_env_steps, own.steer_alpha, own.warmup_env_steps) == (1_436_000, 0.05, 0)
             assert own.seed == derived_seed(seed, "teacher", seat)  # the same teachers' seeds as IBTS's own
         budget = method_budgets(fair)[scope]["ibts-shared-warmup"]
@@ -73,7 +74,7 @@ def test_a_warmup_takes_the_teachers_learner_unless_it_sets_its_own(tmp_path):
     ("[stages.teacher_warmup]\nwarmup_env_steps = 600\ntotal_env_steps = 900\n",
      r"\[settings.forced_coordination.teacher_warmup\]: total_env_steps is not for the shared warm-up: its "
      r"env-steps are its warmup_env_steps"),
-    ("[stages.teacher_warmup]\nwarmup_env_steps = 600\ninit_from = \"x\"\n", r"init_from is not for the shared"),
+    ("[stages.teacher_warmup]\nwarmup_env_steps = 600\ninit_from = \"x\"\n", r"'init_from' is set by the graph"),
     ("[stages.teacher_warmup]\nwarmup_env_step = 600\n", r"unknown flag 'warmup_env_step'"),
 ])
 def test_a_bad_warmup_table_is_named(tmp_path, extra, message):

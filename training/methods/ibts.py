@@ -65,15 +65,14 @@ def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget:
                                   "fewer distill episodes)")
         share, extra = divmod(budget - rollouts - warmup_steps, scope.n_agents)
         shares = [{"total_env_steps": share + (seat < extra)} for seat in range(scope.n_agents)]
-    start = {"init_from": str(warmup.run_dir)} if warmup is not None else {}
+    start = {"init_from": str(warmup.run_dir)} if warmup is not None else {}  # a path: wiring, not a flag
     teachers = []
     for seat in range(scope.n_agents):
         teachers.append(builder.stage(scope, "teacher", table, budget, suffix=f"seat{seat}", variant=variant,
                                       deps=[f"ibts_pool/{s}", f"predictor/{s}", *([warmup.id] if warmup else [])],
                                       wiring={"pool_run": builder.run_of(scope, "ibts_pool"), "method": "mep",
-                                              "seat": seat, "predictor": builder.run_of(scope, "predictor")},
-                                      flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat],
-                                                   **start}))
+                                              "seat": seat, "predictor": builder.run_of(scope, "predictor"), **start},
+                                      flags_extra={"seed": int(flags.get("seed", 0)) + seat, **shares[seat]}))
     distill = "/".join(["distill", s, *([variant.name] if variant else [])])
     bundle = builder.runs / distill / "bundle"
     # the bundle's card is what the zoo ships (its export copies it): it names the node that rebuilds the
@@ -101,15 +100,14 @@ def shared_warmup(builder: Builder, scope: Scope, table: dict[str, Any], budget:
     can start from its weights.
 
     Raises:
-        ExperimentError: its table sets total_env_steps (its env-steps are its warmup_env_steps), or init_from.
+        ExperimentError: its table sets total_env_steps (its env-steps are its warmup_env_steps).
     """
     where = f"[settings.{scope.setting}.teacher_warmup]"
     warm_table = table.get("teacher_warmup", {})
-    for key in ("total_env_steps", "init_from"):
-        if builder.sets("teacher_warmup", warm_table, key, variant):
-            raise ExperimentError(f"{builder.file}: {where}: {key} is not for the shared warm-up: its env-steps "
-                                  "are its warmup_env_steps, all of them with random partners (or the learner's "
-                                  "own weights, warmup_partners = \"self\")")
+    if builder.sets("teacher_warmup", warm_table, "total_env_steps", variant):
+        raise ExperimentError(f"{builder.file}: {where}: total_env_steps is not for the shared warm-up: its env-steps "
+                              "are its warmup_env_steps, all of them with random partners (or the learner's own "
+                              "weights, warmup_partners = \"self\")")
     flags, _ = builder.resolve(scope, "teacher_warmup", warm_table, budget, where, variant)
     steps = int(flags.get("warmup_env_steps", 0))
     if not steps:
