@@ -35,7 +35,7 @@ pytest: $(STAMP)
 
 # The long randomized runs (`soak` marker): the websocket fuzz at full length. make test runs their quick versions.
 test-soak: $(STAMP)
-	$(PY) -m pytest -q -rfEs -m soak
+	IBTS_REQUIRE_POSTGRES= $(PY) -m pytest -q -rfEs -m soak  # no soak run is a PostgreSQL test (make test runs those)
 
 # A PostgreSQL server restarted mid-game loses no acknowledged step: it restarts the local cluster, so it runs alone.
 test-pg-restart: $(STAMP)
