@@ -100,11 +100,13 @@ def test_an_immutable_sqlite_file_pauses_the_game_and_loses_no_acked_step(tmp_pa
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}", admin_secret=SECRET, grace_s=30)
     migrate(settings)
     with TestClient(create_app(settings)) as client:
-        # the database and its write-ahead log; not the shared-memory index, which SQLite maps into memory (a
-        # write to an immutable mapped page is a bus error, not an I/O error)
-        files = [Path(p) for p in glob.glob(str(tmp_path / "db.sqlite3*")) if not p.endswith("-shm")]
+        files: list[Path] = []
 
         def freeze():
+            # the database and its write-ahead log, listed when the store breaks (the log exists once steps are
+            # written; listed earlier it may not, and writes would go on into it); not the shared-memory index,
+            # which SQLite maps into memory (a write to an immutable mapped page is a bus error, not an I/O error)
+            files.extend(Path(p) for p in glob.glob(str(tmp_path / "db.sqlite3*")) if not p.endswith("-shm"))
             if not all(_chattr(p, "+i") for p in files):
                 pytest.skip("chattr +i is not available on this file system")
 
