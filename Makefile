@@ -83,8 +83,8 @@ simulate-study: $(STAMP)
 # their teamwork measures and the human proxy's teams' beside them (results/human_data/).
 human-data: $(STAMP)
 	$(PY) -m overcooked.human_data import
-	$(PY) -m overcooked.human_data replay --json docs/human_data/replay.json
-	$(PY) -m overcooked.human_data replay --delivery-reward 20 --json docs/human_data/replay_delivery_reward_20.json
+	$(PY) -m overcooked.human_data replay --json results/human_data/replay.json
+	$(PY) -m overcooked.human_data replay --delivery-reward 20 --json results/human_data/replay_delivery_reward_20.json
 	$(PY) -m overcooked.human_data measures --out results/human_data/measures
 	$(PY) -m training.proxy_measures --out results/human_data/with_proxy
 
