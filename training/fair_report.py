@@ -2,7 +2,7 @@ r"""Fair comparisons: each method's budget, and the tables over seeds: `python -
 
     python -m training.fair_report experiments/fair.toml --out results/fair   # collect, write JSON, markdown, PNG
     python -m training.fair_report experiments/fair.toml --out results/fair --render   # print the stored tables
-    python -m training.fair_report experiments/fair.toml --out results/fair --readme docs/results/fair.md
+    python -m training.fair_report experiments/fair.toml --out results/fair --page docs/results/fair.md
     # (the last also refills the tables of the fair comparison's page)
 
 Budgets (`method_budgets`, checked by `budget_problems`, which `training.sweep` runs for a file with
@@ -31,9 +31,7 @@ method, flags and description in a note under the table. Its pool is its method'
 from __future__ import annotations
 
 import json
-import re
 import sys
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -44,6 +42,7 @@ import tyro
 from training.evaluate import WORK, defined_mean, work_text
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Setting, load, scope_id
 from training.methods import METHODS
+from training.pages import refill_page
 from training.variants import describe_flags
 
 EVALUATION_FILE = "evaluation.json"
@@ -403,30 +402,6 @@ def draw(summary: dict[str, Any]) -> Any:
     return fig
 
 
-def refill(text: str, tables: dict[str, str]) -> tuple[str, list[str], list[str]]:
-    r"""`text` with each `<!-- fair:<setting> -->` ... `<!-- /fair:<setting> -->` block holding its setting's table.
-
-    Returns the new text, the settings refilled and those of `tables` without a block (the prose around a
-    block is written by hand, so a missing block is reported, never added).
-
-    Examples:
-        >>> refill("a\n<!-- fair:pl -->\nold\n<!-- /fair:pl -->\nb", {"pl": "new\n", "fc": "x\n"})
-        ('a\n<!-- fair:pl -->\nnew\n<!-- /fair:pl -->\nb', ['pl'], ['fc'])
-    """
-    done: list[str] = []
-    missing: list[str] = []
-    for name, table in tables.items():
-        pattern = re.compile(rf"(<!-- fair:{re.escape(name)} -->\n).*?(<!-- /fair:{re.escape(name)} -->)", re.S)
-        text, count = pattern.subn(_between(table), text)
-        (done if count else missing).append(name)
-    return text, done, missing
-
-
-def _between(table: str) -> Callable[[re.Match[str]], str]:
-    """The replacement of one block match: its opening line, `table`, its closing line."""
-    return lambda match: match.group(1) + table + match.group(2)
-
-
 @dataclass(frozen=True)
 class ReportConfig:
     """The tables of a fair comparison over seeds, from the finished nodes' result.json files."""
@@ -437,8 +412,9 @@ class ReportConfig:
     """Where <setting>.json and <setting>.md go."""
     render: bool = False
     """Collect nothing: print the tables from the JSON files in --out."""
-    readme: str = ""
-    """Also write each setting's table into this file's `<!-- fair:<setting> -->` block (e.g. docs/results/fair.md)."""
+    page: str = ""
+    """Also write each setting's table into this page's `<!-- fair:<setting> -->` block (docs/results/fair.md;
+    `training.pages`)."""
     fresh: bool = False
     """Collect from the runs alone: drop the seeds the stored JSON holds whose runs are gone."""
 
@@ -460,9 +436,9 @@ def main(config: ReportConfig) -> int:
         sys.stderr.write(f"error: {config.file}: no setting has seeds = [...]: nothing to report over seeds\n")
         return 2
     out = Path(config.out)
-    readme = Path(config.readme) if config.readme else None
-    if readme is not None and not readme.is_file():
-        sys.stderr.write(f"error: --readme {readme}: no such file\n")
+    page = Path(config.page) if config.page else None
+    if page is not None and not page.is_file():
+        sys.stderr.write(f"error: --page {page}: no such file\n")
         return 2
     tables: dict[str, str] = {}
     for setting in settings:
@@ -493,16 +469,10 @@ def main(config: ReportConfig) -> int:
             fig.savefig(out / f"{setting.name}.png", dpi=110, metadata={"Software": None})
             plt.close(fig)
         sys.stdout.write(table + "\n")
-    if readme is not None:
-        text, done, missing = refill(readme.read_text(), tables)
-        readme.write_text(text)
-        sys.stderr.write(f"{readme}: refilled the blocks of {', '.join(done) or 'no setting'}\n")
-        for name in missing:
-            stored = _read(out / f"{name}.json") or {"policies": {}}
-            if not any(row["seeds_finished"] for row in stored["policies"].values()):
-                continue  # nothing to show yet
-            sys.stderr.write(f"{readme}: no <!-- fair:{name} --> ... <!-- /fair:{name} --> block; add one where its "
-                             "table should go\n")
+    if page is not None:  # a setting with nothing finished yet has no table to show
+        stored_of = {name: _read(out / f"{name}.json") or {"policies": {}} for name in tables}
+        refill_page(page, {f"fair:{name}": table for name, table in tables.items()
+                           if any(row["seeds_finished"] for row in stored_of[name]["policies"].values())})
     return 0
 
 

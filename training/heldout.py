@@ -30,6 +30,7 @@ import tyro
 from overcooked.layouts import get_layout
 from training.evaluate import WORK, defined_mean, evaluate, work_text
 from training.methods import METHODS
+from training.pages import refill_page
 
 PAPER_SP = {"forced_coordination": 287.8, "asymmetric_advantages": 596.0, "pipeline": 112.8}
 """The paper's 2-agent self-play scores (App. C), the target of the training core."""
@@ -50,6 +51,9 @@ class HeldoutConfig:
     render: bool = False
     """Play nothing: print the tables of `--layout` (default every layout) from heldout.json, as the zoo's results
     page shows them (docs/results/zoo.md)."""
+    page: str = ""
+    """Also write the tables into this page's blocks, `<!-- heldout:2 -->` for the 2-agent layouts and `<!-- heldout:3
+    -->` for the 3-agent ones, every layout of heldout.json in each (docs/results/zoo.md; `training.pages`)."""
 
 
 HUMAN_PROXY = "hproxy"
@@ -158,9 +162,20 @@ def table(results: Results, work: Work | None = None) -> str:
     return "\n".join(lines)
 
 
+def page_blocks(results: Results, work: Work) -> dict[str, str]:
+    """The results page's blocks: `heldout:<n>` holds the tables of every layout with n agents, in stored order."""
+    blocks: dict[str, Results] = {}
+    for name, methods in results.items():
+        blocks.setdefault(f"heldout:{get_layout(name).n_agents}", {})[name] = methods
+    return {block: table(layouts, work) for block, layouts in blocks.items()}
+
+
 def main(config: HeldoutConfig) -> int:
     out, work_out = Path(config.zoo) / "heldout.json", Path(config.zoo) / "heldout_work.json"
     stored_work = json.loads(work_out.read_text()) if work_out.exists() else {}
+    if config.page and not Path(config.page).is_file():
+        print(f"error: --page {config.page}: no such file", file=sys.stderr)
+        return 2
     if config.render:
         stored = json.loads(out.read_text())
         unknown = [name for name in config.layout if name not in stored]
@@ -168,6 +183,8 @@ def main(config: HeldoutConfig) -> int:
             print(f"error: no held-out results for {', '.join(unknown)} in {out}", file=sys.stderr)
             return 2
         print(table({name: stored[name] for name in (config.layout or stored)}, stored_work))
+        if config.page:
+            refill_page(Path(config.page), page_blocks(stored, stored_work))
         return 0
     results, work = heldout(config)
     merged = merge(json.loads(out.read_text()) if out.exists() else {}, results)
@@ -175,6 +192,8 @@ def main(config: HeldoutConfig) -> int:
     out.write_text(json.dumps(merged, indent=1) + "\n")
     work_out.write_text(json.dumps(merged_work, indent=1) + "\n")
     print(table({name: merged[name] for name in results}, merged_work))
+    if config.page:
+        refill_page(Path(config.page), page_blocks(merged, merged_work))
     return 0
 
 

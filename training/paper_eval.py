@@ -45,6 +45,7 @@ from overcooked.rules import RulesConfig
 from training.evaluate import WORK, defined_mean, seat_work, work_text
 from training.heldout import HUMAN_PROXY, held_out_partners, method_order
 from training.methods import paper_methods
+from training.pages import refill_page
 from training.tracking import dirty_paths, head, toplevel
 
 SETTINGS = ("forced_coordination", "pipeline", "asymmetric_advantages",
@@ -83,6 +84,9 @@ class Common:
     """Processes, one setting at a time each."""
     batch: int = 96
     """Games played together at most (memory grows with it: every game keeps its history)."""
+    page: str = ""
+    """Also write each result's table into this page's `<!-- paper_eval:<name> -->` block
+    (docs/results/paper-evaluations.md; `training.pages`)."""
 
 
 @dataclass(frozen=True)
@@ -113,6 +117,9 @@ class Render:
 
     out: str = "results/paper_eval"
     names: tuple[str, ...] = ("simulated", "synthetic_personas")
+    page: str = ""
+    """Also write each result's table into this page's `<!-- paper_eval:<name> -->` block
+    (docs/results/paper-evaluations.md; `training.pages`)."""
 
 
 @dataclass(frozen=True)
@@ -466,6 +473,11 @@ def write(result: dict[str, Any], out: Path, name: str) -> list[Path]:
     return [path, *render(result, out, name)]
 
 
+def result_table(result: dict[str, Any]) -> str:
+    """The markdown table of a result file, of either kind."""
+    return simulated_table(result) if result["kind"] == "simulated" else synthetic_table(result)
+
+
 def render(result: dict[str, Any], out: Path, name: str) -> list[Path]:
     if result["kind"] == "simulated":
         table, figure = simulated_table(result), simulated_figure(result, out / f"{name}.png")
@@ -495,14 +507,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     config = tyro.extras.subcommand_cli_from_dict(
         {"simulated": Simulated, "synthetic": Synthetic, "render": Render}, args=argv)
+    if config.page and not Path(config.page).is_file():
+        print(f"error: --page {config.page}: no such file", file=sys.stderr)
+        return 2
     if isinstance(config, Render):
+        tables = {}
         for name in config.names:
             path = Path(config.out) / f"{name}.json"
             if not path.exists():
                 print(f"error: no result file {path}", file=sys.stderr)
                 return 2
-            for written in render(json.loads(path.read_text()), Path(config.out), name):
+            result = json.loads(path.read_text())
+            for written in render(result, Path(config.out), name):
                 print(written)
+            tables[f"paper_eval:{name}"] = result_table(result)
+        if config.page:
+            refill_page(Path(config.page), tables)
         return 0
     problem = check(config)
     if problem:
@@ -518,7 +538,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     for written in write(result, Path(config.out), name):
         print(written)
-    print(simulated_table(result) if result["kind"] == "simulated" else synthetic_table(result))
+    print(result_table(result))
+    if config.page:
+        refill_page(Path(config.page), {f"paper_eval:{name}": result_table(result)})
     return 0
 
 

@@ -37,6 +37,7 @@ from overcooked.layouts import get_layout
 from overcooked.measures import replay_many
 from study.protocol import StudyConfig, load_config
 from training.evaluate import defined_mean
+from training.pages import refill_page
 
 GOALS = {"greedy": 0.95, "personas": 0.95, "hproxy": 1.0}
 """The least share of the greedy-in-seat reference that each kind of teammate's score must reach."""
@@ -65,6 +66,9 @@ class PartnerCheckConfig:
     """Writes <out>.json and <out>.md."""
     render: bool = False
     """Print the table of <out>.json and exit, playing nothing."""
+    page: str = ""
+    """Also write the table into this page's `<!-- partner_check -->` block (docs/results/partner-check.md;
+    `training.pages`)."""
 
 
 def digest(spec: str) -> str | None:
@@ -251,13 +255,22 @@ def merge(old: dict[str, Any], new: dict[str, Any], layouts: tuple[str, ...]) ->
             "rows": rows}
 
 
+PAGE_BLOCK = "partner_check"
+"""The results page's block that holds the table."""
+
+
 def main(config: PartnerCheckConfig) -> int:
     out = Path(config.out)
+    if config.page and not Path(config.page).is_file():
+        print(f"error: --page {config.page}: no such file", file=sys.stderr)
+        return 2
     if config.render:
         if not out.with_suffix(".json").is_file():
             print(f"error: {out.with_suffix('.json')} does not exist; run without --render first", file=sys.stderr)
             return 2
         print(table(json.loads(out.with_suffix(".json").read_text())), end="")
+        if config.page:
+            refill_page(Path(config.page), {PAGE_BLOCK: table(json.loads(out.with_suffix(".json").read_text()))})
         return 0
     try:
         document = check(config)
@@ -271,6 +284,8 @@ def main(config: PartnerCheckConfig) -> int:
     made = "; ".join([document["command"], *document.get("updated_by", [])])
     out.with_suffix(".md").write_text(f"<!-- made by: {made} -->\n\n" + table(document))
     print(table(document), end="")
+    if config.page:
+        refill_page(Path(config.page), {PAGE_BLOCK: table(document)})
     return 0
 
 

@@ -393,27 +393,27 @@ def test_the_report_gives_mean_and_standard_error_over_the_finished_seeds(fair, 
     assert report_main(ReportConfig(file=str(FAIR), out=str(out), render=True)) == 0
     assert render(stored) in capsys.readouterr().out
 
-    # --readme refills the setting's block between hand-written prose, and names a finished setting without one
+    # --page refills the setting's block between hand-written prose, and names a finished setting without one
     readme = tmp_path / "README.md"
     readme.write_text("# Results\n\n<!-- fair:pipeline -->\nan old table\n<!-- /fair:pipeline -->\n\nProse.\n")
-    assert report_main(ReportConfig(file=str(FAIR), out=str(out), render=True, readme=str(readme))) == 0
+    assert report_main(ReportConfig(file=str(FAIR), out=str(out), render=True, page=str(readme))) == 0
     block = f"<!-- fair:pipeline -->\n{render(stored)}<!-- /fair:pipeline -->"
     assert readme.read_text() == f"# Results\n\n{block}\n\nProse.\n"
     err = capsys.readouterr().err
-    assert "refilled the blocks of pipeline" in err and "forced_coordination_3" not in err  # FC-3: nothing finished
+    assert "refilled fair:pipeline" in err and "forced_coordination_3" not in err  # FC-3: nothing finished
     readme.write_text("Prose only.\n")
-    assert report_main(ReportConfig(file=str(FAIR), out=str(out), readme=str(readme))) == 0
+    assert report_main(ReportConfig(file=str(FAIR), out=str(out), page=str(readme))) == 0
     assert readme.read_text() == "Prose only.\n"
     assert "no <!-- fair:pipeline --> ... <!-- /fair:pipeline --> block" in capsys.readouterr().err
-    assert report_main(ReportConfig(file=str(FAIR), out=str(out), readme=str(tmp_path / "missing.md"))) == 2
-    assert "--readme" in capsys.readouterr().err and not (tmp_path / "missing.md").exists()
+    assert report_main(ReportConfig(file=str(FAIR), out=str(out), page=str(tmp_path / "missing.md"))) == 2
+    assert "--page" in capsys.readouterr().err and not (tmp_path / "missing.md").exists()
 
     # runs lost (a fresh machine): the seeds the stored JSON holds are carried over, unless --fresh
     import shutil
 
     shutil.rmtree(fair.runs / "evaluate" / "pipeline" / "seed2")
     readme.write_text("<!-- fair:pipeline -->\nold\n<!-- /fair:pipeline -->\n")
-    assert report_main(ReportConfig(file=str(FAIR), out=str(out), readme=str(readme))) == 0
+    assert report_main(ReportConfig(file=str(FAIR), out=str(out), page=str(readme))) == 0
     err = capsys.readouterr().err
     assert f"{out / 'pipeline.json'}: 2 finished seed(s) whose runs {fair.runs} lacks are kept as stored (sp seed 2, " \
            "fcp seed 2); --fresh drops them" in err
