@@ -115,6 +115,10 @@ class BestResponseConfig(PPOSettings):
     """A teacher's steering reward counts while the warm-up's random partners play; --no-steer-in-warmup: only
     with the pool, whose teams the predictor knows (docs/partners.md: on pipeline it keeps the learner from
     learning the task with random partners)."""
+    steer_with_strangers: bool = True
+    """A teacher's steering reward counts in every slot; --no-steer-with-strangers: not in the slots whose partners
+    are strangers to its pool (--mix-pool-run's teams, --scripted-partners, --self-play-share's copies), since the
+    predictor knows the pool's teams only and Q there says nothing about the team (docs/partners.md)."""
     scripted_partners: str = ""
     """An agent spec (agents.specs: greedy, persona:agreeable, ...) that plays every partner seat of a
     --scripted-mix of the slots (a named extra variant outside the paper, `training.partners.ScriptedPartners`;
@@ -158,6 +162,8 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
         out.append(f"its first {config['warmup_env_steps']:,} env-steps with {who}")
         if config.get("predictor") and not config.get("steer_in_warmup", True):
             out.append("no steering reward while the warm-up's partners play")
+    if config.get("predictor") and not config.get("steer_with_strangers", True):
+        out.append("no steering reward in the slots of partners from outside the pool")
     if config.get("init_from"):
         done = Path(config["init_from"]) / "done.json"
         steps = json.loads(done.read_text()).get("env_steps") if done.exists() else None
@@ -377,11 +383,14 @@ def collect(config: BestResponseConfig, env: VectorEnv, pop: Population, partner
 def add_steering(config: BestResponseConfig, steering: Steering, rollout: Rollout, horizon: int) -> None:
     """Add alpha * r_steer of the rollout since `steering.begin()` to its rewards.
 
-    With `--no-steer-in-warmup` the warm-up's steps earn none.
+    With `--no-steer-in-warmup` the warm-up's steps earn none; with `--no-steer-with-strangers` neither do the games
+    whose partners are not the pool's (`Partners.own`).
     """
     steer = steering.rewards(horizon, config.steer_clamp)
     if not config.steer_in_warmup and rollout.warming is not None:
         steer = steer * ~rollout.warming[:, None]
+    if not config.steer_with_strangers and rollout.own is not None:
+        steer = steer * rollout.own
     steering.last_mean = float(steer.mean())
     rollout.rewards += config.steer_alpha * steer[:, None]
 

@@ -59,6 +59,14 @@ class Partners(Protocol):
     def warming(self) -> bool:
         """This episode's partners are a warm-up's uniformly random ones (`RandomWarmup`), not the method's."""
 
+    @property
+    def own(self) -> torch.Tensor:
+        """(slots,) bool: the slots whose partners this episode are the method's own.
+
+        The others play strangers to its pool: a second pool's teams, scripted agents, the learner's copies, whom a
+        steering teacher's predictor never saw.
+        """
+
     def draw(self) -> None:
         """Start an episode: new partners for every slot and new learner seats."""
 
@@ -119,6 +127,10 @@ class SlotPartners:
     """
 
     warming = False
+
+    @property
+    def own(self) -> torch.Tensor:
+        return torch.ones(self.slots, dtype=torch.bool)
 
     def __init__(self, entries: list[str], *, slots: int, games_per_slot: int, n_agents: int, seat: int,
                  generator: torch.Generator) -> None:
@@ -265,6 +277,10 @@ class _Wrapper:
     def warming(self) -> bool:
         return self.inner.warming
 
+    @property
+    def own(self) -> torch.Tensor:
+        return self.inner.own
+
 
 @dataclass
 class LearnerCopy:
@@ -380,6 +396,10 @@ class MixedPool(_Wrapper):
     def entries(self) -> list[str]:
         return [*self.inner.entries, *(f"mixed:{entry}" for entry in self.pool.entries)]
 
+    @property
+    def own(self) -> torch.Tensor:
+        return self.inner.own & ~self.mixed
+
     def draw(self) -> None:
         self.inner.draw()
         self._start_episode()
@@ -444,6 +464,10 @@ class SelfCopy(_Wrapper):
     @property
     def entries(self) -> list[str]:
         return [*self.inner.entries, "self"]
+
+    @property
+    def own(self) -> torch.Tensor:
+        return self.inner.own & ~self.copied
 
     def draw(self) -> None:
         self.inner.draw()
@@ -529,6 +553,10 @@ class ScriptedPartners(_Wrapper):
     @property
     def entries(self) -> list[str]:
         return [*self.inner.entries, f"scripted:{self.spec}"]
+
+    @property
+    def own(self) -> torch.Tensor:
+        return self.inner.own & ~self.scripted
 
     def draw(self) -> None:
         """A new episode: the inner partners' draw, then which slots play scripted agents and their seeds."""

@@ -73,6 +73,8 @@ class Rollout:
     """The game (0..B-1) of each entry of `scores`."""
     warming: torch.Tensor | None = None
     """(T,) bool: the step's partners were a warm-up's random ones (`Partners.warming`)."""
+    own: torch.Tensor | None = None
+    """(T, B) bool: the step's partners in each game were the method's own, not strangers (`Partners.own`)."""
 
     @classmethod
     def empty(cls, steps: int, members: int, games: int, obs_size: int, critics: int, global_size: int, *,
@@ -338,6 +340,7 @@ def _play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generat
     rollout.effective = np.zeros((steps, b, a), dtype=bool)
     rollout.ends = np.zeros((steps, b), dtype=bool)
     rollout.score_games, rollout.warming = [], torch.zeros(steps, dtype=torch.bool)
+    rollout.own = torch.ones(steps, b, dtype=torch.bool)
     timing = timing if timing is not None else {}
     timing.setdefault("env", 0.0)
     timing.setdefault("inference", 0.0)
@@ -345,6 +348,7 @@ def _play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generat
         began = time.perf_counter()
         if partners is not None:
             rollout.warming[t] = partners.warming
+            rollout.own[t] = partners.own.repeat_interleave(b // partners.slots)
         obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
         inputs = learner.actor_inputs(obs)
         critic_inputs = learner.critic_inputs(env)

@@ -19,7 +19,7 @@ from overcooked.layouts import LAYOUTS
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
-from training.best_response import BestResponseConfig, train
+from training.best_response import BestResponseConfig, outside_the_paper, train
 from training.distill import DistillConfig, distill
 from training.experiment import parse
 from training.mappo import PRESETS, MappoConfig
@@ -118,6 +118,22 @@ def test_no_steering_reward_while_the_warmups_random_partners_play_when_asked(ib
     assert [r["steer_reward"] for r in rows[:8]] == [0.0] * 8 and rows[8]["steer_reward"] > 0
     _, _, kept = train(dataclasses.replace(config, run_dir=str(root / "steered")))
     assert all(r["steer_reward"] > 0 for r in kept[:8])  # the default: the warm-up's rollouts are steered too
+
+
+def test_no_steering_reward_with_partners_from_outside_the_pool_when_asked(ibts_runs):
+    """--no-steer-with-strangers: the slots a second pool plays earn no r_steer; the pool's own slots still do."""
+    root, pool, _, teachers = ibts_runs
+    mixed = dataclasses.replace(teachers[0][0], total_env_steps=600, mix_pool_run=str(pool), mix_pool_teams=3)
+    _, _, every = train(dataclasses.replace(mixed, mix_pool_share=1.0, steer_with_strangers=False,
+                                            run_dir=str(root / "strangers_only")))
+    assert [r["steer_reward"] for r in every] == [0.0, 0.0]  # every slot is a stranger's
+    _, _, kept = train(dataclasses.replace(mixed, mix_pool_share=1.0, run_dir=str(root / "strangers_steered")))
+    assert all(r["steer_reward"] > 0 for r in kept)  # the default steers every slot
+    _, _, half = train(dataclasses.replace(mixed, mix_pool_share=0.5, steer_with_strangers=False,
+                                           run_dir=str(root / "half_strangers")))
+    assert all(r["steer_reward"] > 0 for r in half)  # the pool's own slots still earn it
+    record = json.loads((root / "half_strangers" / "config.json").read_text())["config"]
+    assert "no steering reward in the slots of partners from outside the pool" in outside_the_paper(record)
 
 
 @pytest.fixture(scope="module")

@@ -127,3 +127,26 @@ def test_a_setting_s_partner_pool_plays_the_mixed_slots_of_its_methods_stages(tm
 def test_a_setting_s_partner_pool_that_does_not_hold_together_is_refused(tmp_path, extra, message):
     with pytest.raises(ExperimentError, match=message):
         parse(STUDY_LIKE.format(extra=extra), tmp_path / "s.toml", runs=tmp_path)
+
+
+def test_the_slots_a_wrapper_fills_are_not_the_method_s_own():
+    """`Partners.own`: a second pool's, the scripted agents' and the learner's copies' slots are strangers' slots."""
+    import torch
+
+    from training.partners import LearnerCopy, MixedPool, SelfCopy
+
+    class Inner:
+        slots, entries, warming = 4, ["a", "b", "c", "d"], False
+        own = torch.ones(4, dtype=torch.bool)
+        seat = torch.zeros(8, dtype=torch.long)
+
+        def draw(self) -> None:
+            pass
+
+    pool = type("P", (), {"entries": ["x", "y"]})()
+    mixed = MixedPool(Inner(), pool, 0.5, n_agents=2, games_per_slot=2, generator=torch.Generator().manual_seed(0))
+    assert mixed.own.tolist() == (~mixed.mixed).tolist() and int(mixed.own.sum()) == 2
+    copies = SelfCopy(mixed, LearnerCopy(), 0.25, n_agents=2, games_per_slot=2,
+                      generator=torch.Generator().manual_seed(1))
+    assert copies.own.tolist() == (~mixed.mixed & ~copies.copied).tolist()
+    assert int(copies.copied.sum()) == 1

@@ -47,6 +47,7 @@ class Fixed:
     """Partners that play action 4 (STAY) everywhere; the learner's seat is 2, then 0 after each draw."""
 
     slots, entries, warming = 2, ["x", "y"], False
+    own = torch.ones(2, dtype=torch.bool)
 
     def __init__(self, games: int) -> None:
         self.games, self.draws, self.recorded = games, 0, []
