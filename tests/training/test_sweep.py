@@ -218,6 +218,7 @@ def test_the_order_puts_dependencies_first_and_only_pulls_them_in(study):
     assert [n.id for n in select(study, ["fcp/pipeline_3"])] == ["sp/pipeline_3", "fcp/pipeline_3"]
     chosen = [n.id for n in select(study, ["heldout/pipeline/ibts"])]
     assert set(chosen) == {"ibts_pool/pipeline", "predictor/pipeline", "teacher_warmup/pipeline",
+                           "hsp_pool/pipeline",  # HSP's teams play half of the teachers' slots (partner_pool)
                            "teacher/pipeline/seat0", "teacher/pipeline/seat1", "distill/pipeline",
                            "export/pipeline/ibts", "sp/pipeline",
                            "export/pipeline/sp-heldout-3", "export/pipeline/sp-heldout-4", "heldout/pipeline/ibts"}
