@@ -17,6 +17,7 @@ Examples:
 
 from __future__ import annotations
 
+import gc
 import math
 import warnings
 from collections.abc import Sequence
@@ -138,7 +139,13 @@ def holm(pvalues: Sequence[float]) -> list[float]:
     """Holm's step-down adjusted p-values (statsmodels' multipletests, method `holm`), in the input order."""
     if not pvalues:
         return []
-    return [float(p) for p in multipletests(list(pvalues), method="holm")[1]]
+    # statsmodels' Holm branch runs a full gc.collect() on every call (0.15): 0.1-0.2 s in a process that holds
+    # torch's or a server's objects, once per family. Frozen objects are left out of a collection, so it is quick.
+    gc.freeze()
+    try:
+        return [float(p) for p in multipletests(list(pvalues), method="holm")[1]]
+    finally:
+        gc.unfreeze()
 
 
 def paired_comparison(condition: str, family: str, a: str, b: str, values_a: npt.ArrayLike,

@@ -87,6 +87,21 @@ def test_holm_on_the_wikipedia_example():
     assert [p < 0.05 for p in adjusted] == [True, False, False, True]
 
 
+def test_holm_leaves_the_process_s_objects_out_of_statsmodels_collection():
+    """statsmodels' Holm calls gc.collect() each time (0.1-0.2 s in a process holding torch); the objects that were
+    there before the call are frozen through it, and thawed after."""
+    import gc
+
+    seen = []
+    gc.callbacks.append(lambda phase, info: seen.append(gc.get_freeze_count()) if phase == "start" else None)
+    try:
+        assert holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    finally:
+        gc.callbacks.pop()
+    assert seen and all(count > 0 for count in seen)  # every collection during the call ran with them frozen
+    assert gc.get_freeze_count() == 0
+
+
 def test_rank_biserial_on_pingouins_documented_example():
     assert rank_biserial(np.subtract(PG_X, PG_Y)) == pytest.approx(-0.378788, abs=1e-6)
 
