@@ -31,12 +31,14 @@ SETTINGS = {"pipeline": 5_000_000, "forced_coordination_3": 3_000_000}
 METHODS = ["sp", "fcp", "mep", "gamma", "ibts"]
 OUTSIDE = {"pipeline": ["hsp"], "forced_coordination_3": ["hsp"]}
 """Methods outside the paper that a setting trains beside the paper's (training.methods.hsp)."""
-MIXED = {setting: ["mep-hsp", "gamma-hsp", "ibts-hsp"] for setting in SETTINGS}
-"""Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py)."""
+MIXED = {"pipeline": ["mep-hsp", "gamma-hsp", "ibts-hsp"],
+         "forced_coordination_3": ["mep-hsp", "gamma-hsp", "ibts-hsp", "ibts-hsp-own"]}
+"""Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py); ibts-hsp-own's teachers
+earn no r_steer there (test_ibts.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
 SELFPLAY = {"pipeline": ["mep-selfplay", "mep-selfwarmup", "ibts-warmup-gentle", "mep-warmup-hsp", "gamma-warmup-hsp",
-                         "ibts-shared-warmup"], "forced_coordination_3": []}
+                         "ibts-shared-warmup", "ibts-warmup-hsp"], "forced_coordination_3": []}
 """Variants run on pipeline only: MEP with copies of its learner in part of the slots or as the warm-up's partners
 (test_self_copy.py), IBTS with a gentler steering reward, the warm-up and HSP's teams together, and IBTS's shared
 warm-up (test_shared_warmup.py)."""
@@ -216,12 +218,13 @@ def test_the_teachers_derived_budget_is_equal_when_stated_by_hand(tmp_path):
     stated = "[settings.pipeline.teacher]\ntotal_env_steps = 2_436_000\n"
     experiment = _fair_with(tmp_path, stated)
     for scope, methods in method_budgets(experiment).items():
-        # the shared warm-up comes on top of teachers whose budget is stated: the one variant that differs
+        # the shared warm-up comes on top of teachers whose budget is stated: the variants that differ
         totals = {m: b.total for m, b in methods.items() if m != "sp"}
         shared = 2_000_000 + 2 * 2_436_000 + 128_000 if scope.startswith("pipeline") else None
-        assert totals.pop("ibts-shared-warmup", None) == shared
+        assert totals.pop("ibts-shared-warmup", None) == totals.pop("ibts-warmup-hsp", None) == shared
         assert set(totals.values()) == {SETTINGS[scope.split("/")[0]]}, scope
-    assert all("ibts-shared-warmup" in problem for problem in budget_problems(experiment))
+    assert all("ibts-shared-warmup" in problem or "ibts-warmup-hsp" in problem
+               for problem in budget_problems(experiment))
 
 
 @pytest.mark.parametrize(("change", "message"), [

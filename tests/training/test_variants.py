@@ -61,7 +61,7 @@ def paper_only() -> str:
     text = text[:start] + text[end:]
     start, end = text.index("# ---- HSP"), text.index("[stages.evaluate]")  # a method outside the paper
     outside = (r',\s*"(?:(?:[a-z]+-)?(?:warmup-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle|'
-               r'ibts-shared-warmup)"')  # the other variants' names
+               r'ibts-shared-warmup|ibts-hsp-own)"')  # the other variants' names
     text = re.sub(outside, "", text[:start] + text[end:])
     text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
     assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
@@ -82,7 +82,7 @@ def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, var
     shipped = load(FAIR, runs=tmp_path)
     # HSP and the variants that play its pool (tests/training/test_mixed_pool.py) or copies of their learner
     # (tests/training/test_self_copy.py)
-    others = ("-hsp", "-selfplay", "-selfwarmup", "-gentle", "-shared-warmup")
+    others = ("-hsp", "-hsp-own", "-selfplay", "-selfwarmup", "-gentle", "-shared-warmup")
     hsp = {node_id for node_id, node in shipped.nodes.items() if node.stage in ("hsp_pool", "hsp")
            or node_id.endswith("/hsp") or (node.variant or "").endswith(others)}
     assert [n for n in shipped.nodes if n not in hsp] == list(varied.nodes)
