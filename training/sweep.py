@@ -55,6 +55,7 @@ from training.sweep_plan import (
     finished,
     fits_by,
     last_metrics,
+    outdated_inputs,
     parse_until,
     ranked,
     read_json,
@@ -103,11 +104,15 @@ def is_current(node: Node, result: dict[str, Any]) -> bool:
     return result.get("config") == node.flags
 
 
-def status(node: Node, finished: set[str], archive: Path | None = None) -> str:
-    """A node's state in words, for `--dry-run`."""
+def status(node: Node, finished: set[str], archive: Path | None = None, nodes: dict[str, Node] | None = None) -> str:
+    """A node's state in words, for `--dry-run` (with `nodes`, the graph: whether its inputs were redone since)."""
     result = read_json(node.run_dir / RESULT_FILE)
     if result is not None:
-        return "done" if is_current(node, result) else "done with other flags (delete its result.json to redo it)"
+        if not is_current(node, result):
+            return "done with other flags (delete its result.json to redo it)"
+        outdated = outdated_inputs(node, nodes or {})
+        return f"done before {', '.join(outdated)} ran again (delete its result.json to redo it)" if outdated \
+            else "done"
     packed = archives.archived_result(archive, node) if archive is not None else None
     if packed is not None:
         return "archived: the sweep unpacks it" if is_current(node, packed) else \
@@ -288,7 +293,8 @@ def describe(experiment: Experiment, nodes: list[Node]) -> str:
         lines.append(f"note: {_other_sweep(experiment, holder)}")
     for node in nodes:
         gpus = f", {node.gpus:g} GPU where there is one" if node.gpus else ""
-        lines.append(f"{node.id}  [{status(node, done | packed, experiment.archive)}]  {node.cpus:g} CPU{gpus}")
+        lines.append(f"{node.id}  [{status(node, done | packed, experiment.archive, experiment.nodes)}]  "
+                     f"{node.cpus:g} CPU{gpus}")
         if node.deps:
             lines.append(f"    after: {', '.join(node.deps)}")
         lines.append(f"    $ {shlex.join(node.command)}")
@@ -343,6 +349,11 @@ def execute(experiment: Experiment, nodes: list[Node], config: SweepConfig) -> i
         todo = [node for node in nodes if not finished(node)]
         sys.stderr.write(f"{experiment.name}: {len(nodes)} nodes, {len(nodes) - len(todo)} done, {len(todo)} to "
                          f"run (runs in {experiment.runs})\n")
+        for node in nodes:
+            outdated = outdated_inputs(node, experiment.nodes)
+            if outdated:
+                sys.stderr.write(f"warning: {node.id} is done, but {', '.join(outdated)} ran again since or will: it "
+                                 f"keeps what the old inputs made; delete {node.run_dir / RESULT_FILE} to redo it\n")
         if not todo:
             return 0
         yield_as_niced()

@@ -51,6 +51,21 @@ def finished(node: Node) -> bool:
     return (node.run_dir / RESULT_FILE).exists()
 
 
+def outdated_inputs(node: Node, nodes: dict[str, Node]) -> list[str]:
+    """The dependencies of a finished node that finished again after it did, or are to run again (no result.json).
+
+    The sweep never makes a finished node again by itself, so such a node holds what the old inputs made (a
+    distillation after its teachers were retrained, an export after its run): delete its result.json to redo it.
+    Archives keep their files' times, so unpacking one changes nothing here.
+    """
+    own = node.run_dir / RESULT_FILE
+    if not own.exists():
+        return []
+    made = own.stat().st_mtime_ns
+    return [dep for dep in node.deps if dep in nodes and (not (path := nodes[dep].run_dir / RESULT_FILE).exists()
+                                                          or path.stat().st_mtime_ns > made)]
+
+
 def _units(node: Node) -> float:
     """What a stage's rate is per: a trainer's env-steps x teams x agents, else one run."""
     return work(node) * get_layout(node.layout).n_agents if work(node) else 1.0

@@ -388,6 +388,41 @@ def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
     assert status(node, {"sp/s"}).startswith("done with other flags")
 
 
+def test_a_node_done_before_its_inputs_ran_again_says_so_and_is_not_redone_by_itself(tmp_path, capsys,
+                                                                                      monkeypatch):
+    from training.sweep import status
+    from training.sweep_plan import outdated_inputs
+
+    pool = Node("sp/s", "sp", "s", "s", "training.mappo", (), tmp_path / "sp", "done.json")
+    node = Node("fcp/s", "fcp", "s", "s", "training.best_response", (), tmp_path / "fcp", "done.json",
+                deps=("sp/s",), flags={"total_env_steps": 1000})
+    nodes = {"sp/s": pool, "fcp/s": node}
+    for run, config in ((pool.run_dir, {}), (node.run_dir, {"total_env_steps": 1000})):
+        run.mkdir()
+        (run / "result.json").write_text(json.dumps({"config": config}))
+    os.utime(pool.run_dir / "result.json", ns=(1, 1))  # the pool finished first
+    assert outdated_inputs(node, nodes) == [] and status(node, {"sp/s"}, nodes=nodes) == "done"
+    (pool.run_dir / "result.json").unlink()  # the pool is to run again
+    assert outdated_inputs(node, nodes) == ["sp/s"]
+    (pool.run_dir / "result.json").write_text(json.dumps({"config": {}}))  # and finished after the best response
+    assert status(node, {"sp/s"}, nodes=nodes) == "done before sp/s ran again (delete its result.json to redo it)"
+    assert outdated_inputs(pool, nodes) == []
+
+    # a sweep names such a node and leaves it as it is
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path / "runs"))
+    smoke = load(SMOKE, runs=tmp_path / "runs")
+    sp, fcp = smoke.nodes["sp/forced_coordination"], smoke.nodes["fcp/forced_coordination"]
+    for run in (fcp.run_dir, sp.run_dir):  # the pool's result is the newer
+        run.mkdir(parents=True)
+        (run / "result.json").write_text("{}")
+    os.utime(fcp.run_dir / "result.json", ns=(1, 1))
+    capsys.readouterr()
+    assert main([str(SMOKE), "--only", "fcp", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: fcp/forced_coordination is done, but sp/forced_coordination ran again since" in err
+    assert (fcp.run_dir / "result.json").read_text() == "{}"
+
+
 def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_below_them(tmp_path):
     from training.sweep_plan import ranked, work
 
