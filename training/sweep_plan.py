@@ -51,19 +51,30 @@ def finished(node: Node) -> bool:
     return (node.run_dir / RESULT_FILE).exists()
 
 
+def made_at(node: Node) -> int | None:
+    """When a finished node's output was made [ns], or None if it has not finished.
+
+    That is its trainer's marker file (done.json, ...) where it has one, else its result.json: a result.json written
+    again later, for the record's sake, does not count.
+    """
+    result = node.run_dir / RESULT_FILE
+    if not result.exists():
+        return None
+    marker = node.run_dir / node.marker if node.marker else None
+    return (marker if marker is not None and marker.exists() else result).stat().st_mtime_ns
+
+
 def outdated_inputs(node: Node, nodes: dict[str, Node]) -> list[str]:
-    """The dependencies of a finished node that finished again after it did, or are to run again (no result.json).
+    """The dependencies of a finished node that were made again after it was, or are to run again (unfinished).
 
     The sweep never makes a finished node again by itself, so such a node holds what the old inputs made (a
     distillation after its teachers were retrained, an export after its run): delete its result.json to redo it.
     Archives keep their files' times, so unpacking one changes nothing here.
     """
-    own = node.run_dir / RESULT_FILE
-    if not own.exists():
+    made = made_at(node)
+    if made is None:
         return []
-    made = own.stat().st_mtime_ns
-    return [dep for dep in node.deps if dep in nodes and (not (path := nodes[dep].run_dir / RESULT_FILE).exists()
-                                                          or path.stat().st_mtime_ns > made)]
+    return [dep for dep in node.deps if dep in nodes and ((when := made_at(nodes[dep])) is None or when > made)]
 
 
 def _units(node: Node) -> float:
