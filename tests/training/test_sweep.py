@@ -218,14 +218,13 @@ def test_the_order_puts_dependencies_first_and_only_pulls_them_in(study):
     assert [n.id for n in select(study, ["fcp/pipeline_3"])] == ["sp/pipeline_3", "fcp/pipeline_3"]
     chosen = [n.id for n in select(study, ["heldout/pipeline/ibts"])]
     assert set(chosen) == {"ibts_pool/pipeline", "predictor/pipeline", "teacher_warmup/pipeline",
-                           "hsp_pool/pipeline",  # HSP's teams play half of the teachers' slots (partner_pool)
                            "teacher/pipeline/seat0", "teacher/pipeline/seat1", "distill/pipeline",
                            "export/pipeline/ibts", "sp/pipeline",
                            "export/pipeline/sp-heldout-3", "export/pipeline/sp-heldout-4", "heldout/pipeline/ibts"}
     assert all(chosen.index(dep) < chosen.index(n) for n in chosen for dep in study.nodes[n].deps)
     teachers = select(study, ["teacher"])  # a stage name: every teacher, with pools and predictors
     assert sum(n.stage == "teacher" for n in teachers) == 15 and {n.stage for n in teachers} == {
-        "teacher", "ibts_pool", "predictor", "teacher_warmup", "hsp_pool"}  # a stage name: its nodes and their needs
+        "teacher", "ibts_pool", "predictor", "teacher_warmup"}  # a stage name: its nodes and what they need
     assert {n.setting for n in select(study, ["pipeline_3"])} == {"pipeline_3"}
     assert len(select(study, [])) == len(study.nodes)
 
