@@ -44,6 +44,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
+from training.experiment import runs_root
 from training.gamma import load_decoder
 from training.loop import CHECKPOINT_FILE, Iteration, LoopPlan, train_loop
 from training.partners import (
@@ -145,6 +146,29 @@ class BestResponseConfig(PPOSettings):
     paper, `training.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
 
 
+def shown_run(path: str | Path) -> str:
+    """A run directory as a card names it: below the runs root where it lies there (`study/hsp_pool/pipeline`).
+
+    Examples:
+        >>> shown_run(runs_root() / "study" / "hsp_pool" / "pipeline"), shown_run("/elsewhere/run")
+        ('study/hsp_pool/pipeline', '/elsewhere/run')
+    """
+    run, root = Path(path), runs_root()
+    return run.relative_to(root).as_posix() if run.is_relative_to(root) else str(path)
+
+
+def started_from(run: Path) -> str:
+    """What a learner that starts from `run`'s weights (`--init-from`) started from, in a card's words."""
+    done = run / "done.json"
+    steps = json.loads(done.read_text()).get("env_steps") if done.exists() else None
+    info = json.loads((run / "config.json").read_text()) if (run / "config.json").exists() else {}
+    source = info.get("config", {}) if isinstance(info, dict) else {}
+    if steps and source.get("warmup_env_steps", 0) >= source.get("total_env_steps", steps) > 0:
+        who = "its own weights" if source.get("warmup_partners") == "self" else "uniformly random partners"
+        return f"started from a warm-up of {steps:,} env-steps with {who} (`{shown_run(run)}`)"
+    return f"started from the run `{shown_run(run)}`" + (f" ({steps:,} env-steps)" if steps else "")
+
+
 def outside_the_paper(config: dict[str, Any]) -> list[str]:
     """How a best response's recorded config departs from the paper's recipe, in words (its model card's list).
 
@@ -165,9 +189,7 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
     if config.get("predictor") and not config.get("steer_with_strangers", True):
         out.append("no steering reward in the slots of partners from outside the pool")
     if config.get("init_from"):
-        done = Path(config["init_from"]) / "done.json"
-        steps = json.loads(done.read_text()).get("env_steps") if done.exists() else None
-        out.append(f"started from the run `{config['init_from']}`" + (f" ({steps:,} env-steps)" if steps else ""))
+        out.append(started_from(Path(config["init_from"])))
     if config.get("predictor") and config.get("steer_alpha", paper.steer_alpha) != paper.steer_alpha:
         out.append(f"steering weight alpha = {config['steer_alpha']} (the paper: {paper.steer_alpha})")
     if config.get("predictor") and not config.get("steer_clamp", True):
@@ -177,7 +199,8 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
     if config.get("scripted_partners"):
         out.append(f"{config.get('scripted_mix', 0.0):.0%} of its slots with `{config['scripted_partners']}`")
     if config.get("mix_pool_run"):
-        out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of `{config['mix_pool_run']}`")
+        out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of "
+                   f"`{shown_run(config['mix_pool_run'])}`")
     if config.get("self_play_share"):
         out.append(f"{config['self_play_share']:.0%} of its slots with copies of itself")
     return out

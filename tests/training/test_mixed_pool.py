@@ -150,3 +150,12 @@ def test_the_slots_a_wrapper_fills_are_not_the_method_s_own():
                       generator=torch.Generator().manual_seed(1))
     assert copies.own.tolist() == (~mixed.mixed & ~copies.copied).tolist()
     assert int(copies.copied.sum()) == 1
+
+
+def test_a_card_names_the_second_pool_below_the_runs_root(monkeypatch, tmp_path):
+    from training.best_response import outside_the_paper
+
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path))
+    pool = tmp_path / "fair" / "hsp_pool" / "pipeline" / "seed0"
+    assert outside_the_paper({"mix_pool_run": str(pool), "mix_pool_share": 0.5}) == [
+        "50% of its slots with the teams of `fair/hsp_pool/pipeline/seed0`"]  # not this machine's absolute path

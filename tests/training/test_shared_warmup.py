@@ -9,7 +9,7 @@ import torch
 import tyro
 
 from training import archive as archives
-from training.best_response import BestResponseConfig
+from training.best_response import BestResponseConfig, shown_run
 from training.experiment import ExperimentError, load, parse, select
 from training.fair_report import budget_problems, method_budgets
 from training.loop import CHECKPOINT_FILE
@@ -137,6 +137,6 @@ def test_the_smoke_ibts_trains_its_teachers_from_one_warmup(tmp_path):
         assert torch.nn.functional.cosine_similarity(own, source.flatten(), dim=0) > 0.9
     bundle = chosen[-1].run_dir / "bundle"
     meta = json.loads((bundle / "meta.json").read_text())  # the card says how the recipe departs from the paper's
-    assert meta["outside_the_paper"] == [f"started from the run `{chosen[2].run_dir}` (600 env-steps)"]
-    assert f"Outside the paper: started from the run `{chosen[2].run_dir}` (600 env-steps)" in (
-        bundle / "README.md").read_text()
+    said = f"started from a warm-up of 600 env-steps with uniformly random partners (`{shown_run(chosen[2].run_dir)}`)"
+    assert meta["outside_the_paper"] == [said]
+    assert f"Outside the paper: {said}" in (bundle / "README.md").read_text()
