@@ -131,8 +131,9 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             assert seeds[0] == meta["seeds"]["train"] and seeds == list(range(201, 201 + len(seeds)))
             assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
             teacher = dataclasses.asdict(parsed(nodes[f"teacher/{setting}/seat0"]))
-            unpathed = [change.split(" `")[0] for change in outside_the_paper(teacher)]  # runs roots differ
-            assert unpathed == [change.split(" `")[0] for change in meta.get("outside_the_paper", [])], meta_file
+            # the same departures, in order (their words name runs whose files this test's runs root lacks)
+            kinds = [" ".join(change.split()[:2]) for change in outside_the_paper(teacher)]
+            assert kinds == [" ".join(change.split()[:2]) for change in meta.get("outside_the_paper", [])], meta_file
             checked += 1
     assert checked >= 30
 
