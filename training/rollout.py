@@ -341,6 +341,8 @@ def _play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generat
     rollout.ends = np.zeros((steps, b), dtype=bool)
     rollout.score_games, rollout.warming = [], torch.zeros(steps, dtype=torch.bool)
     rollout.own = torch.ones(steps, b, dtype=torch.bool)
+    own = partners.own.repeat_interleave(b // partners.slots) if partners is not None else rollout.own[0]
+    """(B,) whether each game's partners are the method's own this episode (they change only at a draw)."""
     timing = timing if timing is not None else {}
     timing.setdefault("env", 0.0)
     timing.setdefault("inference", 0.0)
@@ -348,7 +350,7 @@ def _play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generat
         began = time.perf_counter()
         if partners is not None:
             rollout.warming[t] = partners.warming
-            rollout.own[t] = partners.own.repeat_interleave(b // partners.slots)
+            rollout.own[t] = own
         obs = torch.from_numpy(encode_vector(layout, env.state, env.rules))  # (B, A, F)
         inputs = learner.actor_inputs(obs)
         critic_inputs = learner.critic_inputs(env)
@@ -381,6 +383,7 @@ def _play(env: VectorEnv, learner: Learner, steps: int, generator: torch.Generat
         if partners is not None and out.truncated.all():
             partners.record(scores)
             partners.draw()  # a new episode: new partners and seats
+            own = partners.own.repeat_interleave(b // partners.slots)
         timing["env"] += (mid - began) + (done_at - after)
         timing["inference"] += after - mid
     with torch.no_grad():
