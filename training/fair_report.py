@@ -42,7 +42,7 @@ import tyro
 from training.evaluate import WORK, defined_mean, work_text
 from training.experiment import RESULT_FILE, Experiment, ExperimentError, Setting, load, scope_id
 from training.methods import METHODS
-from training.pages import refill_page
+from training.pages import page_problem, refill_page
 from training.variants import describe_flags
 
 EVALUATION_FILE = "evaluation.json"
@@ -436,10 +436,10 @@ def main(config: ReportConfig) -> int:
         sys.stderr.write(f"error: {config.file}: no setting has seeds = [...]: nothing to report over seeds\n")
         return 2
     out = Path(config.out)
-    page = Path(config.page) if config.page else None
-    if page is not None and not page.is_file():
-        sys.stderr.write(f"error: --page {page}: no such file\n")
+    if problem := page_problem(config.page):
+        sys.stderr.write(f"error: {problem}\n")
         return 2
+    page = Path(config.page) if config.page else None
     tables: dict[str, str] = {}
     for setting in settings:
         path = out / f"{setting.name}.json"

@@ -30,7 +30,7 @@ import tyro
 from overcooked.layouts import get_layout
 from training.evaluate import WORK, defined_mean, evaluate, work_text
 from training.methods import METHODS
-from training.pages import refill_page
+from training.pages import page_problem, refill_page
 
 PAPER_SP = {"forced_coordination": 287.8, "asymmetric_advantages": 596.0, "pipeline": 112.8}
 """The paper's 2-agent self-play scores (App. C), the target of the training core."""
@@ -173,8 +173,8 @@ def page_blocks(results: Results, work: Work) -> dict[str, str]:
 def main(config: HeldoutConfig) -> int:
     out, work_out = Path(config.zoo) / "heldout.json", Path(config.zoo) / "heldout_work.json"
     stored_work = json.loads(work_out.read_text()) if work_out.exists() else {}
-    if config.page and not Path(config.page).is_file():
-        print(f"error: --page {config.page}: no such file", file=sys.stderr)
+    if problem := page_problem(config.page):
+        print(f"error: {problem}", file=sys.stderr)
         return 2
     if config.render:
         stored = json.loads(out.read_text())

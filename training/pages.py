@@ -37,14 +37,20 @@ def _between(content: str) -> Callable[[re.Match[str]], str]:
     return lambda match: match.group(1) + content + match.group(2)
 
 
+def page_problem(page: str | Path) -> str | None:
+    """What is wrong with a `--page` option before any work is done: None when it is unset or names a file."""
+    return f"--page {page}: no such file" if str(page) and not Path(page).is_file() else None
+
+
 def refill_page(page: Path, blocks: dict[str, str]) -> list[str]:
     """Refill `page`'s blocks in place and say so on stderr; returns the names it has no block for.
 
     Raises:
         FileNotFoundError: `page` does not exist (nothing is written).
     """
-    if not page.is_file():
-        raise FileNotFoundError(f"--page {page}: no such file")
+    problem = page_problem(page)
+    if problem:
+        raise FileNotFoundError(problem)
     text, done, missing = refill(page.read_text(), {name: content.strip("\n") + "\n" for name, content in
                                                     blocks.items()})
     page.write_text(text)

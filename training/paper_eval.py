@@ -45,7 +45,7 @@ from overcooked.rules import RulesConfig
 from training.evaluate import WORK, defined_mean, seat_work, work_text
 from training.heldout import HUMAN_PROXY, held_out_partners, method_order
 from training.methods import paper_methods
-from training.pages import refill_page
+from training.pages import page_problem, refill_page
 from training.tracking import dirty_paths, head, toplevel
 
 SETTINGS = ("forced_coordination", "pipeline", "asymmetric_advantages",
@@ -507,8 +507,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     config = tyro.extras.subcommand_cli_from_dict(
         {"simulated": Simulated, "synthetic": Synthetic, "render": Render}, args=argv)
-    if config.page and not Path(config.page).is_file():
-        print(f"error: --page {config.page}: no such file", file=sys.stderr)
+    if problem := page_problem(config.page):
+        print(f"error: {problem}", file=sys.stderr)
         return 2
     if isinstance(config, Render):
         tables = {}

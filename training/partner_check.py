@@ -37,7 +37,7 @@ from overcooked.layouts import get_layout
 from overcooked.measures import replay_many
 from study.protocol import StudyConfig, load_config
 from training.evaluate import defined_mean
-from training.pages import refill_page
+from training.pages import page_problem, refill_page
 
 GOALS = {"greedy": 0.95, "personas": 0.95, "hproxy": 1.0}
 """The least share of the greedy-in-seat reference that each kind of teammate's score must reach."""
@@ -261,8 +261,8 @@ PAGE_BLOCK = "partner_check"
 
 def main(config: PartnerCheckConfig) -> int:
     out = Path(config.out)
-    if config.page and not Path(config.page).is_file():
-        print(f"error: --page {config.page}: no such file", file=sys.stderr)
+    if problem := page_problem(config.page):
+        print(f"error: {problem}", file=sys.stderr)
         return 2
     if config.render:
         if not out.with_suffix(".json").is_file():
