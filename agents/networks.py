@@ -12,6 +12,8 @@ Member k's output depends only on member k's weights and inputs (a test checks i
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator
+from typing import cast
 
 import torch
 from torch import nn
@@ -33,10 +35,20 @@ class StackedMLP(nn.Module):
             self.weights.append(nn.Parameter(weight))
             self.biases.append(nn.Parameter(torch.zeros(members, 1, fan_out)))
 
+    def layers(self) -> Iterator[tuple[torch.Tensor, torch.Tensor]]:
+        """(weight, bias) of every layer, in order.
+
+        Read from the lists' parameter dicts: iterating an `nn.ParameterList` costs about 15 us a pass
+        (index arithmetic per item), a sixth of a rollout step's small forward pass.
+        """
+        weights = cast("Iterable[torch.Tensor]", self.weights._parameters.values())  # every entry is set
+        biases = cast("Iterable[torch.Tensor]", self.biases._parameters.values())
+        return zip(weights, biases, strict=True)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Apply member k to `x[k]`: (K, N, in) -> (K, N, out)."""
         last = len(self.weights) - 1
-        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
+        for i, (weight, bias) in enumerate(self.layers()):
             x = torch.baddbmm(bias, x, weight)
             if i < last:
                 x = torch.tanh(x)
@@ -45,7 +57,7 @@ class StackedMLP(nn.Module):
     def forward_members(self, index: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """Apply member `index[j]` to `x[j]`: (J,) and (J, N, in) -> (J, N, out); members may repeat."""
         last = len(self.weights) - 1
-        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
+        for i, (weight, bias) in enumerate(self.layers()):
             x = torch.baddbmm(bias[index], x, weight[index])
             if i < last:
                 x = torch.tanh(x)

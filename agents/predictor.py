@@ -23,6 +23,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file
 from torch import nn
+from torch.nn import functional as F
 
 WINDOW = 20
 N_FEATURES = 5  # x, y, facing, held, action
@@ -105,9 +106,25 @@ class TrajectoryPredictor(nn.Module):
 
 
 def _summary_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
-    """Output of a (post-norm) encoder layer at position 0 only: attention with the one query, then feed-forward."""
+    """Output of a (post-norm) encoder layer at position 0 only: attention with the one query, then feed-forward.
+
+    The attention is `layer.self_attn`'s computation written out (the same projections, heads and kernel, so
+    the same numbers): nn.MultiheadAttention's Python checks cost more than its arithmetic at a server's
+    batch of one game.
+    """
+    attention = layer.self_attn
+    n, t, d = x.shape
+    h = attention.num_heads
+    weight, bias = attention.in_proj_weight, attention.in_proj_bias
     query = x[:, :1]
-    attended = layer.self_attn(query, x, x, key_padding_mask=padding, need_weights=False)[0]
+    # as F.multi_head_attention_forward lays it out (sequence first), so that the kernels add up alike
+    q = F.linear(query.transpose(0, 1), weight[:d], bias[:d]).view(1, n, h, d // h).permute(1, 2, 0, 3)
+    kv = F.linear(x.transpose(0, 1), weight[d:], bias[d:]).unflatten(-1, (2, d)).unsqueeze(0).transpose(0, -2)
+    k, v = (part.view(t, n, h, d // h).permute(1, 2, 0, 3) for part in kv.squeeze(-2).contiguous())
+    mask = None if padding is None else \
+        torch.zeros(n, 1, 1, t, dtype=x.dtype, device=x.device).masked_fill(padding[:, None, None], float("-inf"))
+    attended = F.scaled_dot_product_attention(q, k, v, attn_mask=mask).permute(2, 0, 1, 3).reshape(n, d)
+    attended = attention.out_proj(attended)[:, None]
     y = layer.norm1(query + layer.dropout1(attended))
     y = layer.norm2(y + layer.dropout2(layer.linear2(layer.dropout(layer.activation(layer.linear1(y))))))
     return y[:, 0]

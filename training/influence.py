@@ -117,18 +117,18 @@ class InfluenceModel:
         """One epoch of BCE on the valid samples. labels (K, A, N) float, valid (K, N) bool; returns logs."""
         n = glob.shape[1]
         order = torch.randperm(n, generator=generator)
-        target = torch.tensor([j for _, j in self.pairs])
+        pair_labels = labels.index_select(1, torch.tensor([j for _, j in self.pairs]))  # (K, P, N): j's events
         total, batches = 0.0, 0
         for start in range(0, n, self.config.batch):
-            idx = order[start : start + self.config.batch]
-            omega_in, q_in = self._inputs(glob[:, idx], actions[:, :, idx])
+            idx = order[start : start + self.config.batch]  # gathered by index_select: 4x x[:, idx] on CPU
+            omega_in, q_in = self._inputs(glob.index_select(1, idx), actions.index_select(2, idx))
             k, m = glob.shape[0], len(idx)
-            mask = valid[:, idx].float()
+            mask = valid.index_select(1, idx).float()
             omega_logit = self.omega(omega_in).reshape(k, self.n_agents, m)
             q_logit = self.q(q_in).reshape(k, len(self.pairs), m)
             bce = torch.nn.functional.binary_cross_entropy_with_logits
-            loss_omega = (bce(omega_logit, labels[:, :, idx], reduction="none") * mask[:, None]).sum(-1)
-            loss_q = (bce(q_logit, labels[:, target][:, :, idx], reduction="none") * mask[:, None]).sum(-1)
+            loss_omega = (bce(omega_logit, labels.index_select(2, idx), reduction="none") * mask[:, None]).sum(-1)
+            loss_q = (bce(q_logit, pair_labels.index_select(2, idx), reduction="none") * mask[:, None]).sum(-1)
             count = mask.sum(-1, keepdim=True).clamp(min=1)
             loss = (loss_omega / count).sum() + (loss_q / count).sum()
             self.optimizer.zero_grad()

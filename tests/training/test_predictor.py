@@ -88,3 +88,21 @@ def test_the_inference_path_equals_the_full_encoder():
         reference = [model(x, v)[0] for v in (valid, full)]
     for got, expected in zip(fast, reference, strict=True):
         torch.testing.assert_close(got, expected, atol=1e-5, rtol=1e-5)
+
+
+def test_the_summary_layer_written_out_gives_nn_multihead_attentions_numbers_exactly():
+    """The eval path's last layer (attention by hand, for speed) is bit for bit the layer's own modules."""
+    from agents.predictor import _summary_output
+
+    torch.manual_seed(0)
+    layer = TrajectoryPredictor(PredictorShape(n_agents=3, n_teams=5, grid_size=6)).eval().encoder.layers[-1]
+    for n in (1, 7, 40):
+        x = torch.randn(n, 21, 64)
+        padding = torch.cat([torch.zeros(n, 1, dtype=torch.bool), torch.rand(n, 20) < 0.4], dim=1)
+        padding[0, 1:] = True  # an empty window: only the summary token is attended to
+        for mask in (None, padding):
+            with torch.no_grad():
+                attended = layer.self_attn(x[:, :1], x, x, key_padding_mask=mask, need_weights=False)[0]
+                y = layer.norm1(x[:, :1] + attended)
+                expected = layer.norm2(y + layer.linear2(layer.activation(layer.linear1(y))))[:, 0]
+                assert torch.equal(_summary_output(layer, x, mask), expected), (n, mask is None)
