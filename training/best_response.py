@@ -59,7 +59,7 @@ from training.partners import (
     SelfCopy,
     check_scripted_flags,
 )
-from training.ppo import Population, PPOSettings, ValueNorm, update
+from training.ppo import Population, PPOSettings, ValueNorm, adam, update
 from training.rollout import N_ACTIONS, EpisodeTracker, Rollout, SeatPlay, play
 from training.steering import Steering
 from training.tracking import write_config
@@ -491,7 +491,7 @@ def train(config: BestResponseConfig) -> Result:
         warm_start(actors, source["actors"], "actor")
         if "critics" in source:  # an archived run keeps its actors only: the critic then starts fresh
             warm_start(critics, source["critics"], "critic")
-    optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
+    optimizer = adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
     pop = Population(actors, critics, optimizer, ValueNorm(1))
     samples = env.num_games * config.rollout_steps
     plan = LoopPlan(Path(config.run_dir), max(1, config.total_env_steps // samples), samples,

@@ -35,6 +35,7 @@ from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
 from training.best_response import BestResponseConfig, make_partners, outside_the_paper
 from training.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta
+from training.ppo import adam
 from training.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
 from training.steering import Steering
 
@@ -135,7 +136,7 @@ def fit_student(data: Demonstrations, config: DistillConfig) -> tuple[StackedMLP
     held = torch.from_numpy(np.isin(game, chosen))
     train_index, test_index = torch.nonzero(~held)[:, 0], torch.nonzero(held)[:, 0]
     student = StackedMLP(1, [data.inputs.shape[1], config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
-    optimizer = torch.optim.Adam(student.parameters(), lr=config.lr)
+    optimizer = adam(list(student.parameters()), lr=config.lr)
     generator = torch.Generator().manual_seed(config.seed)
     losses = []
     for _ in range(config.epochs):

@@ -24,7 +24,7 @@ import torch
 
 from agents.networks import StackedMLP
 from overcooked.features import event_labels
-from training.ppo import clip_grad_norm_per_member
+from training.ppo import adam, clip_grad_norm_per_member
 from training.rollout import N_ACTIONS
 
 
@@ -49,7 +49,7 @@ class InfluenceModel:
         self.pairs = [(i, j) for i in range(n_agents) for j in range(n_agents) if i != j]
         self.omega = StackedMLP(teams * n_agents, [global_size, config.hidden, config.hidden, 1])
         self.q = StackedMLP(teams * len(self.pairs), [global_size + N_ACTIONS, config.hidden, config.hidden, 1])
-        self.optimizer = torch.optim.Adam([*self.omega.parameters(), *self.q.parameters()], lr=config.lr)
+        self.optimizer = adam([*self.omega.parameters(), *self.q.parameters()], lr=config.lr)
 
     def state_dict(self) -> dict[str, dict]:
         """ω, q and their optimiser, for resumable training."""

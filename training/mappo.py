@@ -36,7 +36,7 @@ from overcooked.state import State
 from training.hidden_utility import HiddenUtility, add_hidden_utility, event_names, sample_weights
 from training.influence import InfluenceConfig, InfluenceModel, labels_for
 from training.loop import Iteration, LoopPlan, train_loop
-from training.ppo import Population, PPOSettings, ValueNorm, update
+from training.ppo import Population, PPOSettings, ValueNorm, adam, update
 from training.rollout import N_ACTIONS, EpisodeTracker, Observer, Rollout, TeamPlay, play, team_scores
 from training.tracking import write_config
 
@@ -102,7 +102,7 @@ def build_population(config: MappoConfig, n_agents: int, obs_size: int, global_s
     critics = StackedMLP(config.teams, [global_size, config.hidden, config.hidden, n_agents], out_gain=1.0)
     actors.to(config.device)
     critics.to(config.device)
-    optimizer = torch.optim.Adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
+    optimizer = adam([*actors.parameters(), *critics.parameters()], lr=config.lr, eps=1e-5)
     return Population(actors, critics, optimizer, ValueNorm(members, device=config.device))
 
 

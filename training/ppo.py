@@ -142,6 +142,16 @@ def clip_grad_norm_per_member(params: list[torch.Tensor], max_norm: float) -> to
     return norms
 
 
+def adam(params: list[torch.Tensor], lr: float, eps: float = 1e-8) -> torch.optim.Adam:
+    """Adam over `params` with the multi-tensor (`foreach`) kernels.
+
+    On CPU torch defaults to one tensor at a time; `foreach` gives the same numbers (a test checks it) at
+    two thirds of the time, which is 2% of a PPO update of small MLPs. (`fused` is faster still, but not
+    bit for bit the same.)
+    """
+    return torch.optim.Adam(params, lr=lr, eps=eps, foreach=True)
+
+
 @dataclass
 class Population:
     """Learnable parts: M actors and C critics, their optimiser and one value normaliser per actor.

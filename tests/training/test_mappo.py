@@ -75,3 +75,22 @@ def test_self_play_improves_over_the_initial_policy(tmp_path):
     first = np.mean([r["score"] for r in rows[:3]])
     last = np.mean([r["score"] for r in rows[-3:]])
     assert last > first + 10
+
+
+def test_the_multi_tensor_adam_takes_the_same_steps_as_torchs_default():
+    """`ppo.adam` (foreach kernels, for speed) changes no number of a seeded run."""
+    from agents.networks import StackedMLP
+    from training.ppo import adam
+
+    trained = []
+    for make in (lambda p: torch.optim.Adam(p, lr=1e-3, eps=1e-5), lambda p: adam(p, lr=1e-3, eps=1e-5)):
+        torch.manual_seed(0)
+        params = list(StackedMLP(2, [9, 16, 3]).parameters())
+        optimizer = make(params)
+        grads = torch.Generator().manual_seed(1)
+        for _ in range(5):
+            for p in params:
+                p.grad = torch.randn(p.shape, generator=grads)
+            optimizer.step()
+        trained.append(torch.cat([p.detach().flatten() for p in params]))
+    assert torch.equal(*trained)
