@@ -130,8 +130,7 @@ def reseed_teams(config: MappoConfig, pop: Population, teams: list[int], n_agent
             for moment in ("exp_avg", "exp_avg_sq"):
                 if moment in state:
                     state[moment][rows] = 0.0
-    for stat in (pop.value_norm.mean, pop.value_norm.mean_sq, pop.value_norm.debias):
-        stat[members] = 0.0
+    pop.value_norm.reset(members)
 
 
 def dead_teams(team_scores: list[list[float]], below: float) -> list[int]:

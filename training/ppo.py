@@ -94,25 +94,39 @@ def approx_kl(logp: torch.Tensor, old_logp: torch.Tensor) -> torch.Tensor:
 
 
 class ValueNorm:
-    """Running mean and variance of returns per member; the critic learns normalised targets (MAPPO)."""
+    """Running mean and variance of returns per member; the critic learns normalised targets (MAPPO).
+
+    The statistics change only in `update`, `reset` and `load_state_dict`; between them (a whole rollout,
+    which denormalises every step's values) they are computed once.
+    """
 
     def __init__(self, members: int, beta: float = 0.999, eps: float = 1e-5, device: str = "cpu") -> None:
         self.beta, self.eps = beta, eps
         self.mean = torch.zeros(members, device=device)
         self.mean_sq = torch.zeros(members, device=device)
         self.debias = torch.zeros(members, device=device)
+        self._cached: tuple[torch.Tensor, torch.Tensor] | None = None
 
     def update(self, x: torch.Tensor) -> None:
         """Fold in a batch (M, N)."""
         self.mean = self.beta * self.mean + (1 - self.beta) * x.mean(dim=-1)
         self.mean_sq = self.beta * self.mean_sq + (1 - self.beta) * (x**2).mean(dim=-1)
         self.debias = self.beta * self.debias + (1 - self.beta)
+        self._cached = None
+
+    def reset(self, members: torch.Tensor | list[int]) -> None:
+        """Forget the statistics of some members (a re-seeded team's), as if they had seen no return."""
+        for stat in (self.mean, self.mean_sq, self.debias):
+            stat[members] = 0.0
+        self._cached = None
 
     def _stats(self) -> tuple[torch.Tensor, torch.Tensor]:
-        debias = self.debias.clamp(min=self.eps)
-        mean = self.mean / debias
-        var = (self.mean_sq / debias - mean**2).clamp(min=1e-2)
-        return mean[:, None], var.sqrt()[:, None]
+        if self._cached is None:
+            debias = self.debias.clamp(min=self.eps)
+            mean = self.mean / debias
+            var = (self.mean_sq / debias - mean**2).clamp(min=1e-2)
+            self._cached = mean[:, None], var.sqrt()[:, None]
+        return self._cached
 
     def normalize(self, x: torch.Tensor) -> torch.Tensor:
         mean, std = self._stats()
@@ -127,6 +141,7 @@ class ValueNorm:
 
     def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
         self.mean, self.mean_sq, self.debias = state["mean"], state["mean_sq"], state["debias"]
+        self._cached = None
 
 
 def clip_grad_norm_per_member(params: list[torch.Tensor], max_norm: float) -> torch.Tensor:

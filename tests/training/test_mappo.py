@@ -94,3 +94,23 @@ def test_the_multi_tensor_adam_takes_the_same_steps_as_torchs_default():
             optimizer.step()
         trained.append(torch.cat([p.detach().flatten() for p in params]))
     assert torch.equal(*trained)
+
+
+def test_value_norm_statistics_follow_every_change_though_they_are_computed_once_between_changes():
+    from training.ppo import ValueNorm
+
+    def fresh_stats(norm):  # what the statistics are, computed from scratch
+        twin = ValueNorm(2)
+        twin.load_state_dict({key: value.clone() for key, value in norm.state_dict().items()})
+        return twin.denormalize(torch.zeros(2, 1))
+
+    norm = ValueNorm(2)
+    x = torch.zeros(2, 1)
+    before = norm.denormalize(x)
+    norm.update(torch.tensor([[10.0, 12.0], [-4.0, -6.0]]))
+    assert not torch.equal(norm.denormalize(x), before)
+    assert torch.equal(norm.denormalize(x), fresh_stats(norm))
+    norm.reset([1])
+    assert norm.denormalize(x)[1].item() == 0.0 and torch.equal(norm.denormalize(x), fresh_stats(norm))
+    norm.load_state_dict(ValueNorm(2).state_dict())
+    assert torch.equal(norm.denormalize(x), before)
