@@ -33,7 +33,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
-from training.best_response import BestResponseConfig, make_partners, outside_the_paper
+from training.best_response import BestResponseConfig, make_partners, outside_the_paper, shown_run
 from training.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta
 from training.ppo import adam
 from training.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
@@ -205,7 +205,7 @@ The deployable IBTS policy: one shared student pi(a | o, c) distilled from {len(
 teachers (one per seat), plus the trajectory predictor that gives c_t from the last 20 steps of all
 agents, plus the pool's quality scores S(m) = {[round(s, 2) for s in meta['predictor']['quality']]}.
 
-- Pool: `{meta['predictor']['pool_run']}` (influence-shaped MAPPO with the diversity term).
+- Pool: `{shown_run(meta['predictor']['pool_run'])}` (influence-shaped MAPPO with the diversity term).
 - Predictor: test accuracy {p.get('test_accuracy', float('nan')):.3f} over {len(meta['predictor']['quality'])} teams.
 - Teachers: {meta['env_steps']:,} env-steps in all, {meta['wall_time_s'] / 3600:.2f} h on 2 CPU cores.
 - Student: {d['samples']:,} teacher steps, held-out accuracy {d['heldout_accuracy']:.3f} against the teachers

@@ -26,7 +26,7 @@ from agents.checkpoints import DEFAULT_TRAINED_HORIZONS, save_policy
 from agents.networks import StackedMLP
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
-from training.best_response import outside_the_paper
+from training.best_response import outside_the_paper, shown_run
 from training.evaluate import evaluate
 
 
@@ -182,7 +182,7 @@ def made_by(meta: dict) -> str:
 ({config.get('teams', 1)} team(s) trained together), seed
 {meta['seeds']['train']}, team {meta['seeds']['team']}, git {meta['git_commit']}."""
     method = config.get("method", meta["method"])
-    partners = f" to partners from `{config['pool_run']}`" if config.get("pool_run") else ""
+    partners = f" to partners from `{shown_run(config['pool_run'])}`" if config.get("pool_run") else ""
     return (f"Made by `training.best_response --method {method}` (a PPO best response{partners},\n"
             f"compact vector observations, one 2x{config['hidden']} MLP actor for any seat), "
             f"{meta['env_steps'] or 0:,} env-steps, {hours:.2f} h wall time on\n"
