@@ -100,9 +100,14 @@ class InfluenceModel:
         if policy is None:
             omega, q = self.probabilities(glob, actions)
             baseline = omega[:, [j for _, j in self.pairs]]
-        else:  # q of every action of i (one pass each); ω is not needed
-            every = [self.q_probabilities(glob, torch.full((k, self.n_agents, n), a, dtype=torch.long))
-                     for a in range(N_ACTIONS)]
+        else:  # q of every action of i (one pass each, on one input whose action columns change); ω is not needed
+            g, pairs = glob.shape[-1], len(self.pairs)
+            q_in = self._q_inputs(glob, torch.zeros((k, self.n_agents, n), dtype=torch.long))  # (K*P, N, G+6)
+            every = []
+            for a in range(N_ACTIONS):
+                q_in[..., g:] = 0.0
+                q_in[..., g + a] = 1.0
+                every.append(torch.sigmoid(self.q(q_in)).reshape(k, pairs, n))
             q_all = torch.stack(every, dim=-1)  # (K, P, N, 6)
             actor = torch.tensor([i for i, _ in self.pairs])
             q = q_all.gather(-1, actions[:, actor].unsqueeze(-1)).squeeze(-1)
