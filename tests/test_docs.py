@@ -185,7 +185,7 @@ def test_deployment_lists_every_server_setting():
 
 def test_shipped_cards_name_their_trainer():
     pytest.importorskip("torch")
-    from training.export import made_by
+    from training.export import _vae_paragraph, made_by
 
     cards = 0
     for meta_file in sorted((ROOT / "agents" / "zoo").glob("*/*/meta.json")):
@@ -194,6 +194,7 @@ def test_shipped_cards_name_their_trainer():
             continue  # their cards come from training.distill and training.bc
         card = (meta_file.parent / "README.md").read_text()
         assert made_by(meta) in card, f"{meta_file.parent.relative_to(ROOT)}: the card's 'Made by' is stale"
+        assert _vae_paragraph(meta).strip() in card, f"{meta_file.parent.relative_to(ROOT)}: its VAE paragraph is stale"
         trainer = "`training.mappo`" if meta["method"] == "sp" else "`training.best_response --method"
         assert f"Made by {trainer}" in card, meta_file.parent
         cards += 1

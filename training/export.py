@@ -150,7 +150,7 @@ def _vae_paragraph(meta: dict) -> str:
     mix = meta["train_config"].get("gamma_pool_mix", 0.0)
     return (f"\nPartners: decoded by a GAMMA VAE (`training.gamma`, z {vae['shape']['z_dim']}-d, one z ~ N(0, I) per "
             f"partner seat and episode{f', {mix:.0%} of the slots MEP pool teams' if mix else ''}) trained on "
-            f"{vae['episodes_per_team']} self-play episodes of each team of `{vae['pool_run']}` in "
+            f"{vae['episodes_per_team']} self-play episodes of each team of `{shown_run(vae['pool_run'])}` in "
             f"{vae['chunk']}-step chunks; held-out action log-likelihood {held['logp']:.3f} per step "
             f"(untrained {vae['report']['untrained_heldout']['logp']:.3f}, z from the prior "
             f"{held['prior_logp']:.3f}), accuracy {held['accuracy']:.3f} "
