@@ -83,10 +83,9 @@ class TrajectoryPredictor(nn.Module):
 
     def tokens(self, features: torch.Tensor) -> torch.Tensor:
         """Step tokens (..., d_model) of per-step features (..., A, 5); each step's token depends on that step only."""
-        parts = [self.x(features[..., 0]), self.y(features[..., 1]), self.facing(features[..., 2]),
-                 self.held(features[..., 3]), self.action(features[..., 4])]
-        joined = torch.cat(parts, dim=-1)
-        return self.project(joined.reshape(*joined.shape[:-2], -1))
+        tables = (self.x, self.y, self.facing, self.held, self.action)  # F.embedding: no module call per table
+        joined = torch.cat([F.embedding(features[..., i], table.weight) for i, table in enumerate(tables)], dim=-1)
+        return F.linear(joined.reshape(*joined.shape[:-2], -1), self.project.weight, self.project.bias)
 
     def encode(self, tokens: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(c, logits) of windows of step tokens (N, window, d_model)."""
@@ -100,9 +99,29 @@ class TrajectoryPredictor(nn.Module):
             c = self.encoder(tokens, src_key_padding_mask=padding)[:, 0]
         else:  # the same function; the last layer computes only the summary token's output
             for layer in self.encoder.layers[:-1]:
-                tokens = layer(tokens, src_key_padding_mask=padding)
+                tokens = _layer_output(layer, tokens, padding)
             c = _summary_output(self.encoder.layers[-1], tokens, padding)
         return c, self.head(c)
+
+
+def _layer_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
+    """`layer(x, src_key_padding_mask=padding)`, by the fused kernel the layer itself picks for inference.
+
+    Without gradients the layer runs `torch._transformer_encoder_layer_fwd`, after a dozen checks in Python
+    (hooks on every submodule among them) that cost a server's one-game step more than the kernel. They hold
+    for this model's layers by construction (batch first, ReLU, an even head count, no hooks), so the kernel is
+    called directly; elsewhere the layer decides (a test checks both give the same numbers, torch is pinned).
+    """
+    attention = layer.self_attn
+    if torch.is_grad_enabled() or layer.training or attention.num_heads % 2 or \
+            not torch.backends.mha.get_fastpath_enabled():
+        return layer(x, src_key_padding_mask=padding)
+    mask, kind = attention.merge_masks(None, padding, x)
+    return torch._transformer_encoder_layer_fwd(
+        x, attention.embed_dim, attention.num_heads, attention.in_proj_weight, attention.in_proj_bias,
+        attention.out_proj.weight, attention.out_proj.bias, layer.activation_relu_or_gelu == 2, layer.norm_first,
+        layer.norm1.eps, layer.norm1.weight, layer.norm1.bias, layer.norm2.weight, layer.norm2.bias,
+        layer.linear1.weight, layer.linear1.bias, layer.linear2.weight, layer.linear2.bias, mask, kind)
 
 
 def _summary_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:

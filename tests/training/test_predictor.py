@@ -106,3 +106,23 @@ def test_the_summary_layer_written_out_gives_nn_multihead_attentions_numbers_exa
                 y = layer.norm1(x[:, :1] + attended)
                 expected = layer.norm2(y + layer.linear2(layer.activation(layer.linear1(y))))[:, 0]
                 assert torch.equal(_summary_output(layer, x, mask), expected), (n, mask is None)
+
+
+def test_the_first_layers_fused_kernel_called_directly_gives_the_layers_own_numbers():
+    """`_layer_output` skips the layer's Python checks, not its arithmetic: the same numbers, padded or not."""
+    from agents.predictor import _layer_output
+
+    torch.manual_seed(0)
+    layer = TrajectoryPredictor(PredictorShape(n_agents=2, n_teams=3, grid_size=6)).eval().encoder.layers[0]
+    for n in (1, 40):
+        x = torch.randn(n, 21, 64)
+        padding = torch.cat([torch.zeros(n, 1, dtype=torch.bool), torch.rand(n, 20) < 0.4], dim=1)
+        for mask in (None, padding):
+            with torch.no_grad():
+                assert torch.equal(_layer_output(layer, x, mask), layer(x, src_key_padding_mask=mask))
+    with torch.no_grad():
+        layer.train()  # training mode (dropout) is the layer's own path
+        torch.manual_seed(1)
+        expected = layer(x)
+        torch.manual_seed(1)
+        assert torch.equal(_layer_output(layer, x, None), expected)
