@@ -1,15 +1,22 @@
-"""Agent inference cost: `python -m benchmarks.agents [--layout L] [--batches 1 8 32] [--steps 120]`.
+"""Agent inference cost: `python -m benchmarks.agents [--layout L] [--batches 1 8 32] [--steps 120] [--baseline REF]`.
 
 For the study's partners on one layout (IBTS, MEP, greedy), plays `batch` games at once with random
 teammates and times one `agents.policy.act_many` call per step (one forward pass per network for the
 whole batch, as the server's batcher makes). Prints one JSON line per (agent, batch): p50 and p99 of the
 call [ms] and the cost per game-step [ms], so the gain of batching reads as a ratio within one run.
+
+With `--baseline REF` the same measurement runs `--rounds` times in this tree and in REF's code (a git
+worktree, as `benchmarks.training` makes one), alternating, on this tree's agents; each row names its tree,
+and the last lines give each tree's median p50 and the ratio now / REF.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -52,12 +59,39 @@ def measure(spec: str, layout_name: str, batch: int, steps: int) -> dict[str, fl
             "per_game_step_ms": round(float(np.percentile(ms, 50)) / batch, 3)}
 
 
+def compare(args: argparse.Namespace) -> None:
+    """This tree against `args.baseline`'s code, alternating `args.rounds` times; a median p50 and ratio per row."""
+    from benchmarks.training import RUN_FILE, git, run_lines, worktree
+
+    root = Path(__file__).resolve().parents[1]
+    trees = [("baseline", worktree(args.baseline), git("rev-parse", "--short", args.baseline)),
+             ("current", root, git("rev-parse", "--short", "HEAD"))]
+    inner = ["--layout", args.layout, "--batches", *map(str, args.batches), "--steps", str(args.steps)]
+    p50: dict[tuple[str, int, str], list[float]] = {}
+    for _ in range(args.rounds):
+        for name, tree, commit in trees:
+            env = {**os.environ, "PYTHONPATH": str(tree)}  # this file, run against the tree's packages
+            command = [sys.executable, "-c", RUN_FILE, str(Path(__file__).resolve()), *inner]
+            for row in run_lines(command, env, cwd=tree):
+                print(json.dumps({"tree": name, "commit": commit, **row}))  # noqa: T201
+                p50.setdefault((row["agent"], row["batch"], name), []).append(row["call_p50_ms"])
+    for agent, batch in dict.fromkeys((a, b) for a, b, _ in p50):
+        old, new = (round(statistics.median(p50[agent, batch, name]), 3) for name in ("baseline", "current"))
+        print(json.dumps({"agent": agent, "batch": batch, "median_p50_ms": {"baseline": old, "current": new},  # noqa: T201
+                          "ratio": round(new / old, 3)}))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layout", default="forced_coordination_3")
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 8, 32])
     parser.add_argument("--steps", type=int, default=120, help="steps per game (calls timed per batch size)")
+    parser.add_argument("--baseline", default="", help="also measure this commit's code, alternating with this tree's")
+    parser.add_argument("--rounds", type=int, default=2, help="alternations of the two trees (with --baseline)")
     args = parser.parse_args()
+    if args.baseline:
+        compare(args)
+        return
     specs = [str(ZOO / args.layout / "ibts"), str(ZOO / args.layout / "mep"), "greedy"]
     for spec in specs:
         for batch in args.batches:
