@@ -159,7 +159,7 @@ def fit(data: Samples, config: BCConfig) -> tuple[StackedMLP, dict[str, object]]
     x, y = data.features[train], data.actions[train]
     vx, vy = data.features[val], data.actions[val]
     actor = StackedMLP(1, [x.shape[1]] + [config.hidden] * config.layers + [N_ACTIONS], out_gain=0.01)
-    optimiser = adam(list(actor.parameters()), lr=config.lr)
+    optimiser = adam(actor.parameters(), lr=config.lr)
     best = (float("inf"), 0, {k: v.clone() for k, v in actor.state_dict().items()})
     history = []
     for epoch in range(config.epochs):

@@ -136,7 +136,7 @@ def fit_student(data: Demonstrations, config: DistillConfig) -> tuple[StackedMLP
     held = torch.from_numpy(np.isin(game, chosen))
     train_index, test_index = torch.nonzero(~held)[:, 0], torch.nonzero(held)[:, 0]
     student = StackedMLP(1, [data.inputs.shape[1], config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
-    optimizer = adam(list(student.parameters()), lr=config.lr)
+    optimizer = adam(student.parameters(), lr=config.lr)
     generator = torch.Generator().manual_seed(config.seed)
     losses = []
     for _ in range(config.epochs):

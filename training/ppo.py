@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -157,7 +158,7 @@ def clip_grad_norm_per_member(params: list[torch.Tensor], max_norm: float) -> to
     return norms
 
 
-def adam(params: list[torch.Tensor], lr: float, eps: float = 1e-8) -> torch.optim.Adam:
+def adam(params: Iterable[torch.Tensor], lr: float, eps: float = 1e-8) -> torch.optim.Adam:
     """Adam over `params` with the multi-tensor (`foreach`) kernels.
 
     On CPU torch defaults to one tensor at a time; `foreach` gives the same numbers (a test checks it) at
@@ -227,19 +228,16 @@ def update(config: PPOSettings, pop: Population, rollout: Rollout, entropy_coef:
         order = torch.randperm(n, generator=generator, device=generator.device)
         kls = []
         for start in range(0, n - size + 1, size):
-            idx = order[start : start + size]
-
-            def rows(x: torch.Tensor, idx: torch.Tensor = idx) -> torch.Tensor:  # (M, N, ...) -> (M, size, ...)
-                return x.index_select(1, idx)  # 4x faster than x[:, idx] on CPU, the same rows
-
-            logits = pop.actors(rows(obs))
+            idx = order[start : start + size]  # rows by index_select: 4x faster than x[:, idx] on CPU, the same
+            logits = pop.actors(obs.index_select(1, idx))
             log_probs = torch.log_softmax(logits, -1)
-            logp = log_probs.gather(-1, rows(actions).unsqueeze(-1)).squeeze(-1)
+            logp = log_probs.gather(-1, actions.index_select(1, idx).unsqueeze(-1)).squeeze(-1)
             entropy = -(log_probs.exp() * log_probs).sum(-1).mean(dim=-1)
-            values = critic_values(pop, rows(glob), n_agents)
-            batch_old_logp = rows(old_logp)
-            p_loss = policy_loss(logp, batch_old_logp, rows(adv), config.clip)
-            v_loss = value_loss(values, rows(old_v), rows(ret_n), config.value_clip, config.huber_delta)
+            values = critic_values(pop, glob.index_select(1, idx), n_agents)
+            batch_old_logp = old_logp.index_select(1, idx)
+            p_loss = policy_loss(logp, batch_old_logp, adv.index_select(1, idx), config.clip)
+            v_loss = value_loss(values, old_v.index_select(1, idx), ret_n.index_select(1, idx), config.value_clip,
+                                config.huber_delta)
             loss = (p_loss + 0.5 * v_loss - entropy_coef * entropy).sum()
             pop.optimizer.zero_grad()
             loss.backward()
