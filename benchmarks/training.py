@@ -148,7 +148,12 @@ def inner(updates: int, threads: int | None, skip_ibts: bool) -> None:
 
 
 def git(*args: str, cwd: Path = ROOT) -> str:
-    return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=True).stdout.strip()
+    """A git command's output; a failing one (an unknown --baseline commit) ends the benchmark with git's message."""
+    out = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True)
+    if out.returncode != 0:
+        said = out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"exit {out.returncode}"
+        raise SystemExit(f"error: git {' '.join(args)}: {said}")
+    return out.stdout.strip()
 
 
 def worktree(ref: str) -> Path:
