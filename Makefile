@@ -70,7 +70,7 @@ bench-server: $(STAMP)
 #   make sweep EXPERIMENT=experiments/smoke.toml                   every stage with tiny budgets (minutes)
 EXPERIMENT ?= experiments/study.toml
 sweep: $(STAMP)
-	$(PY) -m training.sweep $(EXPERIMENT) $(SWEEP_ARGS)
+	$(PY) -m training.experiments.sweep $(EXPERIMENT) $(SWEEP_ARGS)
 
 # The paper's study with bot participants (10 units per condition, 400-step games), then release, verify and
 # analysis: about 6 minutes on 2 cores. Writes $(SIM_DIR)/{release,report}.
@@ -86,7 +86,7 @@ human-data: $(STAMP)
 	$(PY) -m overcooked.human_data replay --json results/human_data/replay.json
 	$(PY) -m overcooked.human_data replay --delivery-reward 20 --json results/human_data/replay_delivery_reward_20.json
 	$(PY) -m overcooked.human_data measures --out results/human_data/measures
-	$(PY) -m training.proxy_measures --out results/human_data/with_proxy
+	$(PY) -m training.evaluation.proxy_measures --out results/human_data/with_proxy
 
 check-traces: $(STAMP)
 	$(PY) -m overcooked check-trace tests/data/engine-traces/*.jsonl.gz tests/data/human_traces/*/*.jsonl.gz

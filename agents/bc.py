@@ -1,4 +1,4 @@
-"""Behaviour-cloned human models (`bc`, `hproxy`; made by `training.bc`) played through the agent interface.
+"""Behaviour-cloned human models (`bc`, `hproxy`; made by `training.algorithms.bc`) played through the agent interface.
 
 A BC policy directory is an MLP policy directory (`agents.checkpoints`) whose meta.json says `method`
 "bc" or "hproxy" and lists the features it was trained without (`encoder.masked`: the two time features,

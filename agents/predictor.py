@@ -224,7 +224,7 @@ class PredictorError(ValueError):
 
 
 def load_predictor(directory: Path) -> tuple[TrajectoryPredictor, list[float], dict[str, Any]]:
-    """(model in eval mode, quality scores S(m), meta) of a predictor directory (`training.predictor` output).
+    """(model in eval mode, quality scores S(m), meta) of a directory that `training.algorithms.predictor` wrote.
 
     Raises:
         PredictorError: a missing or unreadable file, or weights that do not fit the stored shape.

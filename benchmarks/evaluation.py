@@ -1,6 +1,6 @@
 """Evaluation speed: `python -m benchmarks.evaluation [--episodes 4] [--repeats 2]`.
 
-The persona grid of `training.paper_eval synthetic` is many games of one layout with the same policies.
+The persona grid of `training.evaluation.paper_eval synthetic` is many games of one layout with the same policies.
 This plays a sample of it both ways in one run, alternating: one game at a time (`agents.match.play_game`,
 as evaluation did before) and all games of a layout together (`agents.match.play_games`), and checks that
 both give the same games. It prints one JSON line per (layout, way) with seconds per game, the speed-up

@@ -3,7 +3,7 @@
     python -m benchmarks.learning_curves --run "32x400 seed 0=RUN_A" --run "128x100 seed 0=RUN_B" \
         --out results/training/batch_shape_forced_coordination
 
-Each run is a `training.mappo` run directory (metrics.csv). Its score is the mean team score of the
+Each run is a `training.algorithms.mappo` run directory (metrics.csv). Its score is the mean team score of the
 episodes that finished in an update; updates in which none finished (rollouts shorter than the horizon)
 are skipped. Writes OUT.png (score against env-steps, smoothed over `--window` points) and OUT.json
 (for each run: the final score, the mean over the last `--tail` env-steps, the env-steps to first reach

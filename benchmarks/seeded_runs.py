@@ -64,15 +64,15 @@ def metrics_hash(run: Path) -> str:
 
 def fingerprint(root: Path) -> dict[str, str]:
     """Train every entry point briefly under `root` and hash what each wrote."""
-    from training.best_response import BestResponseConfig
-    from training.best_response import train as train_br
-    from training.distill import DistillConfig, distill
-    from training.gamma import GammaConfig
-    from training.gamma import main as train_vae
-    from training.mappo import PRESETS, MappoConfig
-    from training.mappo import train as train_mappo
-    from training.predictor import PredictorConfig
-    from training.predictor import main as train_predictor
+    from training.algorithms.best_response import BestResponseConfig
+    from training.algorithms.best_response import train as train_br
+    from training.algorithms.distill import DistillConfig, distill
+    from training.algorithms.gamma import GammaConfig
+    from training.algorithms.gamma import main as train_vae
+    from training.algorithms.mappo import PRESETS, MappoConfig
+    from training.algorithms.mappo import train as train_mappo
+    from training.algorithms.predictor import PredictorConfig
+    from training.algorithms.predictor import main as train_predictor
 
     smoke: MappoConfig = PRESETS["smoke"][1]
     out: dict[str, str] = {}

@@ -50,7 +50,7 @@ def update_only(config, layout_name: str) -> float:
 
     from overcooked.layouts import get_layout
     from overcooked.observe import global_vector_size, vector_size
-    from training.mappo import N_ACTIONS, Rollout, build_population, update
+    from training.algorithms.mappo import N_ACTIONS, Rollout, build_population, update
 
     layout = get_layout(layout_name)
     a, t, b, k = layout.n_agents, config.rollout_steps, config.num_games, config.teams
@@ -76,7 +76,7 @@ def mappo_rows(updates: int, threads: int | None) -> None:
     import torch
 
     from overcooked.layouts import get_layout
-    from training.mappo import PRESETS, train
+    from training.algorithms.mappo import PRESETS, train
 
     for layout in ("forced_coordination", "forced_coordination_3"):
         with tempfile.TemporaryDirectory() as run_dir:
@@ -100,9 +100,9 @@ def ibts_rows(layout_name: str, updates: int, threads: int | None) -> None:
     """Pool and teacher speed, each against its plain counterpart on the same layout."""
     from agents.predictor import PredictorShape, TrajectoryPredictor
     from overcooked.layouts import get_layout
-    from training import best_response
-    from training.mappo import PRESETS, train
-    from training.predictor import save_predictor
+    from training.algorithms import best_response
+    from training.algorithms.mappo import PRESETS, train
+    from training.algorithms.predictor import save_predictor
 
     layout = get_layout(layout_name)
     study = PRESETS["study"][1]

@@ -13,21 +13,21 @@ case $method in
   mep | hsp) ;;
   *) echo "budget.sh: method $method: mep or hsp (a best response to a pool's final teams)" >&2; exit 2 ;;
 esac
-# the pool and the seed the fair sweep gives this method's best response (training.methods, docs/experiments.md)
-read -r pool br_seed < <($python -c "from training.methods import METHODS, derived_seed
+# the pool and the seed the fair sweep gives this method's best response (training.experiments.methods, docs/experiments.md)
+read -r pool br_seed < <($python -c "from training.experiments.methods import METHODS, derived_seed
 print(METHODS['$method'].pool, derived_seed($seed, '$method'))")
 for multiple in "$@"; do
   run=$runs/budget/$method/$setting/seed$seed/x$multiple
   if [ ! -f "$run/done.json" ]; then
-    $python -m training.best_response --pool-run "$runs/fair/$pool/$setting/seed$seed" --method mep \
+    $python -m training.algorithms.best_response --pool-run "$runs/fair/$pool/$setting/seed$seed" --method mep \
       --run-dir "$run" --no-progress --threads 1 --total-env-steps $((base * multiple)) --pool-teams 5 \
       --seed "$br_seed"
   fi
   if [ ! -f "$run/evaluation.json" ]; then
-    $python -m training.fair_eval --layout "$setting" --policy "$run" --method "$method" --team 0 \
+    $python -m training.evaluation.fair_eval --layout "$setting" --policy "$run" --method "$method" --team 0 \
       --pool-run "$runs/fair/sp/$setting/seed$seed" --heldout-team 3 --heldout-team 4 --partner greedy \
       --partner random --partner persona:agreeable --partner persona:extraverted --partner persona:neurotic \
       --out "$run/evaluation.json" --threads 1 --episodes 5 \
-      --seed "$($python -c "from training.methods import derived_seed; print(derived_seed($seed, 'evaluate'))")"
+      --seed "$($python -c "from training.experiments.methods import derived_seed; print(derived_seed($seed, 'evaluate'))")"
   fi
 done

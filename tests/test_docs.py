@@ -10,7 +10,7 @@
 - Every `python -m <module>` of ours that README.md, docs/*.md, the Makefile, experiments/*.toml or a
   shipped card names exists, and a few cheap ones answer `--help`.
 - docs/deployment.md lists every setting the server reads, by its environment variable, and nothing else.
-- Every shipped MLP policy's card names the trainer that made it as `training.export` writes it now.
+- Every shipped MLP policy's card names the trainer that made it as `training.algorithms.export` writes it now.
 """
 
 from __future__ import annotations
@@ -149,8 +149,8 @@ def modules_named(files: list[Path]) -> set[str]:
 
 
 @pytest.mark.parametrize(("files", "expected"), [
-    (DOCS, {"overcooked", "server", "training.mappo", "study.release"}),
-    (RUNNERS, {"training.sweep", "training.mappo", "benchmarks.server"}),
+    (DOCS, {"overcooked", "server", "training.algorithms.mappo", "study.release"}),
+    (RUNNERS, {"training.experiments.sweep", "training.algorithms.mappo", "benchmarks.server"}),
 ], ids=["docs", "makefile-experiments-cards"])
 def test_every_module_the_docs_run_exists(files: list[Path], expected: set[str]):
     named = modules_named(files)
@@ -185,17 +185,18 @@ def test_deployment_lists_every_server_setting():
 
 def test_shipped_cards_name_their_trainer():
     pytest.importorskip("torch")
-    from training.export import _vae_paragraph, made_by
+    from training.algorithms.export import _vae_paragraph, made_by
 
     cards = 0
     for meta_file in sorted((ROOT / "agents" / "zoo").glob("*/*/meta.json")):
         meta = json.loads(meta_file.read_text())
         if meta["method"] in ("ibts", "bc", "hproxy"):
-            continue  # their cards come from training.distill and training.bc
+            continue  # their cards come from training.algorithms.distill and training.algorithms.bc
         card = (meta_file.parent / "README.md").read_text()
         assert made_by(meta) in card, f"{meta_file.parent.relative_to(ROOT)}: the card's 'Made by' is stale"
         assert _vae_paragraph(meta).strip() in card, f"{meta_file.parent.relative_to(ROOT)}: its VAE paragraph is stale"
-        trainer = "`training.mappo`" if meta["method"] == "sp" else "`training.best_response --method"
+        trainer = ("`training.algorithms.mappo`" if meta["method"] == "sp"
+                   else "`training.algorithms.best_response --method")
         assert f"Made by {trainer}" in card, meta_file.parent
         cards += 1
     assert cards >= 30
@@ -203,14 +204,14 @@ def test_shipped_cards_name_their_trainer():
 
 def test_a_best_response_is_not_credited_to_mappo():
     pytest.importorskip("torch")
-    from training.export import made_by
+    from training.algorithms.export import made_by
 
     meta = {"method": "mep", "env_steps": 10, "wall_time_s": 0, "seeds": {"train": 1, "team": 0},
             "git_commit": "c", "train_config": {"hidden": 32, "method": "mep", "pool_run": "runs/mep_pool/x"}}
-    assert "training.mappo" not in made_by(meta) and "--method mep" in made_by(meta)
+    assert "training.algorithms.mappo" not in made_by(meta) and "--method mep" in made_by(meta)
     assert "`runs/mep_pool/x`" in made_by(meta)
     sp = {**meta, "method": "sp", "train_config": {"hidden": 32, "teams": 5}}
-    assert made_by(sp).startswith("Made by `training.mappo`") and "5 team(s) trained together" in made_by(sp)
+    assert made_by(sp).startswith("Made by `training.algorithms.mappo`") and "5 team(s) trained together" in made_by(sp)
 
 
 def _readme_block(text: str) -> str:
@@ -219,10 +220,11 @@ def _readme_block(text: str) -> str:
 
 @pytest.mark.parametrize("name", ["simulated", "synthetic_personas"])
 def test_the_results_page_shows_the_committed_paper_evaluation(name: str):
-    """The results page's paper-evaluation tables are `training.paper_eval render`'s output for the committed JSON."""
+    """The results page's paper-evaluation tables are `training.evaluation.paper_eval render`'s output for the committed
+    JSON."""
     import json
 
-    from training import paper_eval
+    from training.evaluation import paper_eval
 
     result = json.loads((ROOT / "results" / "paper_eval" / f"{name}.json").read_text())
     draw = paper_eval.simulated_table if result["kind"] == "simulated" else paper_eval.synthetic_table
@@ -232,11 +234,11 @@ def test_the_results_page_shows_the_committed_paper_evaluation(name: str):
 
 
 def test_the_zoo_page_s_held_out_tables_are_rendered_from_heldout_json():
-    """Every layout's held-out table on the zoo's results page is `training.heldout --render`'s output, from the
-    committed JSON."""
+    """Every layout's held-out table on the zoo's results page is `training.evaluation.heldout --render`'s output, from
+    the committed JSON."""
     import json
 
-    from training.heldout import table
+    from training.evaluation.heldout import table
 
     stored = json.loads((ROOT / "agents" / "zoo" / "heldout.json").read_text())
     work = json.loads((ROOT / "agents" / "zoo" / "heldout_work.json").read_text())
@@ -247,10 +249,11 @@ def test_the_zoo_page_s_held_out_tables_are_rendered_from_heldout_json():
 
 
 def test_the_fair_page_s_tables_are_the_committed_reports():
-    """Each committed fair-comparison table is `training.fair_report`'s render of its JSON, and its page shows it."""
+    """Each committed fair-comparison table is `training.evaluation.fair_report`'s render of its JSON, and its page
+    shows it."""
     import json
 
-    from training.fair_report import render
+    from training.evaluation.fair_report import render
 
     reports = sorted((ROOT / "results" / "fair").glob("*.json"))
     assert reports, "results/fair holds no report"

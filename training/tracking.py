@@ -5,9 +5,17 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import os
 import subprocess
 from pathlib import Path
 from typing import Any
+
+
+def runs_root() -> Path:
+    """Where runs live: `$IBTS_RUNS_DIR`, else the user cache (`~/.cache/ibts/runs`), outside any checkout."""
+    if os.environ.get("IBTS_RUNS_DIR"):
+        return Path(os.environ["IBTS_RUNS_DIR"]).expanduser().resolve()
+    return Path(os.environ.get("XDG_CACHE_HOME") or "~/.cache").expanduser() / "ibts" / "runs"
 
 
 def _git(repo: Path | None, *args: str) -> str | None:

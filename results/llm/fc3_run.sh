@@ -7,5 +7,5 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 export IBTS_LLM_BASE_URL=http://127.0.0.1:8080/v1 IBTS_LLM_MODEL=smollm2-135m-instruct IBTS_LLM_CONSTRAIN=grammar \
   IBTS_LLM_CACHE=results/llm/fc3_cache.jsonl IBTS_LLM_MAX_CONCURRENT=2 IBTS_LLM_TIMEOUT_S=120
-python -m training.paper_eval synthetic --partners llm --settings forced_coordination_3 \
+python -m training.evaluation.paper_eval synthetic --partners llm --settings forced_coordination_3 \
   --methods mep gamma ibts --episodes 1 --horizon 30 --out results/llm --name synthetic_llm_fc3

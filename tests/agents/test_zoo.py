@@ -32,10 +32,10 @@ def test_policy_loads_and_plays(policy):
 def _greedy_row(meta: dict) -> tuple[int, float, int]:
     """(seat, mean score, episodes) of the card's row with the greedy partner at its first seat."""
     evaluation = meta["evaluation"]
-    if "partners" in evaluation:  # training.export's cards
+    if "partners" in evaluation:  # training.algorithms.export's cards
         row = evaluation["partners"]["greedy"][0]
         return row["seat"], row["score_mean"], evaluation["episodes"]
-    return 0, evaluation["greedy, seat 0"]["score_mean"], 5  # training.bc's cards (5 episodes a row)
+    return 0, evaluation["greedy, seat 0"]["score_mean"], 5  # training.algorithms.bc's cards (5 episodes a row)
 
 
 @pytest.mark.parametrize("policy", POLICIES, ids=lambda p: f"{p.parent.name}/{p.name}")

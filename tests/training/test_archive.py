@@ -1,4 +1,4 @@
-"""Finished nodes packed into an archive and unpacked under a fresh runs root (`training.archive`)."""
+"""Finished nodes packed into an archive and unpacked under a fresh runs root (`training.experiments.archive`)."""
 
 import dataclasses
 import fcntl
@@ -14,11 +14,11 @@ import pytest
 import torch
 
 from tests.training.tiny import tiny_toml
-from training import archive as archives
-from training.best_response import fcp_middle
-from training.experiment import ExperimentError, parse
-from training.loop import ACTORS_ONLY
-from training.sweep import main, sync
+from training.algorithms.best_response import fcp_middle
+from training.algorithms.loop import ACTORS_ONLY
+from training.experiments import archive as archives
+from training.experiments.experiment import ExperimentError, parse
+from training.experiments.sweep import main, sync
 
 ROOT = Path(__file__).resolve().parents[2]
 POOL, FCP = "sp/forced_coordination/seed0", "fcp/forced_coordination/seed0"
@@ -32,7 +32,8 @@ def _toml(archive: Path) -> str:
 def _sweep(file: Path, runs: Path, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "IBTS_RUNS_DIR": str(runs)}
     env.pop("RAY_ADDRESS", None)
-    return subprocess.run([sys.executable, "-m", "training.sweep", str(file), "--no-progress", "--cpus", "2", *args],
+    return subprocess.run([sys.executable, "-m", "training.experiments.sweep", str(file), "--no-progress", "--cpus",
+                           "2", *args],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
 
 
@@ -87,8 +88,8 @@ def test_a_fresh_runs_root_goes_on_from_the_archive_as_if_the_runs_were_there(tm
 def test_a_checkpoint_cut_to_its_actors_serves_its_readers_and_refuses_to_resume(tmp_path):
     """What an archive keeps of a finished trainer's checkpoint: the actors bit for bit, the counters."""
     from agents.specs import load_agent
-    from training.fair_eval import write_policy
-    from training.mappo import PRESETS, train
+    from training.algorithms.mappo import PRESETS, train
+    from training.evaluation.fair_eval import write_policy
 
     config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), mep_lambda=0.01,
                                  influence_lambda=1.0)

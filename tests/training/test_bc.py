@@ -15,8 +15,8 @@ from agents.specs import load_agent
 from overcooked import human_data as hd
 from overcooked.enums import Action
 from overcooked.trace import read_trace
-from training import bc
-from training.heldout import merge, table
+from training.algorithms import bc
+from training.evaluation.heldout import merge, table
 
 SLICE = Path(__file__).parents[1] / "data" / "human_trials_slice.jsonl.gz"
 
@@ -116,7 +116,7 @@ def test_the_human_models_table_in_the_docs_is_rendered_from_the_shipped_cards()
 
 
 def test_a_bc_pool_ignores_the_time_features_and_refuses_the_human_proxy():
-    from training.best_response import bc_pool
+    from training.algorithms.best_response import bc_pool
 
     root = Path(__file__).parents[2] / "agents" / "zoo" / "forced_coordination"
     pool = bc_pool(root / "bc", copies=3, n_agents=2)

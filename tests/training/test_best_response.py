@@ -9,10 +9,10 @@ from agents.match import play_game
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import LAYOUTS
 from overcooked.rules import RulesConfig
-from training.best_response import BestResponseConfig, load_pool, train
-from training.export import ExportConfig, export
-from training.mappo import PRESETS
-from training.mappo import train as train_mappo
+from training.algorithms.best_response import BestResponseConfig, load_pool, train
+from training.algorithms.export import ExportConfig, export
+from training.algorithms.mappo import PRESETS
+from training.algorithms.mappo import train as train_mappo
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +105,7 @@ def test_own_shaping_trains_on_learner_reward_and_logs_team_scores(sp_run, tmp_p
     """--reward own-shaping trains on `learner_reward` (its arithmetic: the doctest) every step; team: never."""
     import numpy as np
 
-    from training import rollout
+    from training.algorithms import rollout
 
     seen = []
 
@@ -151,7 +151,7 @@ class _Constant:
 
 
 def test_random_warmup_plays_random_partners_until_an_episode_starts_after_the_warmup():
-    from training.partners import RandomWarmup
+    from training.algorithms.partners import RandomWarmup
 
     generator = torch.Generator().manual_seed(0)
     inner = _Constant()
@@ -178,7 +178,7 @@ def test_random_warmup_plays_random_partners_until_an_episode_starts_after_the_w
 
 
 def test_warmup_best_response_meets_the_pool_only_after_the_warmup_and_resumes_it(sp_run, tmp_path, monkeypatch):
-    from training.partners import PoolPartners
+    from training.algorithms.partners import PoolPartners
 
     calls = []
     real_act = PoolPartners.act
@@ -247,7 +247,7 @@ def test_scripted_slots_play_what_the_agents_choose_in_agents_match(spec):
     """The wrapper's scripted seats act as `play_games` would: same agents, seeds, rules and learner actions."""
     from agents.match import play_games
     from overcooked.env import VectorEnv
-    from training.partners import ScriptedPartners
+    from training.algorithms.partners import ScriptedPartners
 
     layout, rules = LAYOUTS["forced_coordination_3"], RulesConfig(horizon=40)
     generator = torch.Generator().manual_seed(3)
@@ -281,7 +281,7 @@ def test_scripted_slots_play_what_the_agents_choose_in_agents_match(spec):
 def test_scripted_mix_draws_its_number_of_slots_uniformly_and_keeps_them_from_the_inner_returns():
     import numpy as np
 
-    from training.partners import ScriptedPartners
+    from training.algorithms.partners import ScriptedPartners
 
     layout, generator = LAYOUTS["cramped_room"], torch.Generator().manual_seed(0)
     inner = _Seats(slots=9, games_per_slot=1, n_agents=2, generator=generator)
@@ -325,8 +325,8 @@ def test_bad_scripted_flags_are_refused(sp_run, tmp_path, flags, message):
 
 def test_scripted_best_response_trains_resumes_and_composes_with_the_warmup(sp_run, tmp_path, monkeypatch):
     from agents.scripted import GreedyAgent
-    from training.best_response import make_partners
-    from training.partners import RandomWarmup, ScriptedPartners
+    from training.algorithms.best_response import make_partners
+    from training.algorithms.partners import RandomWarmup, ScriptedPartners
 
     calls = []
     real_act = GreedyAgent.act
@@ -356,7 +356,7 @@ def test_scripted_best_response_trains_resumes_and_composes_with_the_warmup(sp_r
 
 
 def test_distillation_rolls_teachers_out_with_the_method_s_own_partners(monkeypatch):
-    from training import distill
+    from training.algorithms import distill
 
     seen = []
 

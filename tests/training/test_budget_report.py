@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from training import budget_report
+from training.evaluation import budget_report
 
 
 def evaluation(tmp_path, name, greedy_by_seat, *, seed=900, partners=("greedy", "random")):

@@ -3,7 +3,7 @@ import json
 import pytest
 
 from training.evaluate import EvaluateConfig, main
-from training.plot import main as plot_main
+from training.evaluation.plot import main as plot_main
 from training.tracking import MetricsLog
 
 
@@ -50,7 +50,7 @@ def test_plot_writes_the_runs_metrics_as_one_table(tmp_path, capsys):
 
 
 def test_heldout_table_lists_every_partner_and_the_pooled_mean():
-    from training.heldout import table
+    from training.evaluation.heldout import table
 
     results = {"pipeline": {"sp": {"self-play": [100.0], "greedy": [10.0, 30.0], "random": [0.0, 0.0]}}}
     text = table(results)
@@ -69,7 +69,7 @@ def test_the_held_out_tables_show_how_the_policy_worked_beside_greedy():
     from pathlib import Path
 
     from training.evaluate import evaluate
-    from training.heldout import HeldoutConfig, heldout, table
+    from training.evaluation.heldout import HeldoutConfig, heldout, table
 
     zoo = Path(__file__).parents[2] / "agents" / "zoo"
     results, work = heldout(HeldoutConfig(layout=["pipeline"], methods=("fcp",), partners=("greedy",), episodes=1,

@@ -1,4 +1,4 @@
-"""`training.diagnose`: per-seat sub-task counts replayed from real games."""
+"""`training.evaluation.diagnose`: per-seat sub-task counts replayed from real games."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from agents.specs import load_agent
 from overcooked.enums import Action
 from overcooked.layouts import get_layout
 from overcooked.rules import RulesConfig
-from training import diagnose
+from training.evaluation import diagnose
 
 
 class Idle:

@@ -14,23 +14,24 @@ from scipy.stats import sem
 
 from overcooked.layouts import get_layout
 from tests.training.tiny import tiny_toml
-from training.best_response import BestResponseConfig
-from training.distill import DistillConfig
-from training.experiment import ExperimentError, load, parse
-from training.fair_eval import EvaluationConfig
-from training.fair_report import ReportConfig, budget_problems, collect, draw, method_budgets, render
-from training.fair_report import main as report_main
-from training.mappo import PRESETS, MappoConfig
-from training.methods import STAGES, derived_seed
-from training.stages import REPLICATE_STRIDE, distill_env_steps
-from training.sweep import main as sweep_main
+from training.algorithms.best_response import BestResponseConfig
+from training.algorithms.distill import DistillConfig
+from training.algorithms.mappo import PRESETS, MappoConfig
+from training.evaluation.fair_eval import EvaluationConfig
+from training.evaluation.fair_report import ReportConfig, collect, draw, render
+from training.evaluation.fair_report import main as report_main
+from training.experiments.budgets import budget_problems, method_budgets
+from training.experiments.experiment import ExperimentError, load, parse
+from training.experiments.methods import STAGES, derived_seed
+from training.experiments.stages import REPLICATE_STRIDE, distill_env_steps
+from training.experiments.sweep import main as sweep_main
 
 ROOT = Path(__file__).resolve().parents[2]
 FAIR = ROOT / "experiments" / "fair.toml"
 SETTINGS = {"pipeline": 5_000_000, "forced_coordination_3": 3_000_000}
 METHODS = ["sp", "fcp", "mep", "gamma", "ibts"]
 OUTSIDE = {"pipeline": ["hsp"], "forced_coordination_3": ["hsp"]}
-"""Methods outside the paper that a setting trains beside the paper's (training.methods.hsp)."""
+"""Methods outside the paper that a setting trains beside the paper's (training.experiments.methods.hsp)."""
 MIXED = {"pipeline": ["mep-hsp", "gamma-hsp", "ibts-hsp"],
          "forced_coordination_3": ["mep-hsp", "gamma-hsp", "ibts-hsp", "ibts-hsp-own"]}
 """Variants that play HSP's pool in half their slots (tests/training/test_mixed_pool.py); ibts-hsp-own's teachers
@@ -51,10 +52,10 @@ def fair(tmp_path):
 
 def parsed(node):
     """The config the node's command runs with, parsed as its module parses it."""
-    if node.module == "training.mappo":
+    if node.module == "training.algorithms.mappo":
         return tyro.cli(MappoConfig, default=PRESETS[node.argv[0]][1], args=list(node.argv[1:]))
-    config = {"training.best_response": BestResponseConfig, "training.distill": DistillConfig,
-              "training.fair_eval": EvaluationConfig}.get(node.module)
+    config = {"training.algorithms.best_response": BestResponseConfig, "training.algorithms.distill": DistillConfig,
+              "training.evaluation.fair_eval": EvaluationConfig}.get(node.module)
     return tyro.cli(config, args=list(node.argv)) if config else None
 
 
@@ -440,7 +441,8 @@ def test_a_tiny_fair_experiment_runs_two_seeds_on_ray_and_reports_them(tmp_path)
     file.write_text(TINY)
     env = {**os.environ, "IBTS_RUNS_DIR": str(tmp_path)}
     env.pop("RAY_ADDRESS", None)
-    run = subprocess.run([sys.executable, "-m", "training.sweep", str(file), "--no-progress", "--cpus", "2"], cwd=ROOT,
+    run = subprocess.run([sys.executable, "-m", "training.experiments.sweep", str(file), "--no-progress", "--cpus",
+                          "2"], cwd=ROOT,
                          env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr
     assert "tiny: 8 nodes, 0 done, 8 to run" in run.stderr
@@ -461,7 +463,8 @@ def test_a_tiny_fair_experiment_runs_two_seeds_on_ray_and_reports_them(tmp_path)
     rows = [(runs / f"sp/forced_coordination/seed{k}/metrics.csv").read_text().splitlines()[1] for k in (0, 1)]
     assert rows[0] != rows[1]
     out = tmp_path / "report"
-    report = subprocess.run([sys.executable, "-m", "training.fair_report", str(file), "--out", str(out)], cwd=ROOT,
+    report = subprocess.run([sys.executable, "-m", "training.evaluation.fair_report", str(file), "--out", str(out)],
+                            cwd=ROOT,
                             env=env, capture_output=True, text=True, timeout=600)
     assert report.returncode == 0, report.stderr
     summary = json.loads((out / "forced_coordination.json").read_text())

@@ -11,9 +11,9 @@ from agents.specs import load_agent
 from overcooked.enums import Action
 from overcooked.layouts import LAYOUTS, get_layout
 from overcooked.observe import vector_size
-from training.best_response import BestResponseConfig, train
-from training.export import ExportConfig, export
-from training.gamma import (
+from training.algorithms.best_response import BestResponseConfig, train
+from training.algorithms.export import ExportConfig, export
+from training.algorithms.gamma import (
     ChunkEncoder,
     GammaConfig,
     VaeShape,
@@ -28,7 +28,7 @@ from training.gamma import (
     pool_trajectories,
     split_episodes,
 )
-from training.partners import GammaPartners, Pool
+from training.algorithms.partners import GammaPartners, Pool
 
 LAYOUT = "cramped_room"
 FAVOURITES = (Action.NORTH, Action.INTERACT)

@@ -21,9 +21,10 @@ from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
 from overcooked.state import reset
 from tests.training.test_diagnose import Idle, Script
-from training import diagnose, hidden_utility
-from training.mappo import PRESETS, train
-from training.rollout import EpisodeTracker, TeamPlay, play
+from training.algorithms import hidden_utility
+from training.algorithms.mappo import PRESETS, train
+from training.algorithms.rollout import EpisodeTracker, TeamPlay, play
+from training.evaluation import diagnose
 from training.tracking import MetricsLog, read_metrics
 
 SMOKE = PRESETS["smoke"][1]

@@ -19,14 +19,14 @@ from overcooked.layouts import LAYOUTS
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
-from training.best_response import BestResponseConfig, outside_the_paper, train
-from training.distill import DistillConfig, distill
-from training.experiment import parse
-from training.mappo import PRESETS, MappoConfig
-from training.mappo import train as train_mappo
-from training.predictor import PredictorConfig
-from training.predictor import main as train_predictor
-from training.steering import steering_rewards
+from training.algorithms.best_response import BestResponseConfig, outside_the_paper, train
+from training.algorithms.distill import DistillConfig, distill
+from training.algorithms.mappo import PRESETS, MappoConfig
+from training.algorithms.mappo import train as train_mappo
+from training.algorithms.predictor import PredictorConfig
+from training.algorithms.predictor import main as train_predictor
+from training.algorithms.steering import steering_rewards
+from training.experiments.experiment import parse
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "experiments" / "smoke.toml"
@@ -214,8 +214,8 @@ def test_the_sweep_builds_ibts_stage_by_stage_and_skips_what_finished(tmp_path):
     `--only predictor/...` stops after the pool and the predictor; `--only export/.../ibts` then trains the
     teachers, distils the bundle and copies it into the zoo, and a rerun redoes nothing.
     """
-    from training.experiment import load, select
-    from training.sweep import finished, run_node, status
+    from training.experiments.experiment import load, select
+    from training.experiments.sweep import finished, run_node, status
 
     experiment = load(SMOKE, runs=tmp_path)
     setting = "forced_coordination"
@@ -242,7 +242,7 @@ def test_the_sweep_builds_ibts_stage_by_stage_and_skips_what_finished(tmp_path):
     assert meta["seeds"]["train"] == 201  # smoke.toml's teacher seed; seat 1 trains with 202
     assert json.loads((nodes[teachers[1]].run_dir / "config.json").read_text())["config"]["seed"] == 202
     assert isinstance(load_agent(str(bundle)), IBTSAgent)
-    assert f"Reproduce: `python -m training.sweep experiments/smoke.toml --only export/{setting}/ibts`" in (
+    assert f"Reproduce: `python -m training.experiments.sweep experiments/smoke.toml --only export/{setting}/ibts`" in (
         bundle / "README.md").read_text()
     result = json.loads((nodes[f"distill/{setting}"].run_dir / "result.json").read_text())
     assert result["env_steps"] == meta["distillation"]["samples"] == 2 * 3 * 2 * 400  # its rollouts

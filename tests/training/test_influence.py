@@ -5,8 +5,8 @@ import pytest
 import torch
 
 from agents.networks import StackedMLP
-from training.influence import InfluenceConfig, InfluenceModel, labels_for
-from training.mappo import PRESETS, train
+from training.algorithms.influence import InfluenceConfig, InfluenceModel, labels_for
+from training.algorithms.mappo import PRESETS, train
 
 
 def constant(module, value):
@@ -110,8 +110,8 @@ def test_pool_trains_with_the_marginal_baseline(tmp_path):
 
 
 def test_team_reward_sharing_gives_every_agent_its_team_mean(tmp_path, monkeypatch):
-    import training.mappo as mappo
-    from training.mappo import Rollout, share_team_reward
+    import training.algorithms.mappo as mappo
+    from training.algorithms.mappo import Rollout, share_team_reward
 
     rewards = torch.arange(2 * 6 * 3, dtype=torch.float32).reshape(2, 6, 3)  # T 2, 3 teams x 2 agents, B 3
     rollout = Rollout(*[None] * 5, rewards=rewards.clone(), dones=None, next_values=None, scores=[], deliveries=[])
@@ -135,7 +135,7 @@ def test_team_reward_sharing_gives_every_agent_its_team_mean(tmp_path, monkeypat
 
 
 def test_influence_gate_opens_per_team_once_its_episodes_average_the_threshold():
-    from training.mappo import open_shaping_gate
+    from training.algorithms.mappo import open_shaping_gate
 
     gate = torch.tensor([False, False, False, True])
     gate = open_shaping_gate(gate, [[0.0, 20.0], [20.0, 20.0], [], []], threshold=20.0)
@@ -144,7 +144,7 @@ def test_influence_gate_opens_per_team_once_its_episodes_average_the_threshold()
 
 
 def test_gated_shaping_pays_only_open_teams_and_survives_a_resume(tmp_path, monkeypatch):
-    import training.mappo as mappo
+    import training.algorithms.mappo as mappo
 
     config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), teams=2, total_env_steps=400,
                                  influence_lambda=5.0, mep_lambda=0.01,
@@ -169,7 +169,7 @@ def test_gated_shaping_pays_only_open_teams_and_survives_a_resume(tmp_path, monk
 
 
 def test_diversity_bonus_starts_after_mep_start_env_steps(tmp_path, monkeypatch):
-    import training.mappo as mappo
+    import training.algorithms.mappo as mappo
 
     config = dataclasses.replace(PRESETS["smoke"][1], run_dir=str(tmp_path / "run"), teams=2, mep_lambda=0.5,
                                  mep_start=400)  # 200 env-steps per team and update: updates 3 and 4 get it

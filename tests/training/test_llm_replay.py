@@ -8,7 +8,7 @@ import shlex
 import shutil
 from pathlib import Path
 
-from training import paper_eval
+from training.evaluation import paper_eval
 
 ROOT = Path(__file__).parents[2]
 RUN = ROOT / "results" / "llm" / "fc3_run.sh"
@@ -20,7 +20,7 @@ def run_settings() -> tuple[dict[str, str], list[str]]:
     """The IBTS_LLM_* settings the run script exports and the paper_eval arguments it passes."""
     text = RUN.read_text().replace("\\\n", " ")
     exports = dict(re.findall(r"(IBTS_LLM_\w+)=(\S+)", text))
-    command = next(line for line in text.splitlines() if "training.paper_eval" in line)
+    command = next(line for line in text.splitlines() if "training.evaluation.paper_eval" in line)
     return exports, shlex.split(command)[3:]
 
 

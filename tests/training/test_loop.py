@@ -8,11 +8,11 @@ import pytest
 import torch
 
 from agents.networks import StackedMLP
-from training.gamma import VaeShape, make_decoder
-from training.loop import Iteration, LoopPlan, train_loop
-from training.partners import GammaPartners, Partners, Pool, PoolPartners
-from training.ppo import Population, PPOSettings, ValueNorm, entropy_coef
-from training.rollout import N_ACTIONS, EpisodeTracker, Rollout
+from training.algorithms.gamma import VaeShape, make_decoder
+from training.algorithms.loop import Iteration, LoopPlan, train_loop
+from training.algorithms.partners import GammaPartners, Partners, Pool, PoolPartners
+from training.algorithms.ppo import Population, PPOSettings, ValueNorm, entropy_coef
+from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, Rollout
 
 
 def test_rollout_buffer_has_the_stated_shapes_and_keeps_each_step():

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-import training.mappo as mappo
-from training.mappo import PRESETS, train
+import training.algorithms.mappo as mappo
+from training.algorithms.mappo import PRESETS, train
 from training.tracking import read_metrics
 
 SMOKE = PRESETS["smoke"][1]
@@ -80,7 +80,7 @@ def test_self_play_improves_over_the_initial_policy(tmp_path):
 def test_the_multi_tensor_adam_takes_the_same_steps_as_torchs_default():
     """`ppo.adam` (foreach kernels, for speed) changes no number of a seeded run."""
     from agents.networks import StackedMLP
-    from training.ppo import adam
+    from training.algorithms.ppo import adam
 
     trained = []
     for make in (lambda p: torch.optim.Adam(p, lr=1e-3, eps=1e-5), lambda p: adam(p, lr=1e-3, eps=1e-5)):
@@ -97,7 +97,7 @@ def test_the_multi_tensor_adam_takes_the_same_steps_as_torchs_default():
 
 
 def test_value_norm_statistics_follow_every_change_though_they_are_computed_once_between_changes():
-    from training.ppo import ValueNorm
+    from training.algorithms.ppo import ValueNorm
 
     def fresh_stats(norm):  # what the statistics are, computed from scratch
         twin = ValueNorm(2)

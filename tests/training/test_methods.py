@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from training.best_response import BestResponseConfig
-from training.best_response import train as train_br
-from training.mappo import PRESETS, train
+from training.algorithms.best_response import BestResponseConfig
+from training.algorithms.best_response import train as train_br
+from training.algorithms.mappo import PRESETS, train
 
 STUDY = dataclasses.replace(PRESETS["study"][1], threads=1)
 
@@ -61,7 +61,7 @@ def test_trainers_run_for_more_agents(tmp_path, layout):
 def test_ablation_table_scores_every_team(tmp_path, capsys):
     import json
 
-    from training.ablation import AblationConfig, main
+    from training.evaluation.ablation import AblationConfig, main
 
     run = tmp_path / "run"
     train(dataclasses.replace(PRESETS["smoke"][1], run_dir=str(run), teams=2, total_env_steps=200))

@@ -9,9 +9,9 @@ import torch
 from agents.networks import StackedMLP
 from overcooked.enums import Action
 from tests.training.test_variants import FAIR, paper_only
-from training.experiment import ExperimentError, load, parse
-from training.partners import MixedPool, Pool, PoolPartners
-from training.rollout import N_ACTIONS
+from training.algorithms.partners import MixedPool, Pool, PoolPartners
+from training.algorithms.rollout import N_ACTIONS
+from training.experiments.experiment import ExperimentError, load, parse
 
 SLOTS, GAMES, SEATS, FEATURES = 4, 3, 3, 5
 
@@ -133,7 +133,7 @@ def test_the_slots_a_wrapper_fills_are_not_the_method_s_own():
     """`Partners.own`: a second pool's, the scripted agents' and the learner's copies' slots are strangers' slots."""
     import torch
 
-    from training.partners import LearnerCopy, MixedPool, SelfCopy
+    from training.algorithms.partners import LearnerCopy, MixedPool, SelfCopy
 
     class Inner:
         slots, entries, warming = 4, ["a", "b", "c", "d"], False
@@ -153,7 +153,7 @@ def test_the_slots_a_wrapper_fills_are_not_the_method_s_own():
 
 
 def test_a_card_names_the_second_pool_below_the_runs_root(monkeypatch, tmp_path):
-    from training.best_response import outside_the_paper
+    from training.algorithms.best_response import outside_the_paper
 
     monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path))
     pool = tmp_path / "fair" / "hsp_pool" / "pipeline" / "seed0"

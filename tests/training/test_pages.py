@@ -1,4 +1,5 @@
-"""The result pages' generated blocks: each command refills its own and leaves the prose alone (`training.pages`)."""
+"""The result pages' generated blocks: each command refills its own and leaves the prose alone
+(`training.evaluation.pages`)."""
 
 import json
 import shutil
@@ -6,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from training import heldout, paper_eval, partner_check
-from training.pages import refill_page
+from training.evaluation import heldout, paper_eval, partner_check
+from training.evaluation.pages import refill_page
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -1,4 +1,5 @@
-"""The paper's evaluations (`training.paper_eval`): real games of shipped policies, tables and figures from the JSON."""
+"""The paper's evaluations (`training.evaluation.paper_eval`): real games of shipped policies, tables and figures from
+the JSON."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from tests.agents.test_llm import FakeEndpoint
-from training import paper_eval
 from training.evaluate import evaluate
+from training.evaluation import paper_eval
 
 ZOO = Path(__file__).parents[2] / "agents" / "zoo"
 

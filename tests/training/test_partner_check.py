@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from study.protocol import load_config
-from training import partner_check
+from training.evaluation import partner_check
 
 SHIPPED = Path("results/partners/study_partners")
 
@@ -110,7 +110,8 @@ def test_the_committed_check_measured_the_agents_the_study_deploys_and_its_page_
     assert partner_check.table(document) in Path("docs/results/partner-check.md").read_text()
 
 
-def _document(layouts: dict[str, list[str]], command: str = "python -m training.partner_check", episodes: int = 5):
+def _document(layouts: dict[str, list[str]], command: str = "python -m training.evaluation.partner_check",
+              episodes: int = 5):
     rows = [{"layout": layout, "label": label, "seat": 0} for layout, labels in layouts.items() for label in labels]
     return {"command": command, "config": "c.toml", "episodes": episodes, "seeds": list(range(900, 900 + episodes)),
             "goals": partner_check.GOALS, "reference": "greedy", "rows": rows}
@@ -118,7 +119,8 @@ def _document(layouts: dict[str, list[str]], command: str = "python -m training.
 
 def test_one_layout_checked_again_replaces_its_rows_and_keeps_the_others():
     old = _document({"forced_coordination": ["MEP", "IBTS"], "pipeline": ["MEP", "IBTS"], "pipeline_3": ["MEP"]})
-    new = _document({"pipeline": ["MEP", "IBTS"]}, command="python -m training.partner_check --layouts pipeline")
+    new = _document({"pipeline": ["MEP", "IBTS"]},
+                    command="python -m training.evaluation.partner_check --layouts pipeline")
     for row in new["rows"]:
         row["new"] = True
     merged = partner_check.merge(old, new, ("pipeline",))

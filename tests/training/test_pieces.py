@@ -2,9 +2,9 @@ import numpy as np
 import torch
 
 from agents.networks import StackedMLP
-from training.gae import compute_gae
-from training.mappo import MappoConfig, build_population, mep_bonus
-from training.ppo import ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
+from training.algorithms.gae import compute_gae
+from training.algorithms.mappo import MappoConfig, build_population, mep_bonus
+from training.algorithms.ppo import ValueNorm, approx_kl, clip_grad_norm_per_member, policy_loss, value_loss
 
 
 def gae_loop(rewards, values, next_value, dones, gamma, lam):

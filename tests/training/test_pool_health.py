@@ -10,7 +10,7 @@ import torch
 
 from overcooked.layouts import get_layout
 from overcooked.observe import global_vector_size, vector_size
-from training.mappo import PRESETS, RESEED_SEED_OFFSET, build_population, reseed_teams, train
+from training.algorithms.mappo import PRESETS, RESEED_SEED_OFFSET, build_population, reseed_teams, train
 from training.tracking import read_metrics
 
 SMOKE = dataclasses.replace(PRESETS["smoke"][1], layout="forced_coordination", teams=3, num_games=2, rollout_steps=400,

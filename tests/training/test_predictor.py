@@ -8,7 +8,7 @@ from overcooked.features import predictor_features
 from overcooked.layouts import LAYOUTS
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
-from training.predictor import PredictorConfig, fit, make_dataset, quality_scores, split
+from training.algorithms.predictor import PredictorConfig, fit, make_dataset, quality_scores, split
 
 
 def episode_features(layout, agents, seed, horizon=60):

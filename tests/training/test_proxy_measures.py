@@ -1,4 +1,4 @@
-"""The human proxy's teams measured as the human-human trials are (`training.proxy_measures`)."""
+"""The human proxy's teams measured as the human-human trials are (`training.evaluation.proxy_measures`)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from training import proxy_measures
 from training.evaluate import evaluate
-from training.proxy_measures import HUMANS, ProxyMeasuresConfig
+from training.evaluation import proxy_measures
+from training.evaluation.proxy_measures import HUMANS, ProxyMeasuresConfig
 
 ROOT = Path(__file__).parents[2]
 ZOO = ROOT / "agents" / "zoo"

@@ -10,11 +10,20 @@ from agents.specs import load_agent
 from overcooked.layouts import LAYOUTS
 from overcooked.rules import RulesConfig
 from tests.training import toy_method
-from training.experiment import ExperimentError, load, parse
-from training.fair_report import collect, draw, render
-from training.methods import METHODS, REGISTRY, STAGES, Method, derived_seed, paper_methods, register, unregister
-from training.sweep import main as sweep_main
-from training.sweep import run_node
+from training.evaluation.fair_report import collect, draw, render
+from training.experiments.experiment import ExperimentError, load, parse
+from training.experiments.methods import (
+    METHODS,
+    REGISTRY,
+    STAGES,
+    Method,
+    derived_seed,
+    paper_methods,
+    register,
+    unregister,
+)
+from training.experiments.sweep import main as sweep_main
+from training.experiments.sweep import run_node
 
 ROOT = Path(__file__).resolve().parents[2]
 

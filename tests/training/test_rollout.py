@@ -12,9 +12,9 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import LAYOUTS
 from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
-from training import best_response, distill, gamma, mappo, predictor, rollout
-from training.ppo import Population, ValueNorm
-from training.rollout import EpisodeTracker, SeatPlay, TeamPlay, play, team_scores
+from training.algorithms import best_response, distill, gamma, mappo, predictor, rollout
+from training.algorithms.ppo import Population, ValueNorm
+from training.algorithms.rollout import EpisodeTracker, SeatPlay, TeamPlay, play, team_scores
 
 ROOT = Path(__file__).resolve().parents[2]
 LAYOUT = LAYOUTS["forced_coordination_3"]
@@ -130,12 +130,13 @@ def _entry_point_calls(tmp_path, monkeypatch) -> list[str]:
 
 def test_every_trainer_and_data_collector_plays_through_the_one_loop(tmp_path, monkeypatch):
     calls = _entry_point_calls(tmp_path, monkeypatch)
-    assert set(calls) == {"training.mappo", "training.best_response", "training.distill", "training.gamma",
-                          "training.predictor"}
+    assert set(calls) == {"training.algorithms.mappo", "training.algorithms.best_response",
+                          "training.algorithms.distill", "training.algorithms.gamma",
+                          "training.algorithms.predictor"}
 
 
 def test_no_other_module_of_training_steps_an_environment():
-    """Only `training.rollout` calls `<env>.step(...)`: a new loop elsewhere would fork what `play` does."""
+    """Only `training.algorithms.rollout` calls `<env>.step(...)`: a new loop elsewhere would fork what `play` does."""
     stepping = []
     for path in sorted((ROOT / "training").rglob("*.py")):
         if path.name == "rollout.py":
@@ -144,4 +145,4 @@ def test_no_other_module_of_training_steps_an_environment():
             if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "step"
                     and "env" in ast.unparse(node.func.value).lower()):
                 stepping.append(f"{path.relative_to(ROOT)}:{node.lineno}")
-    assert not stepping, f"environment stepped outside training.rollout.play: {stepping}"
+    assert not stepping, f"environment stepped outside training.algorithms.rollout.play: {stepping}"

@@ -15,9 +15,9 @@ from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
 from tests.training.test_best_response import sp_run  # noqa: F401  (the module's self-play pool fixture)
 from tests.training.test_mixed_pool import FEATURES, GAMES, SEATS, SLOTS, always
-from training.best_response import BestResponseConfig, make_partners, train
-from training.partners import LearnerCopy, PoolPartners, RandomWarmup, SelfCopy
-from training.rollout import N_ACTIONS
+from training.algorithms.best_response import BestResponseConfig, make_partners, train
+from training.algorithms.partners import LearnerCopy, PoolPartners, RandomWarmup, SelfCopy
+from training.algorithms.rollout import N_ACTIONS
 
 
 def learner_that_picks(action: Action, inputs: int = FEATURES) -> StackedMLP:
@@ -111,7 +111,7 @@ def test_a_best_response_with_its_copies_trains_and_resumes(sp_run, tmp_path):  
 
 def test_the_selfplay_variants_give_their_best_responses_the_share(tmp_path):
     from tests.training.test_variants import FAIR
-    from training.experiment import load
+    from training.experiments.experiment import load
 
     fair = load(FAIR, runs=tmp_path)
     scope = "pipeline/seed1"
@@ -126,7 +126,7 @@ def test_the_selfplay_variants_give_their_best_responses_the_share(tmp_path):
 
 
 def test_a_learner_warm_started_from_a_best_response_acts_as_it_did_and_ignores_new_inputs():
-    from training.best_response import warm_start
+    from training.algorithms.best_response import warm_start
 
     source = StackedMLP(1, [FEATURES, 8, N_ACTIONS])
     target = StackedMLP(1, [FEATURES + 3, 8, N_ACTIONS])  # a teacher: its c_t after the observation

@@ -8,12 +8,12 @@ import pytest
 import torch
 import tyro
 
-from training import archive as archives
-from training.best_response import BestResponseConfig, shown_run
-from training.experiment import ExperimentError, load, parse, select
-from training.fair_report import budget_problems, method_budgets
-from training.loop import CHECKPOINT_FILE
-from training.methods import derived_seed
+from training.algorithms.best_response import BestResponseConfig, shown_run
+from training.algorithms.loop import CHECKPOINT_FILE
+from training.experiments import archive as archives
+from training.experiments.budgets import budget_problems, method_budgets
+from training.experiments.experiment import ExperimentError, load, parse, select
+from training.experiments.methods import derived_seed
 
 ROOT = Path(__file__).resolve().parents[2]
 FAIR = ROOT / "experiments" / "fair.toml"
@@ -113,7 +113,7 @@ def test_an_archived_warmup_keeps_the_critics_its_teachers_copy(fair, tmp_path):
 
 def test_the_smoke_ibts_trains_its_teachers_from_one_warmup(tmp_path):
     """experiments/smoke.toml's IBTS with a shared warm-up, each node run as the sweep's Ray task runs it."""
-    from training.sweep import run_node
+    from training.experiments.sweep import run_node
 
     smoke = parse(SMOKE.read_text() + SMOKE_WARMUP, SMOKE, runs=tmp_path)
     chosen = select(smoke, ["distill/forced_coordination"])

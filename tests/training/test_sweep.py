@@ -13,12 +13,12 @@ import torch
 import tyro
 
 from overcooked.layouts import get_layout
-from training.best_response import BestResponseConfig, outside_the_paper
-from training.distill import DistillConfig
-from training.experiment import ExperimentError, Node, load, parse, select, topological
-from training.gamma import GammaConfig
-from training.mappo import PRESETS, MappoConfig
-from training.sweep import NodeError, check_clean, check_resumable, main, run_node
+from training.algorithms.best_response import BestResponseConfig, outside_the_paper
+from training.algorithms.distill import DistillConfig
+from training.algorithms.gamma import GammaConfig
+from training.algorithms.mappo import PRESETS, MappoConfig
+from training.experiments.experiment import ExperimentError, Node, load, parse, select, topological
+from training.experiments.sweep import NodeError, check_clean, check_resumable, main, run_node
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "experiments" / "study.toml"
@@ -36,10 +36,10 @@ def study(tmp_path):
 
 def parsed(node: Node) -> object:
     """The config the node's trainer will run with: its command line parsed as the trainer parses it."""
-    if node.module == "training.mappo":
+    if node.module == "training.algorithms.mappo":
         return tyro.cli(MappoConfig, default=PRESETS[node.argv[0]][1], args=list(node.argv[1:]))
-    config = {"training.best_response": BestResponseConfig, "training.gamma": GammaConfig,
-              "training.distill": DistillConfig}[node.module]
+    config = {"training.algorithms.best_response": BestResponseConfig, "training.algorithms.gamma": GammaConfig,
+              "training.algorithms.distill": DistillConfig}[node.module]
     return tyro.cli(config, args=list(node.argv))
 
 
@@ -101,8 +101,9 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
                 meta["vae"]["episodes_per_team"], meta["vae"]["chunk"], meta["vae"]["shape"]["z_dim"],
                 meta["vae"]["shape"]["hidden"]), meta_file
         card = (meta_file.parent / "README.md").read_text()
-        assert f"Reproduce: `python -m training.sweep experiments/study.toml --only {export.id}`" in card, meta_file
-        pool = re.search(r"\(pool: python -m training\.mappo (\w+) ([^;)]*)", card)
+        reproduce = f"Reproduce: `python -m training.experiments.sweep experiments/study.toml --only {export.id}`"
+        assert reproduce in card, meta_file
+        pool = re.search(r"\(pool: python -m training\.algorithms\.mappo (\w+) ([^;)]*)", card)
         if pool:  # the pool's command, in the card of its best response
             flags = re.sub(r"--run-dir \S+", "", pool.group(2)).split()
             given = {flag[2:].replace("-", "_") for flag in flags if flag.startswith("--")}  # the card's own
@@ -119,7 +120,7 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             pool_config = parsed(nodes[f"ibts_pool/{setting}"])
             assert (pool_config.seed, pool_config.influence_lambda, pool_config.mep_lambda, pool_config.teams) == (
                 200, 5.0, 0.01, 5), meta_file
-            if "training.sweep" in ibts:  # made by this file's own node: the pool is the file's
+            if "training.experiments.sweep" in ibts:  # made by this file's own node: the pool is the file's
                 assert ibts[ibts.index("--only") + 1] == export.id, meta_file
                 assert Path(meta["predictor"]["pool_run"]).parts[-2:] == ("ibts_pool", setting), meta_file
             else:  # made before the sweep, by a command that names the pool's flags
@@ -148,7 +149,7 @@ def test_every_node_writes_below_its_own_run_dir_or_the_zoo(file, tmp_path):
             if flag in argv:
                 target = Path(argv[argv.index(flag) + 1])
                 assert target.is_relative_to(node.run_dir) or target == node.zoo_target, (node.id, target)
-        if node.module in ("training.mappo", "training.best_response"):
+        if node.module in ("training.algorithms.mappo", "training.algorithms.best_response"):
             assert "--run-dir" in argv and "--no-progress" in argv, node.id
     if file == SMOKE:
         assert experiment.zoo == tmp_path / "smoke" / "zoo"
@@ -171,7 +172,8 @@ methods = ["sp", "fcp"]
      r"fcp/cramped_room: missing dependency: after = 'mep/cramped_room' names no node"),
     (MINIMAL + "[settings.cramped_room.sp]\nafter = [\"export/cramped_room/fcp\"]\n",
      r"cycle: (sp/cramped_room|fcp/cramped_room|export/cramped_room/fcp)( needs [^ ]+)+"),
-    (MINIMAL + "[stages.fcp]\npool_size = 3\n", r"\[stages.fcp\]: unknown flag 'pool_size' for training.best_response"),
+    (MINIMAL + "[stages.fcp]\npool_size = 3\n",
+     r"\[stages.fcp\]: unknown flag 'pool_size' for training.algorithms.best_response"),
     (MINIMAL + "[settings.cramped_room.sp]\nteams = \"five\"\n", r"teams = 'five' is not a int"),
     (MINIMAL + "[settings.cramped_room.sp]\ninfluence_baseline = \"median\"\n", r"expected one of \['classifier'"),
     (MINIMAL + "[stages.fcp]\npool_run = \"elsewhere\"\n", r"'pool_run' is set by the graph"),
@@ -181,7 +183,7 @@ methods = ["sp", "fcp"]
     (MINIMAL.replace('name = "t"', 'name = "t"\nteam = 3'), r"unknown top-level key\(s\) \['team'\]"),
     (MINIMAL.replace('name = "t"', ""), r"give the experiment a name"),
     (MINIMAL + "[settings.cramped_room.sp]\ngpus = 1\n[settings.cramped_room.fcp]\ngpus = 1\n",
-     r"fcp/cramped_room: gpus = 1.0, but training.best_response runs on the CPU only"),
+     r"fcp/cramped_room: gpus = 1.0, but training.algorithms.best_response runs on the CPU only"),
 ])
 def test_bad_files_are_named(text, message, tmp_path):
     with pytest.raises(ExperimentError, match=message) as error:
@@ -237,7 +239,8 @@ def test_dry_run_prints_the_nodes_their_dependencies_and_commands(tmp_path, caps
     assert out.startswith(f"smoke: 2 nodes, 0 done; runs in {tmp_path / 'smoke'}")
     assert "fcp/forced_coordination  [waiting for sp/forced_coordination]  1 CPU\n    after: sp/forced_coordination\n" \
         in out
-    assert (f"$ python -m training.best_response --pool-run {tmp_path}/smoke/sp/forced_coordination --method fcp "
+    assert (f"$ python -m training.algorithms.best_response --pool-run {tmp_path}/smoke/sp/forced_coordination "
+            f"--method fcp "
             f"--run-dir {tmp_path}/smoke/fcp/forced_coordination") in out
     assert "export" not in out and not (tmp_path / "smoke").exists()  # nothing was run or written
 
@@ -253,7 +256,8 @@ def test_writing_the_zoo_needs_a_clean_work_tree(tmp_path):
     _git(repo, "init", "-q")
     _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "add", ".")
     _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
-    node = Node("export/s/sp", "export", "s", "s", "training.export", (), tmp_path / "run", None, zoo=repo / "zoo",
+    node = Node("export/s/sp", "export", "s", "s", "training.algorithms.export", (), tmp_path / "run", None,
+                zoo=repo / "zoo",
                 zoo_target=repo / "zoo" / "s" / "sp")
     (repo / "zoo" / "heldout.json").write_text("{}\n")  # what the zoo's own writers leave does not count
     check_clean(node, repo)
@@ -271,7 +275,7 @@ def test_a_run_made_with_other_flags_is_not_continued(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
     (run / "config.json").write_text(json.dumps({"config": {"total_env_steps": 800, "teams": 5}}))
-    node = Node("sp/s", "sp", "s", "s", "training.mappo", (), run, "done.json",
+    node = Node("sp/s", "sp", "s", "s", "training.algorithms.mappo", (), run, "done.json",
                 flags={"total_env_steps": 1000, "teams": 5})
     with pytest.raises(NodeError, match=r"sp/s: .* holds a run with other flags: total_env_steps 800 \(file: 1000\)"):
         check_resumable(node)
@@ -315,7 +319,8 @@ def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(
     pytest.importorskip("ray")
     env = {**os.environ, "IBTS_RUNS_DIR": str(tmp_path)}
     env.pop("RAY_ADDRESS", None)
-    sweep = [sys.executable, "-m", "training.sweep", str(SMOKE), "--only", "fcp", "--no-progress", "--cpus", "2"]
+    sweep = [sys.executable, "-m", "training.experiments.sweep", str(SMOKE), "--only", "fcp", "--no-progress",
+             "--cpus", "2"]
     sp, fcp = tmp_path / "smoke" / "sp" / "forced_coordination", tmp_path / "smoke" / "fcp" / "forced_coordination"
     updates = 10_000 // 200  # smoke.toml: 10k env-steps per team, 4 games x 50 steps per update
 
@@ -371,10 +376,10 @@ def test_a_killed_node_resumes_on_the_next_sweep_and_finished_nodes_are_skipped(
 
 
 def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
-    from training.sweep import status
+    from training.experiments.sweep import status
 
     run = tmp_path / "fcp"
-    node = Node("fcp/s", "fcp", "s", "s", "training.best_response", (), run, "done.json", deps=("sp/s",),
+    node = Node("fcp/s", "fcp", "s", "s", "training.algorithms.best_response", (), run, "done.json", deps=("sp/s",),
                 flags={"total_env_steps": 1000})
     assert status(node, set()) == "waiting for sp/s" and status(node, {"sp/s"}) == "ready"
     run.mkdir()
@@ -390,11 +395,11 @@ def test_the_status_of_a_node_follows_its_run_dir(tmp_path):
 
 def test_a_node_done_before_its_inputs_ran_again_says_so_and_is_not_redone_by_itself(tmp_path, capsys,
                                                                                       monkeypatch):
-    from training.sweep import status
-    from training.sweep_plan import outdated_inputs
+    from training.experiments.sweep import status
+    from training.experiments.sweep_plan import outdated_inputs
 
-    pool = Node("sp/s", "sp", "s", "s", "training.mappo", (), tmp_path / "sp", "done.json")
-    node = Node("fcp/s", "fcp", "s", "s", "training.best_response", (), tmp_path / "fcp", "done.json",
+    pool = Node("sp/s", "sp", "s", "s", "training.algorithms.mappo", (), tmp_path / "sp", "done.json")
+    node = Node("fcp/s", "fcp", "s", "s", "training.algorithms.best_response", (), tmp_path / "fcp", "done.json",
                 deps=("sp/s",), flags={"total_env_steps": 1000})
     nodes = {"sp/s": pool, "fcp/s": node}
     for run, config in ((pool.run_dir, {}), (node.run_dir, {"total_env_steps": 1000})):
@@ -424,7 +429,7 @@ def test_a_node_done_before_its_inputs_ran_again_says_so_and_is_not_redone_by_it
 
 
 def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_below_them(tmp_path):
-    from training.sweep_plan import ranked, work
+    from training.experiments.sweep_plan import ranked, work
 
     fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
     order = ranked(fair, list(fair.nodes.values()))
@@ -447,7 +452,7 @@ def test_ready_nodes_are_ranked_paper_first_then_by_replicate_then_by_the_work_b
 
 def test_measured_wall_times_rank_a_stage_that_is_slow_per_env_step_first(tmp_path):
     """IBTS's pool has the fewest env-steps below it, but once seed 0 shows it slow, seed 1's starts first."""
-    from training.sweep_plan import ranked
+    from training.experiments.sweep_plan import ranked
 
     fair = load(ROOT / "experiments" / "fair.toml", runs=tmp_path)
     pools = [fair.nodes[f"{stage}/pipeline/seed1"] for stage in ("ibts_pool", "sp", "mep_pool")]
@@ -475,8 +480,8 @@ def _downstream(nodes: list[Node], node_id: str) -> set[str]:
 def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a_failure_blocks(tmp_path, capsys):
     """The sweep's queue on a real local Ray with fake stages: order, the core limit, failures."""
     ray = pytest.importorskip("ray")
-    from training.sweep import _run_queue
-    from training.sweep_plan import ranked
+    from training.experiments.sweep import _run_queue
+    from training.experiments.sweep_plan import ranked
 
     smoke = load(SMOKE, runs=tmp_path)
     todo = list(smoke.nodes.values())
@@ -519,7 +524,7 @@ def test_the_queue_starts_the_best_ready_node_on_each_free_core_and_skips_what_a
 
 def test_the_dry_run_estimates_the_work_left_from_the_finished_nodes(tmp_path, capsys, monkeypatch):
     from tests.training.tiny import tiny_toml
-    from training.sweep_plan import estimate
+    from training.experiments.sweep_plan import estimate
 
     file = tmp_path / "tiny.toml"
     file.write_text(tiny_toml(seeds=(0, 1)))
@@ -571,7 +576,7 @@ fcp = { warmup_env_steps = 450 }
 
 def test_a_second_sweep_of_a_running_experiment_is_refused_and_names_the_first(tmp_path, capsys, monkeypatch):
     from tests.training.tiny import tiny_toml
-    from training.sweep import _hold_experiment, running_sweep
+    from training.experiments.sweep import _hold_experiment, running_sweep
 
     file = tmp_path / "tiny.toml"
     file.write_text(tiny_toml())
@@ -614,7 +619,8 @@ def test_a_result_records_the_stages_own_wall_time_when_an_earlier_task_ran_it(t
 @pytest.mark.skipif(not Path("/proc/self/autogroup").exists(), reason="Linux autogroup only")
 def test_a_detached_sweep_gives_its_scheduling_group_its_niceness():
     """Under autogroup, `nice` ranks only within a session: a sweep leading its own session renices its group."""
-    code = "from training.sweep import yield_as_niced as y; print(y()); print(open('/proc/self/autogroup').read())"
+    code = ("from training.experiments.sweep import yield_as_niced as y; print(y()); "
+            "print(open('/proc/self/autogroup').read())")
     run = [sys.executable, "-c", code]
     detached = subprocess.run(["nice", "-n", "7", *run], cwd=ROOT, capture_output=True, text=True, timeout=120,
                               start_new_session=True)
@@ -631,7 +637,7 @@ def test_a_detached_sweep_gives_its_scheduling_group_its_niceness():
 def test_until_leaves_what_would_not_finish_in_time_and_starts_the_next_best_that_would(tmp_path, capsys):
     """`--until`: a ready node expected to run past the deadline stays for a later sweep, with its dependents."""
     ray = pytest.importorskip("ray")
-    from training.sweep import _run_queue
+    from training.experiments.sweep import _run_queue
 
     smoke = load(SMOKE, runs=tmp_path)
     todo = list(smoke.nodes.values())
@@ -665,7 +671,7 @@ def test_a_node_fits_the_deadline_by_the_time_its_stage_took_before(tmp_path):
     from datetime import datetime, timedelta
 
     from tests.training.tiny import tiny_toml
-    from training.sweep_plan import fits_by
+    from training.experiments.sweep_plan import fits_by
 
     tiny = parse(tiny_toml(seeds=(0, 1)), tmp_path / "tiny.toml", runs=tmp_path)
     sp0, sp1 = tiny.nodes["sp/forced_coordination/seed0"], tiny.nodes["sp/forced_coordination/seed1"]

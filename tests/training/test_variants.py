@@ -10,13 +10,14 @@ import tyro
 
 from overcooked.layouts import get_layout
 from tests.training.tiny import tiny_toml
-from training.best_response import BestResponseConfig
-from training.distill import DistillConfig
-from training.experiment import ExperimentError, load, parse, select
-from training.fair_eval import EvaluationConfig
-from training.fair_report import budget_problems, budget_table, collect, method_budgets, render
-from training.methods import derived_seed
-from training.variants import describe_flags
+from training.algorithms.best_response import BestResponseConfig
+from training.algorithms.distill import DistillConfig
+from training.evaluation.fair_eval import EvaluationConfig
+from training.evaluation.fair_report import collect, render
+from training.experiments.budgets import budget_problems, budget_table, method_budgets
+from training.experiments.experiment import ExperimentError, load, parse, select
+from training.experiments.methods import derived_seed
+from training.experiments.variants import describe_flags
 
 ROOT = Path(__file__).resolve().parents[2]
 FAIR = ROOT / "experiments" / "fair.toml"
@@ -98,8 +99,8 @@ def varied(tmp_path):
 
 
 def parsed(node):
-    config = {"training.best_response": BestResponseConfig, "training.distill": DistillConfig,
-              "training.fair_eval": EvaluationConfig}[node.module]
+    config = {"training.algorithms.best_response": BestResponseConfig, "training.algorithms.distill": DistillConfig,
+              "training.evaluation.fair_eval": EvaluationConfig}[node.module]
     return tyro.cli(config, args=list(node.argv))
 
 
@@ -194,7 +195,7 @@ fcp = { warmup_env_steps = 1 }
 
 @pytest.mark.parametrize(("extra", "methods", "message"), [
     (ONE.replace("warmup_env_steps", "warmup_steps"), "v", r"fair.toml: \[variants.v\].fcp: unknown flag "
-                                                           r"'warmup_steps' for training.best_response"),
+                                                           r"'warmup_steps' for training.algorithms.best_response"),
     (ONE.replace("= 1 }", "= 1.5 }"), "v", r"\[variants.v\].fcp: warmup_env_steps = 1.5 is not a int"),
     (ONE.replace('"fcp"', '"vdn"'), "v", r"\[variants.v\]: method = 'vdn': a variant varies one of the paper's"),
     (ONE.replace('"fcp"', '"sp"'), "v", r"method = 'sp': .* \(SP has no best-response stage to vary\)"),
@@ -296,7 +297,7 @@ fcp = { warmup_env_steps = 450 }
 
 def test_a_tiny_variant_trains_on_its_methods_pool_and_is_evaluated_and_reported(tmp_path):
     """The SP pool, then the FCP variant on it and its evaluation, each run as the sweep's task runs it."""
-    from training.sweep import run_node
+    from training.experiments.sweep import run_node
 
     experiment = parse(TINY, tmp_path / "tiny.toml", runs=tmp_path)
     chosen = select(experiment, ["evaluate/*/fcp-warmup"])

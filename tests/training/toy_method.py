@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from training.methods import Method
-from training.stages import BEST_RESPONSE_WIRED, Stage
+from training.experiments.methods import Method
+from training.experiments.stages import BEST_RESPONSE_WIRED, Stage
 
 if TYPE_CHECKING:
-    from training.nodes import Node
-    from training.variants import Variant
-    from training.wiring import Builder, Scope
+    from training.experiments.nodes import Node
+    from training.experiments.variants import Variant
+    from training.experiments.wiring import Builder, Scope
 
 
 def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget: int | None,
@@ -26,5 +26,5 @@ def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget:
 METHOD = Method(
     name="toy", label="TOY", colour="#bcbd22", pool="sp", needs="sp", best_response=("toy",), wire=best_response,
     in_paper=False,
-    stages={"toy": Stage("training.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
+    stages={"toy": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
                          budget=True, seed_offset=40)})
