@@ -80,7 +80,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
     if settings.study_config is not None:  # e.g. `make serve`: the demo study is open at once
         config = await asyncio.to_thread(load_config, settings.study_config, agent_check=agent_problem)
-        app.state.study_run_id = await asyncio.to_thread(app.state.study.ensure_run, config)
+        app.state.study_run_id = await asyncio.to_thread(app.state.study.enrollment.ensure_run, config)
     sweeper = asyncio.create_task(_sweep_abandoned(app, settings))
     yield
     sweeper.cancel()
@@ -97,7 +97,7 @@ async def _sweep_abandoned(app: FastAPI, settings: Settings) -> None:
     while True:
         await asyncio.sleep(settings.sweep_interval_s)
         try:
-            await asyncio.to_thread(flow.sweep_open_runs)
+            await asyncio.to_thread(flow.units.sweep_open_runs)
             await room_actions.hold_ended_games(rooms, flow)
             await rooms.evict_idle(settings.room_idle_s)
         except Exception:  # noqa: BLE001 - a failed sweep is retried at the next interval

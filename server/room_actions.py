@@ -22,7 +22,7 @@ ABANDONED = "the session ended after a long time without activity"
 
 async def hold_ended_games(rooms: RoomRegistry, flow: StudyFlow) -> None:
     """Pause the live rooms of games the backfill rule ended (their unit was abandoned)."""
-    for game_id in flow.take_games_to_hold():
+    for game_id in flow.units.take_games_to_hold():
         if game_id in rooms.rooms:
             await rooms.rooms[game_id].hold(ABANDONED)
 

@@ -63,6 +63,7 @@ from server.schemas import (
     SummaryRow,
 )
 from server.study_flow import StudyFlow
+from server.study_units import Units, finish, get_run
 from study.protocol import StudyConfig, phases
 
 SCORE_DEFINITION = """Scores. Participants were shown points: the delivery reward (rules.delivery_reward, 20) per soup
@@ -94,7 +95,7 @@ class Card:
 def unstarted(flow: StudyFlow, run_id: int) -> tuple[str, list[Card]]:
     """The run's title and a card per participant who has not started (active, at the first phase)."""
     with flow.sessions() as db:
-        run = flow.get_run(db, run_id)
+        run = get_run(db, run_id)
         cards = [Card(code=p.code, condition=p.condition, is_pilot=p.is_pilot)
                  for p in q.participants_of(db=db, study_run_id=run_id)
                  if p.phase_index == 0 and p.status == ParticipantStatus.ACTIVE]
@@ -110,7 +111,7 @@ def release(flow: StudyFlow, run_id: int, options: ReleaseOptions) -> bytes:
 def monitor(flow: StudyFlow, run_id: int, rooms: dict[int, GameRoom]) -> Monitor:
     """Every participant and team: phase, current game (layout, partner, step, score, waiting for), connection."""
     with flow.sessions() as db:
-        run = flow.get_run(db, run_id)
+        run = get_run(db, run_id)
         config = flow.config(run)
         people = q.participants_of(db=db, study_run_id=run_id)
         excluded = {e.participant_id: e.reason for e in q.exclusions_of(db=db, participant_ids=[p.id for p in people])}
@@ -198,7 +199,7 @@ def _game_line(game_id: int, layout: str, partner: str, games: dict[int, Game],
 def games_of_run(flow: StudyFlow, run_id: int) -> list[RunGame]:
     """Every game of a run, newest first, for the replay list: who played it, its place, status, steps, score."""
     with flow.sessions() as db:
-        flow.get_run(db, run_id)
+        get_run(db, run_id)
         assignments = [a for a in q.assignments_of(db=db, study_run_id=run_id) if a.game_id]
         game_ids = [a.game_id for a in assignments if a.game_id]
         games = q.games_by_id(db=db, game_ids=game_ids)
@@ -275,8 +276,8 @@ def end_team(flow: StudyFlow, team_id: int, reason: str) -> list[int]:
         team.status = TeamStatus.DROPPED
         for member in q.members(db=db, team_id=team_id):
             if member.status == ParticipantStatus.ACTIVE:
-                flow.finish(db, run, member, ParticipantStatus.PARTIAL, config.completion_codes.partial,
-                            f"team ended: {reason}")
+                finish(config, db, member, ParticipantStatus.PARTIAL, config.completion_codes.partial,
+                       f"team ended: {reason}")
         running = [a.game_id for a in q.assignments_of(db=db, study_run_id=run.id)
                    if a.team_id == team_id and a.game_id]
         games = q.games_by_id(db=db, game_ids=[g for g in running if g])
@@ -320,8 +321,9 @@ def replacement(flow: StudyFlow, game_id: int, seat: int) -> tuple[str, Any, int
                 if humans[member.team_seat or 0] == seat and member.status == ParticipantStatus.ACTIVE \
                         and run is not None:
                     # they played part of the study: the partial code, as a participant whose team was ended
-                    flow.finish(db, run, member, ParticipantStatus.DROPPED, flow.config(run).completion_codes.partial,
-                                f"seat {seat} of game {game_id} given to {spec}")
+                    config = flow.config(run)
+                    finish(config, db, member, ParticipantStatus.DROPPED, config.completion_codes.partial,
+                           f"seat {seat} of game {game_id} given to {spec}")
             left = [m for m in q.members(db=db, team_id=team.id) if m.status == ParticipantStatus.ACTIVE]
             if team.status == TeamStatus.ACTIVE and not left:
                 team.status = TeamStatus.DROPPED  # nobody left to play its other games; its order goes to the next unit
@@ -478,7 +480,7 @@ def short_games(flow: StudyFlow, db: Session, config: StudyConfig, assignments: 
         human = [seat.seat for seat in game.seats if seat.kind == "human"]
         short = set(minimum.short_seats(human, [row.sources for row in mine], seconds))
         for p in people:
-            if p.team_id == a.team_id and flow.human_seat(p, a) in short:
+            if p.team_id == a.team_id and Units.human_seat(p, a) in short:
                 out.setdefault(p.id, []).append(a.game_id or 0)
     return out
 
@@ -491,7 +493,7 @@ def completions(flow: StudyFlow, run_id: int) -> str:
     experimenter only (never released).
     """
     with flow.sessions() as db:
-        run = flow.get_run(db, run_id)
+        run = get_run(db, run_id)
         config = flow.config(run)
         people = q.participants_of(db=db, study_run_id=run_id)
         excluded = {e.participant_id: e.reason for e in q.exclusions_of(db=db, participant_ids=[p.id for p in people])}
@@ -522,7 +524,7 @@ def _row(obj: Any) -> dict[str, Any]:
 def export(flow: StudyFlow, run_id: int, *, include_pilot: bool = False) -> bytes:
     """The raw export: a zip of one CSV per table (this run's rows) and the config; pilots left out by default."""
     with flow.sessions() as db:
-        run = flow.get_run(db, run_id)
+        run = get_run(db, run_id)
         people = [p for p in q.participants_of(db=db, study_run_id=run_id) if include_pilot or not p.is_pilot]
         pilots = set() if include_pilot else _pilot_teams(db, run_id)
         ids = [p.id for p in people]

@@ -9,7 +9,8 @@
 - `on_leave` / `on_enter`: what leaving or entering the phase changes (a unit formed, a team complete, ...);
 - `refresh`: what a poll of the page does before it is described (the waiting room matches there).
 
-Everything runs inside the flow's lock and one transaction (`PhaseContext.db`); the flow commits.
+Everything runs inside the flow's lock and one transaction (`PhaseContext.db`); the flow commits. Matching, units and
+games go through `PhaseContext.units` (`server.study_units`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar
 
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
@@ -26,6 +27,7 @@ from server import crud
 from server import crud_study as q
 from server.errors import Conflict, Invalid
 from server.models import Assignment, GameStatus, Participant, ParticipantStatus, StudyRun, Team, TeamStatus
+from server.study_units import Units
 from server.study_views import (
     ConsentText,
     GameLength,
@@ -41,31 +43,11 @@ from study.instruments import INSTRUMENTS, AnswerError, score_answers
 from study.protocol import Phase, PhaseKind, Progress, QuestionConfig, StudyConfig
 
 
-class Flow(Protocol):
-    """What a phase asks of the study flow (`server.study_flow.StudyFlow`): units, games and their views.
-
-    Phases see the flow through this protocol only, so this module does not import the flow that walks them.
-    """
-
-    def match(self, db: Session, run: StudyRun, participant: Participant) -> None: ...
-
-    def form_team(self, db: Session, run: StudyRun, condition: str, people: list[Participant]) -> Team: ...
-
-    def assignment(self, db: Session, run: StudyRun, participant: Participant, phase: Phase) -> Assignment: ...
-
-    def create_game(self, db: Session, run: StudyRun, assignment: Assignment, *, human_seats: list[int],
-                    horizon: int, replaced: dict[int, str] | None = None) -> None: ...
-
-    def game_view(self, db: Session, run: StudyRun, assignment: Assignment, human_seat: int) -> StudyGame: ...
-
-    def human_seat(self, participant: Participant, assignment: Assignment) -> int: ...
-
-
 @dataclass(frozen=True)
 class PhaseContext:
     """A participant at their current phase, inside the flow's lock and transaction."""
 
-    flow: Flow
+    units: Units
     db: Session
     run: StudyRun
     config: StudyConfig
@@ -262,7 +244,7 @@ class PracticeHandler(PhaseHandler):
                               n_required=ctx.config.min_practice_games)
         if not played:
             return PracticeView(practice=count)
-        return PracticeView(practice=count, game=ctx.flow.game_view(ctx.db, ctx.run, played[-1], human_seat=0))
+        return PracticeView(practice=count, game=ctx.units.game_view(ctx.db, ctx.run, played[-1], human_seat=0))
 
     def progress(self, ctx: PhaseContext, consent_version: str | None) -> Progress:
         finished = _finished(ctx, q.practice_of(db=ctx.db, participant_id=ctx.participant.id))
@@ -282,13 +264,13 @@ class PracticeHandler(PhaseHandler):
                                 shown_name="practice partner", agent_spec=config.practice_partner, ai_seat=1)
         ctx.db.add(assignment)
         ctx.db.flush()
-        ctx.flow.create_game(ctx.db, ctx.run, assignment, human_seats=[0], horizon=config.practice_horizon)
+        ctx.units.create_game(ctx.db, ctx.run, assignment, human_seats=[0], horizon=config.practice_horizon)
         q.add_phase_event(db=ctx.db, participant=participant, phase=ctx.phase.name, kind="practice_game",
                           detail=f"game {assignment.game_id} on {layout}")
 
     def on_leave(self, ctx: PhaseContext) -> None:
         if ctx.config.conditions[ctx.participant.condition].n_humans == 1:
-            ctx.flow.form_team(ctx.db, ctx.run, ctx.participant.condition, [ctx.participant])
+            ctx.units.form_team(ctx.db, ctx.run, ctx.participant.condition, [ctx.participant])
 
 
 class WaitingHandler(PhaseHandler):
@@ -307,7 +289,7 @@ class WaitingHandler(PhaseHandler):
         return Progress(is_matched=ctx.participant.team_id is not None)
 
     def refresh(self, ctx: PhaseContext) -> None:
-        ctx.flow.match(ctx.db, ctx.run, ctx.participant)
+        ctx.units.match(ctx.db, ctx.run, ctx.participant)
 
     def on_enter(self, ctx: PhaseContext) -> None:
         ctx.participant.waiting_since = crud.now()
@@ -320,12 +302,12 @@ class GameHandler(PhaseHandler):
     view_model = GameView
 
     def view(self, ctx: PhaseContext) -> GameView:
-        assignment = ctx.flow.assignment(ctx.db, ctx.run, ctx.participant, ctx.phase)
-        seat = ctx.flow.human_seat(ctx.participant, assignment)
-        return GameView(game=ctx.flow.game_view(ctx.db, ctx.run, assignment, human_seat=seat))
+        assignment = ctx.units.assignment(ctx.db, ctx.run, ctx.participant, ctx.phase)
+        seat = ctx.units.human_seat(ctx.participant, assignment)
+        return GameView(game=ctx.units.game_view(ctx.db, ctx.run, assignment, human_seat=seat))
 
     def progress(self, ctx: PhaseContext, consent_version: str | None) -> Progress:
-        assignment = ctx.flow.assignment(ctx.db, ctx.run, ctx.participant, ctx.phase)
+        assignment = ctx.units.assignment(ctx.db, ctx.run, ctx.participant, ctx.phase)
         game = crud.get_game(db=ctx.db, game_id=assignment.game_id) if assignment.game_id else None
         return Progress(is_game_finished=game is not None and game.status == GameStatus.FINISHED)
 

@@ -118,12 +118,12 @@ def runs(flow: Flow) -> list[RunRow]:
 async def create_run(body: NewRun, flow: Flow) -> CreatedRun:
     """Validate a TOML config (every agent must load for its layout and seat) and open a run of it."""
     config = await asyncio.to_thread(load_config, body.config_toml, agent_check=agent_problem)
-    return CreatedRun(run_id=await asyncio.to_thread(flow.create_run, config))
+    return CreatedRun(run_id=await asyncio.to_thread(flow.enrollment.create_run, config))
 
 
 @router.post("/api/admin/runs/{run_id}/codes", dependencies=[Admin])
 async def make_codes(run_id: int, body: NewCodes, request: Request, flow: Flow) -> Codes:
-    codes = await asyncio.to_thread(flow.make_codes, run_id, body.condition, body.n, is_pilot=body.is_pilot)
+    codes = await asyncio.to_thread(flow.enrollment.make_codes, run_id, body.condition, body.n, is_pilot=body.is_pilot)
     base = str(request.base_url).rstrip("/")
     return Codes(codes=codes, links=[f"{base}/study?code={code}" for code in codes])
 
@@ -167,7 +167,7 @@ body {{ font-family: system-ui, sans-serif; margin: 1rem; color: #000; }}
 @router.get("/api/admin/runs/{run_id}/monitor", dependencies=[Admin])
 async def monitor(run_id: int, flow: Flow, rooms: Rooms) -> Monitor:
     """The live monitor; it first applies the backfill rule, so an abandoned unit shows as such (and is logged)."""
-    await asyncio.to_thread(flow.sweep, run_id)
+    await asyncio.to_thread(flow.units.sweep, run_id)
     await room_actions.hold_ended_games(rooms, flow)
     return await asyncio.to_thread(study_admin.monitor, flow, run_id, dict(rooms.rooms))
 

@@ -89,7 +89,8 @@ async def enroll(run_id: int, body: Enroll, request: Request, response: Response
     name = ENROLLED_COOKIE.format(run_id=run_id)
     # IBTS_ENROLL_PER_MIN a minute per address, IBTS_ENROLL_TOTAL_PER_MIN from all
     throttle(request, "enroll", settings.enroll_per_min, "enrollments", settings.enroll_total_per_min)
-    code = await asyncio.to_thread(flow.enroll, run_id, body.condition, body.external_id, request.cookies.get(name))
+    code = await asyncio.to_thread(flow.enrollment.enroll, run_id, body.condition, body.external_id,
+                                   request.cookies.get(name))
     response.set_cookie(name, code, max_age=ENROLLED_MAX_AGE_S, httponly=True, samesite="lax", path="/api/study",
                         secure=request.url.scheme == "https")
     await room_actions.hold_ended_games(rooms, flow)
@@ -99,4 +100,4 @@ async def enroll(run_id: int, body: Enroll, request: Request, response: Response
 @router.get("/open")
 def open_studies(flow: Flow) -> list[OpenStudy]:
     """Runs anyone may join (open enrollment), for the home page."""
-    return flow.open_runs()
+    return flow.enrollment.open_runs()

@@ -17,7 +17,7 @@ from server.crud_study import assignments_of
 from server.db import make_engine, make_sessions
 from server.models import Participant, Seat, StudyRun
 from server.release import ReleaseOptions, release
-from server.study_flow import seat_token
+from server.study_units import seat_token
 from study.release import ReleaseError, main, read_release, write_manifest
 from study.release_verify import verify_release
 from tests.server.live import LiveServer

@@ -32,7 +32,8 @@ from server.models import (
     StudyRun,
     Team,
 )
-from server.study_flow import TAKEN, StudyFlow
+from server.study_enrollment import TAKEN
+from server.study_flow import StudyFlow
 from study.protocol import DEMO_CONFIG, load_config
 from tests.server.conftest import database_url  # noqa: F401  (the fixture: SQLite, and PostgreSQL when set)
 
@@ -227,7 +228,7 @@ def test_two_server_processes_racing_on_one_panel_id_make_one_participant(databa
     migrate(settings)
     engine = make_engine(database_url)
     flows = [StudyFlow(make_sessions(engine)), StudyFlow(make_sessions(engine))]
-    run = flows[0].create_run(load_config(DEMO_CONFIG))
+    run = flows[0].enrollment.create_run(load_config(DEMO_CONFIG))
     lookup, barrier, local = q.participant_by_external_id, threading.Barrier(2, timeout=10), threading.local()
 
     def slow_lookup(**kwargs):
@@ -243,7 +244,7 @@ def test_two_server_processes_racing_on_one_panel_id_make_one_participant(databa
 
     def enroll_in(flow: StudyFlow) -> None:
         try:
-            codes.append(flow.enroll(run, "1h1a", "PID-2P"))
+            codes.append(flow.enrollment.enroll(run, "1h1a", "PID-2P"))
         except Conflict as error:  # the loser has no proof that it is the winner's browser
             refusals.append(str(error))
 
@@ -254,7 +255,7 @@ def test_two_server_processes_racing_on_one_panel_id_make_one_participant(databa
         thread.join(timeout=30)
     assert len(codes) == 1 and refusals == [TAKEN]
     local.waited = True  # this thread's lookup need not wait for another
-    assert flows[1].enroll(run, "1h1a", "PID-2P", proof=codes[0]) == codes[0]  # with the proof, the same code
+    assert flows[1].enrollment.enroll(run, "1h1a", "PID-2P", proof=codes[0]) == codes[0]  # the proof: the same code
     with flows[0].sessions() as db:
         assert [p.code for p in q.participants_of(db=db, study_run_id=run)] == codes
     engine.dispose()
@@ -333,15 +334,15 @@ def test_units_never_time_out_without_the_rule(tmp_path):
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'db.sqlite3'}")
     migrate(settings)
     flow = StudyFlow(make_sessions(make_engine(settings.database_url)))
-    run = flow.create_run(config)
-    code = flow.enroll(run, "1h1a", None)
+    run = flow.enrollment.create_run(config)
+    code = flow.enrollment.enroll(run, "1h1a", None)
     with flow.sessions() as db:
         participant = q.participant_by_code(db=db, code=code)
-        flow.form_team(db, db.get(StudyRun, run), "1h1a", [participant])
+        flow.units.form_team(db, db.get(StudyRun, run), "1h1a", [participant])
         db.commit()
         db.execute(update(Team).values(created_at=crud.now() - timedelta(days=30)))
         db.commit()
-    assert flow.sweep(run) == []
+    assert flow.units.sweep(run) == []
     with flow.sessions() as db:
         assert [t.status for t in q.teams_of(db=db, study_run_id=run)] == ["active"]
 
