@@ -97,11 +97,14 @@ class TrajectoryPredictor(nn.Module):
             torch.cat([torch.zeros(n, 1, dtype=torch.bool, device=valid.device), ~valid], dim=1)
         if self.training:
             c = self.encoder(tokens, src_key_padding_mask=padding)[:, 0]
-        else:  # the same function; the last layer computes only the summary token's output
-            for layer in self.encoder.layers[:-1]:
-                tokens = _layer_output(layer, tokens, padding)
-            c = _summary_output(self.encoder.layers[-1], tokens, padding)
-        return c, self.head(c)
+            return c, self.head(c)
+        # the same function; the last layer computes only the summary token's output. Iterating the ModuleList
+        # (not slicing it: a slice builds a new module) and calling F.linear keep Python's share small at batch 1
+        *inner, last = self.encoder.layers
+        for layer in inner:
+            tokens = _layer_output(layer, tokens, padding)
+        c = _summary_output(last, tokens, padding)
+        return c, F.linear(c, self.head.weight, self.head.bias)
 
 
 def _layer_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
@@ -143,9 +146,14 @@ def _summary_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding:
     mask = None if padding is None else \
         torch.zeros(n, 1, 1, t, dtype=x.dtype, device=x.device).masked_fill(padding[:, None, None], float("-inf"))
     attended = F.scaled_dot_product_attention(q, k, v, attn_mask=mask).permute(2, 0, 1, 3).reshape(n, d)
-    attended = attention.out_proj(attended)[:, None]
-    y = layer.norm1(query + layer.dropout1(attended))
-    y = layer.norm2(y + layer.dropout2(layer.linear2(layer.dropout(layer.activation(layer.linear1(y))))))
+    attended = F.linear(attended, attention.out_proj.weight, attention.out_proj.bias)[:, None]
+    # inference only (the caller's eval mode): dropout is the identity, and the norms and linears are called as
+    # their modules' forward calls them
+    norm1, norm2 = layer.norm1, layer.norm2
+    y = F.layer_norm(query + attended, norm1.normalized_shape, norm1.weight, norm1.bias, norm1.eps)
+    hidden = layer.activation(F.linear(y, layer.linear1.weight, layer.linear1.bias))
+    y = F.layer_norm(y + F.linear(hidden, layer.linear2.weight, layer.linear2.bias), norm2.normalized_shape,
+                     norm2.weight, norm2.bias, norm2.eps)
     return y[:, 0]
 
 
