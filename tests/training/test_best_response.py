@@ -4,13 +4,14 @@ from pathlib import Path
 
 import pytest
 import torch
+from safetensors.torch import load_file
 
 from agents.match import play_game
 from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import LAYOUTS
 from overcooked.rules import RulesConfig
 from training.algorithms.best_response import BestResponseConfig, load_pool, train
-from training.algorithms.export import ExportConfig, export
+from training.algorithms.export import ExportConfig, export, run_actors
 from training.algorithms.mappo import PRESETS
 from training.algorithms.mappo import train as train_mappo
 
@@ -83,6 +84,39 @@ def test_exported_policies_load_play_and_refuse_damage(sp_run, tmp_path):
     weights.unlink()
     with pytest.raises(AgentSpecError, match="missing weight file"):
         load_agent(str(out))
+
+
+def test_a_per_seat_export_plays_each_seat_s_own_best_response(sp_run, tmp_path):
+    """`--seat-run` per seat: seat s acts with run s's learner (one run trained at seat 0 only), the card and
+    meta.json name each run's recipe, and wrong inputs are refused before anything is written."""
+    def best_response(name: str, **flags) -> Path:
+        config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=1,
+                                    rollout_steps=50, total_env_steps=150, hidden=16, minibatch=50, epochs=1,
+                                    run_dir=str(tmp_path / name), progress=False, **flags)
+        return train(config)[0]
+
+    runs = [best_response("seat0", seat=0, seed=1), best_response("any", seed=2, warmup_env_steps=150)]
+    out = export(ExportConfig(seat_run=[str(r) for r in runs], out=str(tmp_path / "zoo" / "mep"), method="mep",
+                              episodes=1))
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["actors"] == ["seat0", "seat1"] and [s["seed"] for s in meta["seats"]] == [1, 2]
+    assert meta["env_steps"] == sum(s["env_steps"] for s in meta["seats"])
+    assert meta["outside_the_paper"] == ["one best response per seat, each with its own recipe",
+                                         "seat 1: its first 150 env-steps with uniformly random partners"]
+    card = (out / "README.md").read_text()
+    assert "Seat 0: Made by `training.algorithms.best_response --method mep`" in card
+    assert "actor trained at seat 0" in card and "Seat 1: Made by" in card
+    saved = load_file(str(out / "actor.safetensors"))
+    for seat, run in enumerate(runs):  # seat s holds run s's learner, weight for weight
+        learner = run_actors(run, 0, 2)["any"]
+        assert all(torch.equal(saved[f"seat{seat}.{name}"], tensor) for name, tensor in learner.items())
+    with pytest.raises(ValueError, match="either --run or one --seat-run"):
+        export(ExportConfig(out=str(tmp_path / "x")))
+    with pytest.raises(ValueError, match="2 seats, but 1 --seat-run"):
+        export(ExportConfig(seat_run=[str(runs[0])], out=str(tmp_path / "x")))
+    with pytest.raises(ValueError, match="best response's run"):
+        export(ExportConfig(seat_run=[str(runs[0]), str(sp_run)], out=str(tmp_path / "x")))
+    assert not (tmp_path / "x").exists()
 
 
 def test_forward_members_equals_stacked_forward():

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,10 +34,13 @@ from training.evaluate import evaluate
 class ExportConfig:
     """Write a policy directory from a training run."""
 
-    run: str
-    """Run directory (holds config.json and checkpoint.pt)."""
     out: str
     """Policy directory to write, e.g. agents/zoo/forced_coordination/sp."""
+    run: str = ""
+    """Run directory (holds config.json and checkpoint.pt)."""
+    seat_run: tyro.conf.UseAppendAction[list[str]] = field(default_factory=list)
+    """Instead of --run: one best response's run per seat, in seat order (repeat the flag). Seat s plays run s's
+    learner, so each seat may have its own recipe, as IBTS's teachers do; the card names each run."""
     method: str = "sp"
     """The method that trained the run (`training.experiments.methods`: sp, fcp, mep, gamma, ppo_bc, ...): meta.json's
     label."""
@@ -91,6 +94,10 @@ def run_horizons(info: dict) -> list[int]:
 
 
 def export(config: ExportConfig) -> Path:
+    if bool(config.run) == bool(config.seat_run):
+        raise ValueError("give either --run or one --seat-run per seat")
+    if config.seat_run:
+        return export_per_seat(config)
     run, out = Path(config.run), Path(config.out)
     info = json.loads((run / "config.json").read_text())
     done = json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {}
@@ -106,6 +113,48 @@ def export(config: ExportConfig) -> Path:
         meta["outside_the_paper"] = outside_the_paper(train_config)
     if train_config.get("gamma_vae"):  # partners decoded from a GAMMA VAE
         meta["vae"] = _vae_summary(Path(train_config["gamma_vae"]))
+    save_policy(out, actors, meta, card="(evaluating)\n")
+    meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}
+    save_policy(out, actors, meta, card=_card(meta, config.command))
+    return out
+
+
+def export_per_seat(config: ExportConfig) -> Path:
+    """A policy whose seat s is the learner of best response `config.seat_run[s]`, by that run's own recipe.
+
+    A run may have trained at that seat only or at every seat. meta.json keeps each run's config, env-steps, wall
+    time, seed and commit in seat order (`seats`); its top-level ones are seat 0's, its budget the runs' sum.
+    """
+    runs, out = [Path(run) for run in config.seat_run], Path(config.out)
+    infos = [json.loads((run / "config.json").read_text()) for run in runs]
+    dones: list[dict[str, Any]] = [json.loads((run / "done.json").read_text()) if (run / "done.json").exists()
+                                   else {} for run in runs]
+    configs = [info["config"] for info in infos]
+    layout = get_layout(configs[0].get("layout") or infos[0]["layout"])
+    if len(runs) != layout.n_agents:
+        raise ValueError(f"{layout.name} has {layout.n_agents} seats, but {len(runs)} --seat-run were given")
+    if any("pool_run" not in c for c in configs):
+        raise ValueError("every --seat-run must be a best response's run (training.algorithms.best_response)")
+    if any(get_layout(c.get("layout") or i["layout"]).name != layout.name for c, i in zip(configs, infos, strict=True)):
+        raise ValueError(f"the --seat-run runs were trained on different layouts: {[str(r) for r in runs]}")
+    actors = {f"seat{s}": run_actors(run, config.team, layout.n_agents)["any"] for s, run in enumerate(runs)}
+    StackedMLP.from_members(list(actors.values()))  # shape check before anything is written
+    steps: list[int | None] = [d.get("env_steps") for d in dones]
+    walls: list[float | None] = [d.get("wall_time") for d in dones]
+    seats = [{"run": shown_run(run), "train_config": c, "env_steps": n, "wall_time_s": w, "seed": c["seed"],
+              "git_commit": info.get("git_commit")}
+             for run, c, n, w, info in zip(runs, configs, steps, walls, infos, strict=True)]
+    meta = policy_meta(config.method, layout, preset=configs[0].get("preset", "study"),
+                       env_steps=sum(n for n in steps if n is not None) if None not in steps else None,
+                       wall_time_s=sum(w for w in walls if w is not None) if None not in walls else None,
+                       seeds={"train": configs[0]["seed"], "team": config.team},
+                       trained_horizons=sorted({h for info in infos for h in run_horizons(info)}),
+                       git_commit=infos[0].get("git_commit"), train_config=configs[0], seats=seats)
+    meta["outside_the_paper"] = ["one best response per seat, each with its own recipe"] + [
+        f"seat {s}: {change}" for s, c in enumerate(configs) for change in outside_the_paper(c)]
+    vaes = {c["gamma_vae"] for c in configs if c.get("gamma_vae")}
+    if vaes:
+        meta["vae"] = _vae_summary(Path(sorted(vaes)[0]))
     save_policy(out, actors, meta, card="(evaluating)\n")
     meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}
     save_policy(out, actors, meta, card=_card(meta, config.command))
@@ -177,6 +226,10 @@ def made_by(meta: dict) -> str:
         compact vector observations, one 2x64 MLP actor for any seat), 1,000 env-steps, 0.10 h wall time on
         2 CPU cores, seed 0, git abc.
     """
+    if meta.get("seats"):  # one best response per seat (`export_per_seat`)
+        return "\n".join(f"Seat {s}: " + made_by({**meta, **seat, "seeds": {**meta["seeds"], "train": seat["seed"]},
+                                                  "seats": None})
+                         for s, seat in enumerate(meta["seats"]))
     config, hours = meta["train_config"], (meta["wall_time_s"] or 0) / 3600
     if meta["method"] == "sp":
         return (f"Made by `training.algorithms.mappo` (MAPPO, compact vector observations, 2x{config['hidden']} "
@@ -185,8 +238,9 @@ def made_by(meta: dict) -> str:
                 f"{meta['seeds']['train']}, team {meta['seeds']['team']}, git {meta['git_commit']}.")
     method = config.get("method", meta["method"])
     partners = f" to partners from `{shown_run(config['pool_run'])}`" if config.get("pool_run") else ""
+    where = f"trained at seat {config['seat']}" if config.get("seat", -1) >= 0 else "for any seat"
     return (f"Made by `training.algorithms.best_response --method {method}` (a PPO best response{partners},\n"
-            f"compact vector observations, one 2x{config['hidden']} MLP actor for any seat), "
+            f"compact vector observations, one 2x{config['hidden']} MLP actor {where}), "
             f"{meta['env_steps'] or 0:,} env-steps, {hours:.2f} h wall time on\n"
             f"2 CPU cores, seed {meta['seeds']['train']}, git {meta['git_commit']}.")
 
