@@ -15,6 +15,7 @@ import tyro
 from overcooked.layouts import get_layout
 from training.algorithms.best_response import BestResponseConfig, outside_the_paper
 from training.algorithms.distill import DistillConfig
+from training.algorithms.export import ExportConfig
 from training.algorithms.gamma import GammaConfig
 from training.algorithms.mappo import PRESETS, MappoConfig
 from training.experiments.experiment import ExperimentError, Node, load, parse, select, topological
@@ -690,3 +691,51 @@ def test_a_node_fits_the_deadline_by_the_time_its_stage_took_before(tmp_path):
 def test_a_bad_until_is_named(capsys):
     assert main([str(SMOKE), "--dry-run", "--until", "noon"]) == 2
     assert "--until 'noon': give HH:MM or an ISO date and time" in capsys.readouterr().err
+
+
+PER_SEAT = """
+name = "t"
+[settings.forced_coordination]
+env_steps = 200_000
+methods = ["sp", "fcp", "mep", "ibts"]
+[settings.forced_coordination.mep]
+per_seat = [{ own_seat_only = true, pool_teams = 2 }, { warmup_env_steps = 400, warmup_partners = "self" }]
+[settings.forced_coordination.teacher]
+per_seat = [{ steer_alpha = 0.05 }, {}]
+"""
+
+
+def test_a_per_seat_recipe_trains_a_run_per_seat_and_exports_them_as_one_policy(tmp_path):
+    """`per_seat`: one best-response node per seat with its entry's flags; the export reads every seat's run."""
+    experiment = parse(PER_SEAT, tmp_path / "t.toml", runs=tmp_path)
+    seat0, seat1 = experiment.nodes["mep/forced_coordination/seat0"], experiment.nodes["mep/forced_coordination/seat1"]
+    assert "mep/forced_coordination" not in experiment.nodes
+    assert (seat0.flags["pool_teams"], "warmup_env_steps" in seat0.flags) == (2, False)
+    assert ["--seat", "0"] == list(seat0.argv[seat0.argv.index("--seat"):][:2]) and "--seat" not in seat1.argv
+    assert seat1.flags["warmup_partners"] == "self" and seat1.flags["total_env_steps"] == 200_000
+    export = experiment.nodes["export/forced_coordination/mep"]
+    assert export.deps == (seat0.id, seat1.id) and "--run" not in export.argv
+    assert [export.argv[i + 1] for i, a in enumerate(export.argv) if a == "--seat-run"] == [
+        str(seat0.run_dir), str(seat1.run_dir)]
+    assert tyro.cli(ExportConfig, args=list(export.argv)).seat_run == [str(seat0.run_dir), str(seat1.run_dir)]
+    teachers = [experiment.nodes[f"teacher/forced_coordination/seat{s}"] for s in (0, 1)]
+    assert teachers[0].flags["steer_alpha"] == 0.05 and "steer_alpha" not in teachers[1].flags
+    assert "teacher/forced_coordination/seat0/seat0" not in experiment.nodes
+
+
+@pytest.mark.parametrize(("table", "message"), [
+    ("per_seat = [{}]", r"per_seat = \[\{\}\], expected a list of one table of flags per seat \(2 for"),
+    ("per_seat = [{}, { pool_size = 3 }]", r"per_seat\[1\]: unknown flag 'pool_size'"),
+    ("per_seat = [{ seat = 1 }, {}]", r"per_seat\[0\]: 'seat' is set by the graph"),
+    ("per_seat = [{ own_seat_only = 1 }, {}]", r"own_seat_only = 1 is not a bool"),
+])
+def test_a_bad_per_seat_recipe_is_named(table, message, tmp_path):
+    text = MINIMAL.replace("cramped_room", "forced_coordination") + f"[settings.forced_coordination.fcp]\n{table}\n"
+    with pytest.raises(ExperimentError, match=message):
+        parse(text, tmp_path / "t.toml", runs=tmp_path)
+
+
+def test_a_per_seat_recipe_is_refused_in_a_setting_with_seeds(tmp_path):
+    text = MINIMAL + "seeds = [0]\n[settings.cramped_room.fcp]\nper_seat = [{}, {}]\n"
+    with pytest.raises(ExperimentError, match="per_seat is for settings without seeds"):
+        parse(text, tmp_path / "t.toml", runs=tmp_path)

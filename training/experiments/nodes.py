@@ -49,6 +49,9 @@ class Node:
     """The seed of the setting's replicate this node belongs to (`seeds = [...]`); None without seeds."""
     variant: str | None = None
     """The named variant (`[variants.<name>]`) this node trains or evaluates; None for the paper's methods."""
+    seat_nodes: tuple[str, ...] = ()
+    """A per-seat best response's nodes, seat by seat (`per_seat`; this node is the last of them): its policy plays
+    seat s with node s's learner. () for every other node."""
 
     @property
     def scope(self) -> str:

@@ -72,7 +72,7 @@ COMMON_STAGES: dict[str, Stage] = {
                   sweep_keys=frozenset({"preset"})),
     "ablation": Stage("training.evaluation.ablation", "AblationConfig", frozenset({"run", "out"}), "ablation.json",
                       sweep_keys=frozenset({"runs"})),
-    "export": Stage("training.algorithms.export", "ExportConfig", frozenset({"run", "out", "method", "team",
+    "export": Stage("training.algorithms.export", "ExportConfig", frozenset({"run", "seat_run", "out", "method", "team",
                                                                              "command"}), None),
     "heldout": Stage("training.evaluation.heldout", "HeldoutConfig", _HELDOUT, None),
     "heldout_hproxy": Stage("training.evaluation.heldout", "HeldoutConfig", _HELDOUT, None),
@@ -82,6 +82,9 @@ COMMON_STAGES: dict[str, Stage] = {
 }
 """The stages every method shares; each method's own are in its `training.experiments.methods` record."""
 EVALUATION_STAGES = ("export", "heldout", "heldout_hproxy", "ablation", "evaluate")
+PER_SEAT = frozenset({"per_seat"})
+"""A best-response stage's `per_seat = [{...}, ...]`: one run per seat, each with these flags over the stage's
+(`own_seat_only = true` in an entry trains that run at its seat only); the export puts them into one policy."""
 GENERAL_SWEEP_KEYS = {"cpus", "gpus", "after"}
 """Keys of any stage's table that the sweep reads itself (resources, ordering); a stage's `sweep_keys` add more."""
 SETTING_KEYS = {"layout", "env_steps", "methods", "human_proxy", "pools", "seeds", "variants", "partner_pool"}

@@ -126,13 +126,30 @@ class Builder:
 
     def add(self, scope: Scope, stage: str, table: dict[str, Any], budget: int | None, *,
             wiring: dict[str, Any], deps: list[str], suffix: str = "", where: str = "",
-            flags_extra: dict[str, Any] | None = None, variant: Variant | None = None) -> Node:
-        """Make the node of one stage of one setting (or replicate): `<stage>/<scope>[/<variant>][/<suffix>]`."""
+            flags_extra: dict[str, Any] | None = None, variant: Variant | None = None,
+            seat: int | None = None) -> Node:
+        """Make the node of one stage of one setting (or replicate): `<stage>/<scope>[/<variant>][/<suffix>]`.
+
+        A best-response stage with `per_seat` makes one node per seat instead (`.../seat<s>`, with `seat` the one
+        being made) and returns the last, which names them all (`Node.seat_nodes`).
+        """
         spec = STAGES[stage]
+        where = where or f"[settings.{scope.setting}.{stage}]"
         node_id = "/".join([stage, scope.id, *([variant.name] if variant else []), *([suffix] if suffix else [])])
-        flags, sweep = self.resolve(scope, stage, table, budget, where or f"[settings.{scope.setting}.{stage}]",
-                                    variant)
+        flags, sweep = self.resolve(scope, stage, table, budget, where, variant)
         flags.update(flags_extra or {})
+        if "per_seat" in sweep:
+            entries = self.per_seat_entries(scope, stage, sweep["per_seat"], where)
+            if seat is None:  # one node per seat
+                nodes = [self.add(scope, stage, table, budget, wiring=wiring, deps=deps, where=where, seat=s,
+                                  suffix="/".join([*([suffix] if suffix else []), f"seat{s}"]),
+                                  flags_extra=flags_extra, variant=variant) for s in range(scope.n_agents)]
+                self.nodes[-1] = last = dataclasses.replace(nodes[-1], seat_nodes=tuple(n.id for n in nodes))
+                return last
+            entry = dict(entries[seat])
+            if entry.pop("own_seat_only", False):
+                wiring = {**wiring, "seat": seat}
+            flags.update(entry)
         run_dir = self.runs / node_id
         fields = {f.name for f in dataclasses.fields(spec.options)}
         partner = variant.partner_pool if variant is not None and variant.partner_pool else scope.partner_pool
@@ -169,6 +186,24 @@ class Builder:
         self.afters[node_id] = after
         self.nodes.append(node)
         return node
+
+    def per_seat_entries(self, scope: Scope, stage: str, entries: Any, where: str) -> list[dict[str, Any]]:
+        """A stage's `per_seat`: one table of trainer flags per seat (and `own_seat_only`), checked."""
+        if not isinstance(entries, list) or len(entries) != scope.n_agents or \
+                not all(isinstance(e, dict) for e in entries):
+            raise ExperimentError(f"{self.file}: {where}: per_seat = {entries!r}, expected a list of one table of "
+                                  f"flags per seat ({scope.n_agents} for {scope.layout})")
+        if scope.replicate is not None:
+            raise ExperimentError(f"{self.file}: {where}: per_seat is for settings without seeds (a replicate's "
+                                  "evaluate stage reads one run per policy)")
+        for seat, entry in enumerate(entries):
+            own = entry.get("own_seat_only", False)
+            if not isinstance(own, bool):
+                raise ExperimentError(f"{self.file}: {where}: per_seat[{seat}]: own_seat_only = {own!r} is not a bool")
+            for key, value in entry.items():
+                if key != "own_seat_only":
+                    check_flag(f"{self.file}: {where}: per_seat[{seat}]", STAGES[stage], key, value)
+        return entries
 
     def stage(self, scope: Scope, stage: str, table: dict[str, Any], budget: int | None, **kwargs: Any) -> Node:
         """`add` one stage of a method with the setting's table of that stage ([settings.<s>.<stage>])."""
@@ -327,9 +362,12 @@ class Builder:
                 node = dataclasses.replace(node, copy_from=METHODS[method].policy_dir(trained.run_dir),
                                            zoo=self.zoo, zoo_target=target, argv=())
             else:
-                node = self.add(scope, "export", node_table, None, suffix=policy, deps=[trained.id], wiring={
-                    "run": str(trained.run_dir), "out": str(target), "method": method, "team": team,
-                    "command": f"{self.sweep_command} --only export/{name}/{policy}"})
+                runs: dict[str, Any] = {"seat_run": [str(self.runs / n) for n in trained.seat_nodes]} \
+                    if trained.seat_nodes else {"run": str(trained.run_dir)}
+                node = self.add(scope, "export", node_table, None, suffix=policy,
+                                deps=list(trained.seat_nodes or [trained.id]), wiring={
+                                    **runs, "out": str(target), "method": method, "team": team,
+                                    "command": f"{self.sweep_command} --only export/{name}/{policy}"})
                 node = dataclasses.replace(node, zoo=self.zoo, zoo_target=target)
             self.nodes[-1] = node
             exports[policy] = node

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from training.experiments.methods.base import Method
-from training.experiments.stages import BEST_RESPONSE_WIRED, Stage
+from training.experiments.stages import BEST_RESPONSE_WIRED, PER_SEAT, Stage
 
 if TYPE_CHECKING:
     from training.experiments.nodes import Node
@@ -23,4 +23,4 @@ def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget:
 METHOD = Method(
     name="fcp", label="FCP", colour="#1f77b4", pool="sp", needs="sp", best_response=("fcp",), wire=best_response,
     stages={"fcp": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
-                         budget=True, seed_offset=10)})
+                         budget=True, seed_offset=10, sweep_keys=PER_SEAT)})

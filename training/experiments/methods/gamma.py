@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from training.experiments.methods.base import Method
-from training.experiments.stages import BEST_RESPONSE_WIRED, Stage
+from training.experiments.stages import BEST_RESPONSE_WIRED, PER_SEAT, Stage
 
 if TYPE_CHECKING:
     from training.experiments.nodes import Node
@@ -34,4 +34,4 @@ METHOD = Method(
     stages={"gamma_vae": Stage("training.algorithms.gamma", "GammaConfig", frozenset({"pool_run", "out"}), "vae.json",
                                seed_offset=120),
             "gamma": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
-                           budget=True, seed_offset=130)})
+                           budget=True, seed_offset=130, sweep_keys=PER_SEAT)})

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from training.experiments.methods.base import Method
 from training.experiments.methods.mep import pool_then_final_teams
-from training.experiments.stages import BEST_RESPONSE_WIRED, POOL_WIRED, Stage
+from training.experiments.stages import BEST_RESPONSE_WIRED, PER_SEAT, POOL_WIRED, Stage
 
 pools, best_response = pool_then_final_teams("hsp_pool", "hsp")
 """The hidden-utility pool `hsp_pool/<s>`, then `hsp/<s>` on its final teams."""
@@ -24,4 +24,4 @@ METHOD = Method(
                               gpu=True,
                               seed_offset=300, sweep_keys=frozenset({"preset"})),
             "hsp": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
-                         budget=True, seed_offset=310)})
+                         budget=True, seed_offset=310, sweep_keys=PER_SEAT)})

@@ -25,6 +25,7 @@ from overcooked.rules import RulesConfig
 from training.experiments.methods.base import Method
 from training.experiments.stages import (
     BEST_RESPONSE_WIRED,
+    PER_SEAT,
     POOL_WIRED,
     ExperimentError,
     Stage,
@@ -77,6 +78,7 @@ def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget:
     teachers = []
     for seat in range(scope.n_agents):
         teachers.append(builder.stage(scope, "teacher", table, budget, suffix=f"seat{seat}", variant=variant,
+                                      seat=seat,
                                       deps=[f"ibts_pool/{s}", f"predictor/{s}", *([warmup.id] if warmup else [])],
                                       wiring={"pool_run": builder.run_of(scope, "ibts_pool"), "method": "mep",
                                               "seat": seat, "predictor": builder.run_of(scope, "predictor"), **start},
@@ -139,8 +141,7 @@ METHOD = Method(
             "teacher_warmup": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED,
                                     "done.json", budget=True, seed_offset=205),
             "teacher": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED,
-                             "done.json",
-                             budget=True, seed_offset=201),
+                             "done.json", budget=True, seed_offset=201, sweep_keys=PER_SEAT),
             "distill": Stage("training.algorithms.distill", "DistillConfig", frozenset({"teacher", "out", "command"}),
                              None,
                              seed_offset=220)})

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from training.experiments.methods.base import Method
-from training.experiments.stages import BEST_RESPONSE_WIRED, POOL_WIRED, Stage
+from training.experiments.stages import BEST_RESPONSE_WIRED, PER_SEAT, POOL_WIRED, Stage
 
 if TYPE_CHECKING:
     from training.experiments.nodes import Node
@@ -45,4 +45,4 @@ METHOD = Method(
                               gpu=True,
                               seed_offset=100, sweep_keys=frozenset({"preset"})),
             "mep": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
-                         budget=True, seed_offset=110)})
+                         budget=True, seed_offset=110, sweep_keys=PER_SEAT)})

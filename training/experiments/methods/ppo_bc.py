@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from training.experiments.methods.base import Method
-from training.experiments.stages import BEST_RESPONSE_WIRED, Stage
+from training.experiments.stages import BEST_RESPONSE_WIRED, PER_SEAT, Stage
 
 if TYPE_CHECKING:
     from training.experiments.nodes import Node
@@ -29,4 +29,4 @@ def best_response(builder: Builder, scope: Scope, table: dict[str, Any], budget:
 METHOD = Method(
     name="ppo_bc", label="PPO_BC", colour="#9467bd", best_response=("ppo_bc",), wire=best_response, in_paper=False,
     stages={"ppo_bc": Stage("training.algorithms.best_response", "BestResponseConfig", BEST_RESPONSE_WIRED, "done.json",
-                            budget=True, seed_offset=20, sweep_keys=frozenset({"partner"}))})
+                            budget=True, seed_offset=20, sweep_keys=PER_SEAT | {"partner"})})
