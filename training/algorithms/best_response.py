@@ -122,8 +122,7 @@ class BestResponseConfig(PPOSettings):
     predictor knows the pool's teams only and Q there says nothing about the team (docs/partners.md)."""
     scripted_partners: str = ""
     """An agent spec (agents.specs: greedy, persona:agreeable, ...) that plays every partner seat of a
-    --scripted-mix of the slots (a named extra variant outside the paper,
-    `training.algorithms.partners.ScriptedPartners`;
+    --scripted-mix of the slots (a named extra variant outside the paper, `partners.ScriptedPartners`;
     docs/partners.md). Empty: the paper's, the method's partners only."""
     scripted_mix: float = 0.0
     """Fraction of the slots that play --scripted-partners instead of the method's partners, drawn per episode
