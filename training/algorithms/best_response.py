@@ -206,6 +206,21 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
     return out
 
 
+def outside_the_paper_by_seat(configs: list[dict[str, Any]]) -> list[str]:
+    """`outside_the_paper` of one run per seat (IBTS's teachers, a per-seat policy), named by seat where they differ.
+
+    Where every seat's run departs alike, the one list; else each seat's departures, prefixed with its seat.
+
+    Examples:
+        >>> outside_the_paper_by_seat([{"mix_pool_run": "runs/hsp", "mix_pool_share": 0.5}, {}])
+        ['seat 0: 50% of its slots with the teams of `runs/hsp`']
+    """
+    changes = [outside_the_paper(config) for config in configs]
+    if all(change == changes[0] for change in changes):
+        return changes[0]
+    return [f"seat {seat}: {change}" for seat, seat_changes in enumerate(changes) for change in seat_changes]
+
+
 def warm_start(target: StackedMLP, source: dict[str, torch.Tensor], what: str) -> None:
     """Copy a single-member network's weights `source` (a state dict) into `target`.
 

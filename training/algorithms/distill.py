@@ -33,7 +33,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
-from training.algorithms.best_response import BestResponseConfig, make_partners, outside_the_paper, shown_run
+from training.algorithms.best_response import BestResponseConfig, make_partners, outside_the_paper_by_seat, shown_run
 from training.algorithms.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta
 from training.algorithms.ppo import adam
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
@@ -188,7 +188,8 @@ def distill(config: DistillConfig) -> Path:
                    "pool_run": predictor_meta.get("pool_run"), "report": predictor_meta.get("report")},
         distillation={**report, "config": dataclasses.asdict(config), "wall_time_s": time.perf_counter() - began},
         teachers=[str(run) for run in runs],
-        outside_the_paper=outside_the_paper(dataclasses.asdict(teacher_config)))
+        outside_the_paper=outside_the_paper_by_seat(
+            [json.loads((run / "config.json").read_text())["config"] for run in runs]))
     member = student.member(0)
     save_policy(out, {"any": member}, meta, card="(evaluating)\n", extra_files=(PREDICTOR_FILE,))
     meta["evaluation"] = {"episodes": config.eval_episodes,

@@ -26,7 +26,7 @@ from agents.checkpoints import DEFAULT_TRAINED_HORIZONS, save_policy
 from agents.networks import StackedMLP
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
-from training.algorithms.best_response import outside_the_paper, shown_run
+from training.algorithms.best_response import outside_the_paper, outside_the_paper_by_seat, shown_run
 from training.evaluate import evaluate
 
 
@@ -150,8 +150,8 @@ def export_per_seat(config: ExportConfig) -> Path:
                        seeds={"train": configs[0]["seed"], "team": config.team},
                        trained_horizons=sorted({h for info in infos for h in run_horizons(info)}),
                        git_commit=infos[0].get("git_commit"), train_config=configs[0], seats=seats)
-    meta["outside_the_paper"] = ["one best response per seat, each with its own recipe"] + [
-        f"seat {s}: {change}" for s, c in enumerate(configs) for change in outside_the_paper(c)]
+    meta["outside_the_paper"] = ["one best response per seat, each with its own recipe",
+                                 *outside_the_paper_by_seat(configs)]
     vaes = {c["gamma_vae"] for c in configs if c.get("gamma_vae")}
     if vaes:
         meta["vae"] = _vae_summary(Path(sorted(vaes)[0]))
