@@ -171,7 +171,9 @@ def test_the_summary_gives_the_points_participants_saw_beside_the_score(client):
     human = next(m for m, kind in zip(replay["measures"], replay["seat_kinds"], strict=True) if kind == "human")
     assert row["human_idle"] == human["idle"] == 1.0
     assert row["hand_offs"] == sum(m["hand_offs_given"] for m in replay["measures"]) == 0
-    assert row["ai_share"] is None  # nobody did any of the chain in two steps: no share, not 0
+    ai = next(m for m, kind in zip(replay["measures"], replay["seat_kinds"], strict=True) if kind != "human")
+    # the human did none of the chain: the AI's share is all of it, or none at all (not 0) while nobody did any
+    assert row["ai_share"] == (1.0 if ai["chain"] > 0 else None)
     work = client.app.state.study.work
     assert list(work) == [(game["game_id"], 2)]  # replayed once, then kept: a finished game does not change
     assert client.get(f"/api/admin/runs/{run}/summary", headers=AUTH).json() == [row]

@@ -13,7 +13,7 @@ import torch
 import tyro
 
 from overcooked.layouts import get_layout
-from training.algorithms.best_response import BestResponseConfig, outside_the_paper
+from training.algorithms.best_response import BestResponseConfig, outside_the_paper_by_seat
 from training.algorithms.distill import DistillConfig
 from training.algorithms.export import ExportConfig
 from training.algorithms.gamma import GammaConfig
@@ -49,7 +49,8 @@ def test_the_study_has_every_setting_and_stage(study):
     for setting in SETTINGS:
         n_agents = get_layout(setting).n_agents
         stages = ["sp", "fcp", "mep_pool", "mep", "gamma_vae", "gamma", "ibts_pool", "predictor", "distill"]
-        assert {f"{stage}/{setting}" for stage in stages} <= set(nodes), setting
+        # a best response trained per seat (`per_seat`) is one node a seat
+        assert all(f"{stage}/{setting}" in nodes or f"{stage}/{setting}/seat0" in nodes for stage in stages), setting
         assert [n for n in nodes if n.startswith(f"teacher/{setting}/")] == [
             f"teacher/{setting}/seat{seat}" for seat in range(n_agents)]
         for policy in ("sp", "sp-heldout-3", "sp-heldout-4", "fcp", "mep", "gamma", "ibts"):
@@ -92,6 +93,11 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             assert meta["method"] in ("bc", "hproxy") or setting not in SETTINGS, meta_file
             continue
         trained = nodes[export.deps[0]]
+        if meta.get("seats"):  # one best response per seat: each seat's run is its node's
+            assert len(meta["seats"]) == len(export.deps) == meta["n_agents"], meta_file
+            for seat, (recorded, node_id) in enumerate(zip(meta["seats"], export.deps, strict=True)):
+                assert node_id.endswith(f"/seat{seat}"), meta_file
+                _same(f"{meta_file} seat {seat}", parsed(nodes[node_id]), recorded["train_config"], complete=True)
         if "train_config" in meta:  # sp, fcp, mep, gamma, ppo_bc: the trainer's whole config
             _same(str(meta_file), parsed(trained), meta["train_config"], complete=True)
             assert export.argv[export.argv.index("--team") + 1] == str(meta["seeds"]["team"])
@@ -132,9 +138,9 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             seeds = [parsed(nodes[t]).seed for t in nodes if t.startswith(f"teacher/{setting}/")]
             assert seeds[0] == meta["seeds"]["train"] and seeds == list(range(201, 201 + len(seeds)))
             assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
-            teacher = dataclasses.asdict(parsed(nodes[f"teacher/{setting}/seat0"]))
+            teachers = [dataclasses.asdict(parsed(nodes[t])) for t in nodes if t.startswith(f"teacher/{setting}/")]
             # the same departures, in order (their words name runs whose files this test's runs root lacks)
-            kinds = [" ".join(change.split()[:2]) for change in outside_the_paper(teacher)]
+            kinds = [" ".join(change.split()[:2]) for change in outside_the_paper_by_seat(teachers)]
             assert kinds == [" ".join(change.split()[:2]) for change in meta.get("outside_the_paper", [])], meta_file
             checked += 1
     assert checked >= 30
