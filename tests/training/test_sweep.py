@@ -234,7 +234,8 @@ def test_the_order_puts_dependencies_first_and_only_pulls_them_in(study):
     assert all(chosen.index(dep) < chosen.index(n) for n in chosen for dep in study.nodes[n].deps)
     teachers = select(study, ["teacher"])  # a stage name: every teacher, with pools and predictors
     assert sum(n.stage == "teacher" for n in teachers) == 15 and {n.stage for n in teachers} == {
-        "teacher", "ibts_pool", "predictor", "teacher_warmup"}  # a stage name: its nodes and what they need
+        "teacher", "ibts_pool", "predictor", "teacher_warmup", "hsp_pool"}  # a stage name: its nodes and what they
+    # need (FC's seat-0 teacher plays HSP's teams in half of its slots)
     assert {n.setting for n in select(study, ["pipeline_3"])} == {"pipeline_3"}
     assert len(select(study, [])) == len(study.nodes)
 
