@@ -93,14 +93,28 @@ def run_horizons(info: dict) -> list[int]:
     return [int(rules["horizon"])] if rules else list(DEFAULT_TRAINED_HORIZONS)
 
 
+def _run_files(run: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A finished run's config.json and its done.json ({} before it finished)."""
+    done = json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {}
+    return json.loads((run / "config.json").read_text()), done
+
+
+def _write(out: Path, actors: dict[str, dict[str, torch.Tensor]], meta: dict[str, Any], config: ExportConfig) -> Path:
+    """Write the policy directory, evaluate it with its partners, then write it again with the card."""
+    save_policy(out, actors, meta, card="(evaluating)\n")
+    meta["evaluation"] = {"episodes": config.episodes,
+                          "partners": evaluate_partners(out, meta["layout"], config.episodes)}
+    save_policy(out, actors, meta, card=_card(meta, config.command))
+    return out
+
+
 def export(config: ExportConfig) -> Path:
     if bool(config.run) == bool(config.seat_run):
         raise ValueError("give either --run or one --seat-run per seat")
     if config.seat_run:
         return export_per_seat(config)
-    run, out = Path(config.run), Path(config.out)
-    info = json.loads((run / "config.json").read_text())
-    done = json.loads((run / "done.json").read_text()) if (run / "done.json").exists() else {}
+    run = Path(config.run)
+    info, done = _run_files(run)
     train_config = info["config"]
     layout = get_layout(train_config.get("layout") or info["layout"])  # best responses store it beside
     actors = run_actors(run, config.team, layout.n_agents)
@@ -113,10 +127,7 @@ def export(config: ExportConfig) -> Path:
         meta["outside_the_paper"] = outside_the_paper(train_config)
     if train_config.get("gamma_vae"):  # partners decoded from a GAMMA VAE
         meta["vae"] = _vae_summary(Path(train_config["gamma_vae"]))
-    save_policy(out, actors, meta, card="(evaluating)\n")
-    meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}
-    save_policy(out, actors, meta, card=_card(meta, config.command))
-    return out
+    return _write(Path(config.out), actors, meta, config)
 
 
 def export_per_seat(config: ExportConfig) -> Path:
@@ -125,10 +136,8 @@ def export_per_seat(config: ExportConfig) -> Path:
     A run may have trained at that seat only or at every seat. meta.json keeps each run's config, env-steps, wall
     time, seed and commit in seat order (`seats`); its top-level ones are seat 0's, its budget the runs' sum.
     """
-    runs, out = [Path(run) for run in config.seat_run], Path(config.out)
-    infos = [json.loads((run / "config.json").read_text()) for run in runs]
-    dones: list[dict[str, Any]] = [json.loads((run / "done.json").read_text()) if (run / "done.json").exists()
-                                   else {} for run in runs]
+    runs = [Path(run) for run in config.seat_run]
+    infos, dones = zip(*(_run_files(run) for run in runs), strict=True)
     configs = [info["config"] for info in infos]
     layout = get_layout(configs[0].get("layout") or infos[0]["layout"])
     if len(runs) != layout.n_agents:
@@ -155,10 +164,7 @@ def export_per_seat(config: ExportConfig) -> Path:
     vaes = {c["gamma_vae"] for c in configs if c.get("gamma_vae")}
     if vaes:
         meta["vae"] = _vae_summary(Path(sorted(vaes)[0]))
-    save_policy(out, actors, meta, card="(evaluating)\n")
-    meta["evaluation"] = {"episodes": config.episodes, "partners": evaluate_partners(out, layout.name, config.episodes)}
-    save_policy(out, actors, meta, card=_card(meta, config.command))
-    return out
+    return _write(Path(config.out), actors, meta, config)
 
 
 def evaluate_partners(policy: Path, layout_name: str, episodes: int) -> dict[str, list[dict[str, float]]]:
