@@ -68,8 +68,8 @@ Reward = Literal["team", "own-shaping"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class BestResponseConfig(PPOSettings):
-    """Train one seat-agnostic actor against a frozen pool of partner teams."""
+class PoolSettings:
+    """Who the partners are: the method's pool, and how its teams are drawn into the slots."""
 
     pool_run: str
     """Population run directory (training.algorithms.mappo) whose teams form the pool."""
@@ -84,10 +84,16 @@ class BestResponseConfig(PPOSettings):
     prioritized: bool = False
     """MEP's prioritized partner sampling instead of uniform."""
     priority_alpha: float = 1.0
-    total_env_steps: int = 5_000_000
-    run_dir: str = "runs/br"
-    seat: int = -1
-    """The learner's seat; -1 draws one per game and episode (the seat-agnostic best response)."""
+    gamma_vae: str = ""
+    """A GAMMA VAE directory (training.algorithms.gamma) whose decoder plays the partners of --method gamma."""
+    gamma_pool_mix: float = 0.0
+    """gamma: fraction of slots that play a team of the MEP pool pool_run instead, drawn per episode."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class SteeringSettings:
+    """IBTS stage 3, a steering teacher: its predictor and its steering reward (unused without `predictor`)."""
+
     predictor: str = ""
     """A trajectory predictor directory (training.algorithms.predictor): train a steering teacher (IBTS stage 3)."""
     steer_alpha: float = 0.5
@@ -97,21 +103,6 @@ class BestResponseConfig(PPOSettings):
     steer_clamp: bool = True
     """r_steer = max(Q(h_t+Delta) - Q(h_t), 0) (the paper); --no-steer-clamp: the signed difference, which a
     belief swinging up and down does not pay (a named variant outside the paper, docs/partners.md)."""
-    gamma_vae: str = ""
-    """A GAMMA VAE directory (training.algorithms.gamma) whose decoder plays the partners of --method gamma."""
-    gamma_pool_mix: float = 0.0
-    """gamma: fraction of slots that play a team of the MEP pool pool_run instead, drawn per episode."""
-    reward: Reward = "team"
-    """team: r_env, every agent's sparse + shaped reward (our reading of the paper); own-shaping: the team's
-    sparse reward plus only the learner's own shaped reward (Carroll et al.'s convention, a named extra
-    variant: a partner's potting no longer pays a learner that stands aside). Scores are team totals either way."""
-    warmup_env_steps: int = 0
-    """Play the first this many env-steps of the budget with uniformly random partners, then the method's own
-    (a named extra variant outside the paper, `training.algorithms.partners.RandomWarmup`; docs/partners.md). 0: the
-    paper's."""
-    warmup_partners: Literal["random", "self"] = "random"
-    """Who plays the warm-up's partner seats: uniformly random actions, or the learner's own current weights
-    (self-play first, then the method's partners; `training.algorithms.partners.RandomWarmup`)."""
     steer_in_warmup: bool = True
     """A teacher's steering reward counts while the warm-up's random partners play; --no-steer-in-warmup: only
     with the pool, whose teams the predictor knows (docs/partners.md: on pipeline it keeps the learner from
@@ -120,6 +111,22 @@ class BestResponseConfig(PPOSettings):
     """A teacher's steering reward counts in every slot; --no-steer-with-strangers: not in the slots whose partners
     are strangers to its pool (--mix-pool-run's teams, --scripted-partners, --self-play-share's copies), since the
     predictor knows the pool's teams only and Q there says nothing about the team (docs/partners.md)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExtraPartnerSettings:
+    """Named extra variants outside the paper (docs/partners.md): other partners first, or in a share of the slots.
+
+    Every default is the paper's: the method's partners only, from the first env-step to the last.
+    """
+
+    warmup_env_steps: int = 0
+    """Play the first this many env-steps of the budget with uniformly random partners, then the method's own
+    (a named extra variant outside the paper, `training.algorithms.partners.RandomWarmup`; docs/partners.md). 0: the
+    paper's."""
+    warmup_partners: Literal["random", "self"] = "random"
+    """Who plays the warm-up's partner seats: uniformly random actions, or the learner's own current weights
+    (self-play first, then the method's partners; `training.algorithms.partners.RandomWarmup`)."""
     scripted_partners: str = ""
     """An agent spec (agents.specs: greedy, persona:agreeable, ...) that plays every partner seat of a
     --scripted-mix of the slots (a named extra variant outside the paper, `partners.ScriptedPartners`;
@@ -135,15 +142,31 @@ class BestResponseConfig(PPOSettings):
     """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
     mix_pool_teams: int = 5
     """How many of --mix-pool-run's teams are partners (its first ones)."""
+    self_play_share: float = 0.0
+    """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
+    (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
+    paper, `training.algorithms.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
+
+
+# The fields stay flat (one CLI flag and one config.json key each), grouped by concern in the bases: PPO's, the pool,
+# steering and the extra partners; the learner's own follow.
+@dataclass(frozen=True, kw_only=True)
+class BestResponseConfig(ExtraPartnerSettings, SteeringSettings, PoolSettings, PPOSettings):
+    """Train one seat-agnostic actor against a frozen pool of partner teams."""
+
+    total_env_steps: int = 5_000_000
+    run_dir: str = "runs/br"
+    seat: int = -1
+    """The learner's seat; -1 draws one per game and episode (the seat-agnostic best response)."""
+    reward: Reward = "team"
+    """team: r_env, every agent's sparse + shaped reward (our reading of the paper); own-shaping: the team's
+    sparse reward plus only the learner's own shaped reward (Carroll et al.'s convention, a named extra
+    variant: a partner's potting no longer pays a learner that stands aside). Scores are team totals either way."""
     init_from: str = ""
     """A finished best response's run directory whose actor (and critic, where its checkpoint kept one) the learner
     starts from: a fresh run copies their weights, the inputs the source lacked (a teacher's c_t) start at zero, so
     the learner first ignores them (a named extra variant outside the paper, `warm_start`; docs/partners.md).
     A resumed run continues from its own checkpoint."""
-    self_play_share: float = 0.0
-    """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
-    (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
-    paper, `training.algorithms.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
 
 
 def shown_run(path: str | Path) -> str:
