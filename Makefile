@@ -4,13 +4,16 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: serve test test-soak test-pg-restart lint pytest docs docs-serve bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
+.PHONY: setup serve test lint-niced docs-niced test-soak test-pg-restart lint pytest docs docs-serve bench bench-training bench-server simulate-study human-data check-traces sweep llm-local llm-local-stop clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check torch==2.13.0
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev,train,server,pettingzoo,bench,study,llm,sweep,docs]'
 	touch $(STAMP)
+
+# .venv with every dependency (torch 2.13.0 CPU pinned); each target below makes it first when it is missing or stale.
+setup: $(STAMP)
 
 # The study server on 127.0.0.1:8000 (SQLite under ./data/) with the demo study open; prints the admin secret.
 serve: $(STAMP)
@@ -19,7 +22,13 @@ serve: $(STAMP)
 	IBTS_ADMIN_SECRET=$$secret IBTS_STUDY_CONFIG=$${IBTS_STUDY_CONFIG:-study/configs/demo.toml} \
 	$(PY) -m server --host 127.0.0.1 --port 8000
 
-test: lint pytest docs
+# pytest's workers often wait (on sockets, subprocesses, timeouts), so lint and the docs build run beside them at a
+# lower priority rather than before or after; --output-sync keeps each target's output in one piece.
+test: $(STAMP)
+	$(MAKE) --no-print-directory -j3 --output-sync=target pytest lint-niced docs-niced
+
+lint-niced docs-niced: %-niced:
+	nice -n 10 $(MAKE) --no-print-directory $*
 
 # The documentation site (mkdocs.yml: tutorials, how-tos, reference with the API from the docstrings, results) into
 # site/; --strict fails on any warning, so a page that breaks the build fails `make test`.
