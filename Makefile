@@ -23,9 +23,9 @@ serve: $(STAMP)
 	$(PY) -m server --host 127.0.0.1 --port 8000
 
 # pytest's workers often wait (on sockets, subprocesses, timeouts), so lint and the docs build run beside them at a
-# lower priority rather than before or after; --output-sync keeps each target's output in one piece.
+# lower priority rather than before or after; --output-sync=line keeps their lines whole and pytest's progress live.
 test: $(STAMP)
-	$(MAKE) --no-print-directory -j3 --output-sync=target pytest lint-niced docs-niced
+	$(MAKE) --no-print-directory -j3 --output-sync=line pytest lint-niced docs-niced
 
 lint-niced docs-niced: %-niced:
 	nice -n 10 $(MAKE) --no-print-directory $*
