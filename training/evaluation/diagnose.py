@@ -42,6 +42,7 @@ from overcooked.measures import replay
 from overcooked.rules import RulesConfig
 from overcooked.state import State, reset
 from training.evaluation.fair_eval import write_policy
+from training.evaluation.pages import seeds_text
 from training.experiments.methods import paper_methods
 
 COLUMNS = {"onions": "onions", "potted": "potted", "dishes": "dishes", "soups": "soups", "served": "served",
@@ -226,7 +227,7 @@ def put_table(config: DiagnoseConfig, played: Played) -> str:
 def table(config: DiagnoseConfig, rows: list[tuple[str, str, float, np.ndarray]]) -> str:
     names = [*COLUMNS, "still %"]
     lines = [f"**{config.layout}** with `{config.partner}`: mean per episode over {config.episodes} "
-             f"(seeds {config.seed}-{config.seed + config.episodes - 1}); each cell lists seat 0 / seat 1 ...; "
+             f"({seeds_text(config.seed, config.episodes)}); each cell lists seat 0 / seat 1 ...; "
              "the policy's own seat in bold", "",
              "| policy | seats | score | " + " | ".join(names) + " |", "|---" * (len(names) + 3) + "|"]
     for who, seats, score, counts in rows:

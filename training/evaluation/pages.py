@@ -14,6 +14,16 @@ from collections.abc import Callable
 from pathlib import Path
 
 
+def seeds_text(first: int, count: int) -> str:
+    """The seeds of `count` games from `first`, as a page says them.
+
+    Examples:
+        >>> seeds_text(900, 5), seeds_text(900, 1)
+        ('seeds 900–904', 'seed 900')
+    """
+    return f"seed {first}" if count == 1 else f"seeds {first}–{first + count - 1}"
+
+
 def refill(text: str, blocks: dict[str, str]) -> tuple[str, list[str], list[str]]:
     r"""`text` with each block `<!-- name -->` ... `<!-- /name -->` of `blocks` holding its new content.
 
