@@ -27,7 +27,7 @@ from safetensors.torch import load_file
 from agents.checkpoints import MLPPolicyAgent, PolicyError, encode_seats, fingerprint, load_actors, read_meta
 from agents.networks import StackedMLP
 from agents.policy import History
-from agents.predictor import PREDICTOR_FILE, OnlinePredictor, PredictorShape, TrajectoryPredictor
+from agents.predictor import PREDICTOR_FILE, OnlinePredictor, PredictorShape, TokenTable, TrajectoryPredictor
 from overcooked.features import predictor_features
 from overcooked.layouts import Layout
 from overcooked.rules import RulesConfig
@@ -62,8 +62,11 @@ def load_bundle(directory: Path) -> tuple[dict[str, Any], StackedMLP, Trajectory
 
 
 @lru_cache(maxsize=32)
-def _cached_bundle(directory: str, fingerprint: str) -> tuple[dict[str, Any], StackedMLP, TrajectoryPredictor]:
-    return load_bundle(Path(directory))
+def _cached_bundle(directory: str,
+                   fingerprint: str) -> tuple[dict[str, Any], StackedMLP, TrajectoryPredictor, TokenTable]:
+    """A bundle loaded once per content (`fingerprint`), with its predictor's token table."""
+    meta, student, predictor = load_bundle(Path(directory))
+    return meta, student, predictor, TokenTable(predictor)
 
 
 class IBTSAgent(MLPPolicyAgent):
@@ -72,7 +75,8 @@ class IBTSAgent(MLPPolicyAgent):
     def __init__(self, directory: Path, deterministic: bool = False) -> None:
         self.directory = directory
         read_meta(directory)
-        self.meta, student, self.predictor = _cached_bundle(str(directory.resolve()), fingerprint(directory))
+        self.meta, student, self.predictor, self.token_table = _cached_bundle(str(directory.resolve()),
+                                                                              fingerprint(directory))
         self.actors = {"any": student}
         self.deterministic = deterministic
 
@@ -130,7 +134,7 @@ class IBTSAgent(MLPPolicyAgent):
         unseen = [agent.unseen(history) for agent, history in pairs]  # every game's new steps (normally one)
         features = np.concatenate(unseen)
         with torch.no_grad():  # their step tokens in one pass, then each game's window moves on
-            new_tokens = first.predictor.tokens(torch.as_tensor(features, dtype=torch.long)) if len(features) else None
+            new_tokens = first.token_table(torch.as_tensor(features, dtype=torch.long)) if len(features) else None
         bounds = np.cumsum([0] + [len(u) for u in unseen])
         states = [agent.advance(history, None if new_tokens is None else new_tokens[bounds[i]:bounds[i + 1]],
                                 unseen[i]) for i, (agent, history) in enumerate(pairs)]

@@ -157,6 +157,29 @@ def _summary_output(layer: nn.TransformerEncoderLayer, x: torch.Tensor, padding:
     return y[:, 0]
 
 
+class TokenTable:
+    """A frozen predictor's step tokens as one lookup: `model.tokens` of (B, A, 5) features, for a server's steps.
+
+    `project` is linear, so a step's token is its bias plus, for every seat and feature, that feature value's
+    embedding through its block of `project`: one `embedding_bag` over a table of those rows instead of five
+    lookups, a concatenation and a matmul. The same numbers up to summation order (about 1e-7); training keeps
+    `model.tokens`.
+    """
+
+    def __init__(self, model: TrajectoryPredictor) -> None:
+        tables = [model.x.weight, model.y.weight, model.facing.weight, model.held.weight, model.action.weight]
+        e, seats = tables[0].shape[1], model.shape.n_agents
+        with torch.no_grad():
+            blocks = model.project.weight.T.reshape(seats, len(tables), e, -1)  # (A, 5, e, d)
+            rows = [table @ blocks[seat, i] for seat in range(seats) for i, table in enumerate(tables)]
+            self.table = torch.cat(rows)
+            self.bias = model.project.bias.detach().clone()
+        self.offsets = torch.tensor([0] + [len(r) for r in rows[:-1]]).cumsum(0)  # each (seat, feature)'s first row
+
+    def __call__(self, features: torch.Tensor) -> torch.Tensor:
+        return F.embedding_bag(features.flatten(1) + self.offsets, self.table, mode="sum") + self.bias
+
+
 class OnlinePredictor:
     """A rolling window over B games, stepped once per environment step (training, evaluation, server).
 

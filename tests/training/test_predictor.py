@@ -126,3 +126,15 @@ def test_the_first_layers_fused_kernel_called_directly_gives_the_layers_own_numb
         expected = layer(x)
         torch.manual_seed(1)
         assert torch.equal(_layer_output(layer, x, None), expected)
+
+
+def test_the_token_table_gives_the_models_step_tokens():
+    """The server's one-lookup tokens (`TokenTable`) are `model.tokens` up to summation order."""
+    from agents.predictor import TokenTable
+
+    torch.manual_seed(0)
+    for agents, grid in ((2, 5), (3, 9)):
+        model = TrajectoryPredictor(PredictorShape(n_agents=agents, n_teams=3, grid_size=grid)).eval()
+        features = torch.stack([torch.randint(0, high, (64, agents)) for high in (grid, grid, 4, 4, 6)], dim=-1)
+        with torch.no_grad():
+            torch.testing.assert_close(TokenTable(model)(features), model.tokens(features), atol=1e-6, rtol=1e-6)
