@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -159,3 +161,21 @@ def test_a_card_names_the_second_pool_below_the_runs_root(monkeypatch, tmp_path)
     pool = tmp_path / "fair" / "hsp_pool" / "pipeline" / "seed0"
     assert outside_the_paper({"mix_pool_run": str(pool), "mix_pool_share": 0.5}) == [
         "50% of its slots with the teams of `fair/hsp_pool/pipeline/seed0`"]  # not this machine's absolute path
+
+
+def test_a_behaviour_cloned_model_plays_the_mixed_slots_and_the_human_proxy_is_refused():
+    """`--mix-pool-run` may name the train split's bc policy directory: it plays every partner seat of those slots."""
+    from pathlib import Path
+
+    from overcooked.layouts import get_layout
+    from training.algorithms.best_response import BestResponseConfig, make_partners
+
+    zoo = Path(__file__).parents[2] / "agents" / "zoo" / "forced_coordination"
+    layout = get_layout("forced_coordination")
+    config = BestResponseConfig(pool_run=str(zoo / "bc"), method="bc", pool_teams=3, mix_pool_run=str(zoo / "bc"),
+                                mix_pool_share=0.5)
+    partners = make_partners(config, layout, torch.Generator().manual_seed(0))
+    assert isinstance(partners, MixedPool) and partners.entries[-1] == "mixed:bc#0" and len(partners.pool.entries) == 1
+    assert int(partners.mixed.sum()) == 2  # half of the 3 slots, rounded half up
+    with pytest.raises(ValueError, match="hproxy is for evaluation only"):
+        make_partners(dataclasses.replace(config, mix_pool_run=str(zoo / "hproxy")), layout, torch.Generator())

@@ -136,7 +136,8 @@ class ExtraPartnerSettings:
     (rounded half up, at least one slot); needs --scripted-partners."""
     mix_pool_run: str = ""
     """A population run (training.algorithms.mappo) whose final teams play every partner seat of a --mix-pool-share of
-    the slots, such as HSP's hidden-utility pool (a named extra variant outside the paper,
+    the slots, such as HSP's hidden-utility pool, or the policy directory of a behaviour-cloned human model (the
+    train split's `agents/zoo/<layout>/bc`), which then plays them (a named extra variant outside the paper,
     `training.algorithms.partners.MixedPool`; docs/partners.md). Empty: the method's partners only."""
     mix_pool_share: float = 0.0
     """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
@@ -374,7 +375,9 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
         raise ValueError(f"--method {config.method!r}: partners come from one of {', '.join(PARTNER_SOURCES)}")
     partners = PARTNER_SOURCES[config.method](config, layout, generator)
     if config.mix_pool_run:
-        pool = final_pool(Path(config.mix_pool_run), config.mix_pool_teams, layout.n_agents)
+        mixed = Path(config.mix_pool_run)
+        pool = bc_pool(mixed, 1, layout.n_agents) if (mixed / "meta.json").is_file() else \
+            final_pool(mixed, config.mix_pool_teams, layout.n_agents)
         partners = MixedPool(partners, pool, config.mix_pool_share, n_agents=layout.n_agents,
                              games_per_slot=config.games_per_slot, generator=generator)
     if config.scripted_partners:  # plays the rules of `train`'s VectorEnv, the defaults
