@@ -179,3 +179,6 @@ def test_a_behaviour_cloned_model_plays_the_mixed_slots_and_the_human_proxy_is_r
     assert int(partners.mixed.sum()) == 2  # half of the 3 slots, rounded half up
     with pytest.raises(ValueError, match="hproxy is for evaluation only"):
         make_partners(dataclasses.replace(config, mix_pool_run=str(zoo / "hproxy")), layout, torch.Generator())
+    other = zoo.parent / "asymmetric_advantages" / "bc"
+    with pytest.raises(ValueError, match="made on 'asymmetric_advantages', the pool plays 'forced_coordination'"):
+        make_partners(dataclasses.replace(config, mix_pool_run=str(other)), layout, torch.Generator())

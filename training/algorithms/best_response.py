@@ -142,7 +142,7 @@ class ExtraPartnerSettings:
     mix_pool_share: float = 0.0
     """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
     mix_pool_teams: int = 5
-    """How many of --mix-pool-run's teams are partners (its first ones)."""
+    """How many of --mix-pool-run's teams are partners (its first ones); a bc model is one entry whatever this says."""
     self_play_share: float = 0.0
     """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
     (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
@@ -341,6 +341,18 @@ def load_pool(run: Path, method: str, teams: int, n_agents: int) -> Pool:
     return POOLS[method](run, teams, n_agents)
 
 
+def is_policy_directory(path: Path) -> bool:
+    """Whether a partner source is a policy directory (a bc model: meta.json), not a population run."""
+    return (path / "meta.json").is_file()
+
+
+def source_layout(path: Path) -> str:
+    """The layout a partner source was made on: a policy directory's meta.json, or a population run's config.json."""
+    if is_policy_directory(path):
+        return json.loads((path / "meta.json").read_text())["layout"]
+    return json.loads((path / "config.json").read_text())["config"]["layout"]
+
+
 def bc_pool(directory: Path, copies: int, n_agents: int) -> Pool:
     """A behaviour-cloned human model (`training.algorithms.bc`) at every partner seat, in `copies` identical entries.
 
@@ -376,7 +388,9 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
     partners = PARTNER_SOURCES[config.method](config, layout, generator)
     if config.mix_pool_run:
         mixed = Path(config.mix_pool_run)
-        pool = bc_pool(mixed, 1, layout.n_agents) if (mixed / "meta.json").is_file() else \
+        if (made_on := source_layout(mixed)) != layout.name:
+            raise ValueError(f"--mix-pool-run {mixed}: made on {made_on!r}, the pool plays {layout.name!r}")
+        pool = bc_pool(mixed, 1, layout.n_agents) if is_policy_directory(mixed) else \
             final_pool(mixed, config.mix_pool_teams, layout.n_agents)
         partners = MixedPool(partners, pool, config.mix_pool_share, n_agents=layout.n_agents,
                              games_per_slot=config.games_per_slot, generator=generator)
@@ -506,10 +520,7 @@ def train(config: BestResponseConfig) -> Result:
     torch.set_num_threads(config.threads)
     if config.device != "cpu":
         raise ValueError(f"--device {config.device}: best responses run on the CPU only for now")
-    if (Path(config.pool_run) / "meta.json").is_file():  # the pool is a policy directory (bc), not a run
-        layout = get_layout(json.loads((Path(config.pool_run) / "meta.json").read_text())["layout"])
-    else:
-        layout = get_layout(json.loads((Path(config.pool_run) / "config.json").read_text())["config"]["layout"])
+    layout = get_layout(source_layout(Path(config.pool_run)))
     if config.rollout_steps % RulesConfig().horizon and RulesConfig().horizon % config.rollout_steps:
         raise ValueError("rollout_steps must divide the horizon or be a multiple of it")
     a = layout.n_agents
