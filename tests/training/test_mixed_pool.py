@@ -120,10 +120,28 @@ def test_a_setting_s_partner_pool_plays_the_mixed_slots_of_its_methods_stages(tm
     assert "--mix-pool-run" not in study.nodes["hsp/forced_coordination_3"].argv  # a stage without a share
 
 
+def test_a_policy_directory_as_partner_pool_plays_the_mixed_slots_without_a_pool_node(tmp_path):
+    """`partner_pool = "{zoo}/{layout}/bc"`: the train split's human clones in the slots, a setting's or a variant's."""
+    extra = ('partner_pool = "{zoo}/{layout}/bc"\n[settings.forced_coordination_3.mep]\nmix_pool_share = 0.5\n')
+    study = parse(STUDY_LIKE.format(extra=extra).replace('"mep", "hsp"', '"mep"'), tmp_path / "s.toml", runs=tmp_path)
+    mep = study.nodes["mep/forced_coordination_3"]
+    argv = list(mep.argv)
+    assert argv[argv.index("--mix-pool-run") + 1] == str(study.zoo / "forced_coordination_3" / "bc")
+    assert sorted(mep.deps) == ["mep_pool/forced_coordination_3"]  # the directory is no node of the graph
+    text = paper_only() + VARIANT.format(body='partner_pool = "{zoo}/{layout}/bc"\nmep = { mix_pool_share = 0.5 }')
+    text = text.replace('methods = ["sp", "fcp", "mep", "gamma", "ibts"]', 'methods = ["sp", "mep", "mep-mix"]')
+    fair = parse(text, FAIR, runs=tmp_path)
+    mixed = fair.nodes["mep/pipeline/seed0/mep-mix"]
+    argv = list(mixed.argv)
+    assert argv[argv.index("--mix-pool-run") + 1] == str(fair.zoo / "pipeline" / "bc")
+    assert not any(dep.startswith("hsp_pool") for dep in mixed.deps)
+
+
 @pytest.mark.parametrize(("extra", "message"), [
     ("[settings.forced_coordination_3.mep]\nmix_pool_share = 0.5\n",
      r"mep/forced_coordination_3: mix_pool_share = 0.5 needs partner_pool"),
     ('partner_pool = "ppo_bc"\n', r"partner_pool = 'ppo_bc': a method that trains a pool"),
+    ("partner_pool = 3\n", r"partner_pool = 3: a method that trains a pool .*, or a policy directory"),
     ('partner_pool = "ibts"\n', r"missing dependency: partner_pool = 'ibts' plays the pool of 'ibts'; add 'ibts'"),
 ])
 def test_a_setting_s_partner_pool_that_does_not_hold_together_is_refused(tmp_path, extra, message):

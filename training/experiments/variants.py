@@ -28,6 +28,30 @@ def varied_stages() -> dict[str, tuple[str, ...]]:
 VARIANT_KEYS = {"method", "description", "partner_pool"}
 
 
+def is_policy_directory(partner_pool: str) -> bool:
+    """Whether a `partner_pool` names a policy directory (a path, e.g. `{zoo}/{layout}/bc`) rather than a method."""
+    return "/" in partner_pool
+
+
+def check_partner_pool(where: str, value: Any) -> str:
+    """A `partner_pool` value: a method that trains a pool, or a policy directory's path (`is_policy_directory`).
+
+    A directory plays every partner seat of its share of the slots as one fixed policy (`--mix-pool-run` takes a
+    bc model's directory: `{zoo}/{layout}/bc`, the train split's human clones); `{zoo}`, `{runs}` and `{layout}`
+    are filled in as in every path of the file.
+
+    Raises:
+        ExperimentError: anything else, named.
+    """
+    if value == "" or (isinstance(value, str) and is_policy_directory(value)):
+        return value
+    if not isinstance(value, str) or value not in METHODS or METHODS[value].pool is None:
+        pooled = ", ".join(m for m, record in METHODS.items() if record.pool is not None)
+        raise ExperimentError(f"{where}: partner_pool = {value!r}: a method that trains a pool ({pooled}), or a "
+                              "policy directory such as \"{zoo}/{layout}/bc\"")
+    return value
+
+
 @dataclass(frozen=True)
 class Variant:
     """A named variant: a method of the paper, and the flags it adds to its best-response stage."""
@@ -40,7 +64,8 @@ class Variant:
     """{stage: {flag: value}}: added to (and winning over) what the file gives the method's stage."""
     partner_pool: str = ""
     """A method whose pool's final teams also partner the variant's learners (`--mix-pool-run`, in the share its
-    stages' `mix_pool_share` flag gives); the setting must list that method, which trains the pool."""
+    stages' `mix_pool_share` flag gives; the setting must list that method, which trains the pool), or a policy
+    directory that plays those slots (`check_partner_pool`)."""
 
     def table(self, stage: str) -> dict[str, Any]:
         """The variant's own flags of one stage ({} where it sets none)."""
@@ -121,10 +146,7 @@ def parse_variants(file: Path, value: Any) -> dict[str, Variant]:
         description = table.get("description", "")
         if not isinstance(description, str):
             raise ExperimentError(f"{where}: description = {description!r}, expected a string")
-        partner_pool = table.get("partner_pool", "")
-        if partner_pool and (partner_pool not in METHODS or METHODS[partner_pool].pool is None):
-            pooled = ", ".join(m for m, record in METHODS.items() if record.pool is not None)
-            raise ExperimentError(f"{where}: partner_pool = {partner_pool!r}: a method that trains a pool ({pooled})")
+        partner_pool = check_partner_pool(where, table.get("partner_pool", ""))
         flags = stage_flags(where, method, table, VARIANT_KEYS)
         if "mix_pool_run" in {key for values in flags.values() for key in values}:
             raise ExperimentError(f"{where}: mix_pool_run is wired from partner_pool = \"<method>\", not given")
@@ -149,8 +171,8 @@ def in_setting(variant: Variant, where: str, table: dict[str, Any]) -> Variant:
         raise ExperimentError(f"{where}: variant {variant.name!r} has partner_pool = {variant.partner_pool!r} but no "
                               "stage sets mix_pool_share, the fraction of slots its teams play")
     if shares and not variant.partner_pool:
-        raise ExperimentError(f"{where}: mix_pool_share in {shares} needs partner_pool = \"<method>\" in "
-                              f"[variants.{variant.name}], the method whose pool plays those slots")
+        raise ExperimentError(f"{where}: mix_pool_share in {shares} needs partner_pool = \"<method>\" (or a "
+                              f"policy directory) in [variants.{variant.name}], what plays those slots")
     if not flags:
         raise ExperimentError(f"{where}: variant {variant.name!r} sets no flag of "
                               f"{', '.join(varied_stages()[variant.method])} here: it would train {variant.method} "
@@ -176,7 +198,7 @@ def setting_variants(variants: dict[str, Variant], where: str, methods: list[str
         if variant.method not in methods:
             raise ExperimentError(f"{where}: missing dependency: variant {name!r} varies {variant.method!r} and "
                                   f"trains on its pools; add {variant.method!r} to methods")
-        if variant.partner_pool and variant.partner_pool not in methods:
+        if variant.partner_pool and not is_policy_directory(variant.partner_pool) and variant.partner_pool not in methods:
             raise ExperimentError(f"{where}: missing dependency: variant {name!r} plays the pool of "
                                   f"{variant.partner_pool!r}; add {variant.partner_pool!r} to methods")
         table = own.get(name, {})

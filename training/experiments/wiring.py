@@ -45,7 +45,8 @@ from training.experiments.stages import (
     table_of,
     to_flags,
 )
-from training.experiments.variants import Variant, parse_variants, setting_variants
+from training.experiments.variants import (Variant, check_partner_pool, is_policy_directory, parse_variants,
+                                          setting_variants)
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,8 @@ class Scope:
     n_agents: int
     replicate: int | None = None
     partner_pool: str = ""
-    """The setting's `partner_pool`: a method whose pool's teams play the slots a stage's `mix_pool_share` gives."""
+    """The setting's `partner_pool`: a method whose pool's teams play the slots a stage's `mix_pool_share` gives, or a
+    policy directory that plays them (`training.experiments.variants.check_partner_pool`)."""
 
     @property
     def id(self) -> str:
@@ -156,12 +158,15 @@ class Builder:
         if "mix_pool_run" in fields and flags.get("mix_pool_share"):
             if not partner:
                 raise ExperimentError(f"{self.file}: {node_id}: mix_pool_share = {flags['mix_pool_share']} needs "
-                                      f"partner_pool = \"<method>\" in [settings.{scope.setting}] (or a variant's), "
-                                      "the method whose pool plays those slots")
-            pool = METHODS[partner].pool
-            assert pool is not None  # parse_variants and `setting` refuse a method without one
-            wiring = {**wiring, "mix_pool_run": self.run_of(scope, pool)}
-            deps = [*deps, f"{pool}/{scope.id}"]
+                                      f"partner_pool = \"<method>\" (or a policy directory) in [settings.{scope.setting}] (or "
+                                      "a variant's), what plays those slots")
+            if is_policy_directory(partner):  # one fixed policy (a bc model) plays every partner seat of those slots
+                wiring = {**wiring, "mix_pool_run": str(self.path(partner, scope.layout))}
+            else:
+                pool = METHODS[partner].pool
+                assert pool is not None  # check_partner_pool refuses a method without one
+                wiring = {**wiring, "mix_pool_run": self.run_of(scope, pool)}
+                deps = [*deps, f"{pool}/{scope.id}"]
         prefix = []
         if spec.module == "training.algorithms.mappo":
             preset = sweep.get("preset", "study")
@@ -243,11 +248,8 @@ class Builder:
         if not isinstance(table.get("human_proxy", False), bool):
             raise ExperimentError(f"{where}: human_proxy = {table['human_proxy']!r}, expected true or false")
         seeds = self.seeds(where, table)
-        partner_pool = table.get("partner_pool", "")
-        if partner_pool and (partner_pool not in METHODS or METHODS[partner_pool].pool is None):
-            pooled = ", ".join(m for m, record in METHODS.items() if record.pool is not None)
-            raise ExperimentError(f"{where}: partner_pool = {partner_pool!r}: a method that trains a pool ({pooled})")
-        if partner_pool and partner_pool not in methods:
+        partner_pool = check_partner_pool(where, table.get("partner_pool", ""))
+        if partner_pool and not is_policy_directory(partner_pool) and partner_pool not in methods:
             raise ExperimentError(f"{where}: missing dependency: partner_pool = {partner_pool!r} plays the pool of "
                                   f"{partner_pool!r}; add {partner_pool!r} to methods")
         variants = setting_variants(self.variants, where, methods, table.get("variants", {}))
