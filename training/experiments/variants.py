@@ -198,7 +198,8 @@ def setting_variants(variants: dict[str, Variant], where: str, methods: list[str
         if variant.method not in methods:
             raise ExperimentError(f"{where}: missing dependency: variant {name!r} varies {variant.method!r} and "
                                   f"trains on its pools; add {variant.method!r} to methods")
-        if variant.partner_pool and not is_policy_directory(variant.partner_pool) and variant.partner_pool not in methods:
+        pool_method = variant.partner_pool and not is_policy_directory(variant.partner_pool)
+        if pool_method and variant.partner_pool not in methods:
             raise ExperimentError(f"{where}: missing dependency: variant {name!r} plays the pool of "
                                   f"{variant.partner_pool!r}; add {variant.partner_pool!r} to methods")
         table = own.get(name, {})

@@ -45,8 +45,13 @@ from training.experiments.stages import (
     table_of,
     to_flags,
 )
-from training.experiments.variants import (Variant, check_partner_pool, is_policy_directory, parse_variants,
-                                          setting_variants)
+from training.experiments.variants import (
+    Variant,
+    check_partner_pool,
+    is_policy_directory,
+    parse_variants,
+    setting_variants,
+)
 
 
 @dataclass(frozen=True)
