@@ -163,8 +163,8 @@ class Builder:
         if "mix_pool_run" in fields and flags.get("mix_pool_share"):
             if not partner:
                 raise ExperimentError(f"{self.file}: {node_id}: mix_pool_share = {flags['mix_pool_share']} needs "
-                                      f"partner_pool = \"<method>\" (or a policy directory) in [settings.{scope.setting}] (or "
-                                      "a variant's), what plays those slots")
+                                      f"partner_pool = \"<method>\" (or a policy directory) in "
+                                      f"[settings.{scope.setting}] (or a variant's), what plays those slots")
             if is_policy_directory(partner):  # one fixed policy (a bc model) plays every partner seat of those slots
                 wiring = {**wiring, "mix_pool_run": str(self.path(partner, scope.layout))}
             else:
