@@ -7,7 +7,9 @@ one hand-off closer (one such counter stays free where items also come the other
 counter is taken only by the region closest to its destination, so items never ping-pong. A seat with
 empty hands takes a soup to serve, else a dish for a soup that is due, else onions the pots still take,
 else a dish for a later soup; a held item that is not needed now is put down when that frees the hands
-for something that is. What a seat wants is a pure function of the snapshot.
+for something that is. A teammate's dish or onion counts as on its way only where that teammate is no more
+hand-offs from the pots than the seat itself: one that must pass it over a counter first does not keep the seat
+from taking a loose one. What a seat wants is a pure function of the snapshot.
 
 Moves: every seat works out the whole team's next moves, exactly as its teammates do, with the
 space-time planner of `agents.planning`, from every seat's goals and rank (a soup on its way, busy,
@@ -76,10 +78,6 @@ class _Kitchen:
     busy: int  # pots cooking or ready: each needs a dish
     urgent: int  # pots ready or about to be: each needs a dish now
     soon: int  # pots one onion short: each will need a dish
-
-    def carried(self, name: str, but: int) -> int:
-        """Items `name` held by seats other than `but`."""
-        return sum(item == name for seat, item in enumerate(self.held) if seat != but)
 
     def supplied(self, name: str) -> int:
         """Items `name` held by any seat or lying on a counter."""
@@ -230,6 +228,10 @@ class GreedyAgent:
                 if item == name and spot in reach and self._closest(region, spot, destination)
             }
 
+        def carried(name: str) -> int:  # held by a teammate no farther from the pots than this seat: on their way
+            return sum(item == name and self.hops["pot"][k.regions[s]] <= self.hops["pot"][region]
+                       for s, item in enumerate(k.held) if s != seat)
+
         soups = loose("soup", "serve")
         if soups or holding == "soup":
             return soups, "soup"
@@ -238,13 +240,13 @@ class GreedyAgent:
         soon = k.soon if k.supplied("onion") else 0  # a pot one onion short needs a dish once an onion comes
         for demand in (k.urgent, k.busy + soon):
             dishes = loose("dish", "pot")
-            if (dishes or holding == "dish") and demand > k.carried("dish", seat):
+            if (dishes or holding == "dish") and demand > carried("dish"):
                 return dishes, "dish"
             if can_dish and demand > k.supplied("dish"):
                 return reach & self.tile_cells[Tile.DISH_DISPENSER], "dish"
             if demand == k.urgent:
                 onions = loose("onion", "pot")
-                if onions and k.onions_wanted > k.carried("onion", seat):
+                if onions and k.onions_wanted > carried("onion"):
                     return onions, "onion"
                 if can_pot and self.hops["onion"][region] == 0 and k.onions_wanted > k.supplied("onion"):
                     return reach & self.tile_cells[Tile.ONION_DISPENSER], "onion"

@@ -6,6 +6,7 @@ from agents.match import play_game
 from agents.policy import Agent, History
 from agents.scripted import GreedyAgent, RandomAgent
 from agents.specs import AgentSpecError, load_agent
+from overcooked.enums import Action
 from overcooked.layouts import LAYOUTS, parse_layout
 from overcooked.rules import RulesConfig
 
@@ -74,3 +75,21 @@ def test_policy_directories_need_meta_and_a_known_method(tmp_path):
     (tmp_path / "meta.json").write_text(json.dumps({"method": "alien"}))
     with pytest.raises(AgentSpecError, match="no loader for policy method 'alien'"):
         load_agent(str(tmp_path))
+
+
+def test_a_loose_dish_is_taken_when_the_teammate_holding_one_cannot_reach_a_pot():
+    """Forced coordination: seat 1 (no pot on its side) holds a dish, another lies on the middle counter, a soup is
+    ready. Seat 0 must fetch the loose dish: the one its teammate holds can reach the pot only by a hand-off. (The
+    planner once counted that dish as on its way, and seat 0 waited beside the counter for the rest of the game.)"""
+    layout = LAYOUTS["forced_coordination"]
+    ready = {"status": "ready", "num_onions": 3, "num_tomatoes": 0, "cooking_tick": 20, "cook_time_remaining": 0,
+             "is_ready": True}
+    idle = {"status": "idle", "num_onions": 2, "num_tomatoes": 0, "cooking_tick": -1, "cook_time_remaining": None,
+            "is_ready": False}
+    snapshot = {"timestep": 140, "counter_objects": [{"pos": [2, 2], "name": "dish"}],
+                "pots": [{"pos": [3, 0], **idle}, {"pos": [4, 1], **ready}],
+                "players": [{"pos": [3, 2], "orient": 3, "held": None},  # facing the dish on (2, 2)
+                            {"pos": [1, 3], "orient": 3, "held": {"name": "dish"}}]}
+    cook = GreedyAgent()
+    cook.reset(layout=layout, seat=0, n_agents=2, seed=0, rules=RulesConfig())
+    assert cook.act(History(snapshots=[snapshot])) == Action.INTERACT

@@ -167,11 +167,17 @@ def export_per_seat(config: ExportConfig) -> Path:
     return _write(Path(config.out), actors, meta, config)
 
 
-def evaluate_partners(policy: Path, layout_name: str, episodes: int) -> dict[str, list[dict[str, float]]]:
-    """A policy directory's scores with itself, greedy and random partners, at every seat."""
+CARD_PARTNERS = ("itself", "greedy", "random")
+"""The partners of a model card's evaluation table, in its order (`itself` is the policy at every seat)."""
+
+
+def evaluate_partners(policy: Path, layout_name: str, episodes: int,
+                      partners: tuple[str, ...] = CARD_PARTNERS) -> dict[str, list[dict[str, float]]]:
+    """A policy directory's scores with each of `partners` (of `CARD_PARTNERS`) at every other seat, at every seat."""
     n_agents = get_layout(layout_name).n_agents
     scores = {}
-    for name, spec in {"itself": str(policy), "greedy": "greedy", "random": "random"}.items():
+    for name in partners:
+        spec = str(policy) if name == "itself" else name
         by_seat = []
         for seat in range(n_agents):
             seats = [spec] * n_agents
