@@ -5,11 +5,9 @@ A BC policy directory is an MLP policy directory (`agents.checkpoints`) whose me
 since the human game lasted 180 s and these are 400-step games). The agent masks the same features, so
 its play does not depend on the horizon, and it has no trained horizons to warn about.
 
-The unstuck rule (meta.json `unstuck`, on for the shipped agents; `BCAgent(directory, unstuck=False)`
-turns it off): an agent whose position and facing were the same in its last `STUCK_STEPS` + 1 states does
-not repeat any action it took in those steps; it samples from the rest of its distribution. This is our
-reading of the rule of Carroll et al.'s BC agent, which otherwise walks into a wall or waits forever when
-its partner does not do what a person would.
+The unstuck rule (`agents.checkpoints.MLPPolicyAgent`; meta.json `unstuck`, on for the shipped BC models, and on
+unless meta.json says otherwise; `BCAgent(directory, unstuck=False)` turns it off) is Carroll et al.'s: their
+BC agent otherwise walks into a wall or waits forever when its partner does not do what a person would.
 """
 
 from __future__ import annotations
@@ -22,12 +20,10 @@ import torch
 
 from agents.checkpoints import MLPPolicyAgent
 from agents.policy import History
-from overcooked.layouts import Layout
 from overcooked.rules import RulesConfig
 
 TIME_FEATURES = (-2, -1)
 """Positions of the vector encoder's time features (t / horizon, the ending-soon flag): the last two."""
-STUCK_STEPS = 3
 
 
 def mask_time(features: np.ndarray) -> np.ndarray:
@@ -41,17 +37,13 @@ class BCAgent(MLPPolicyAgent):
     """A cloned human model: masked time features, sampled actions, the unstuck rule."""
 
     def __init__(self, directory: Path, deterministic: bool = False, unstuck: bool | None = None) -> None:
-        super().__init__(directory, deterministic)
+        super().__init__(directory, deterministic, unstuck)
         masked = self.meta["encoder"].get("masked")
         if masked is None or sorted(masked) != sorted(TIME_FEATURES):
             raise ValueError(f"{directory}: a BC policy's encoder must list masked features {list(TIME_FEATURES)}, "
                              f"got {masked!r}")
-        self.unstuck = bool(self.meta.get("unstuck", True)) if unstuck is None else unstuck
-
-    def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int, rules: RulesConfig) -> None:
-        super().reset(layout=layout, seat=seat, n_agents=n_agents, seed=seed, rules=rules)
-        self.recent: list[tuple[int, int, int]] = []  # (x, y, facing) of this agent, oldest first
-        self.taken: list[int] = []
+        if unstuck is None:
+            self.unstuck = bool(self.meta.get("unstuck", True))
 
     def horizon_note(self, rules: RulesConfig) -> str | None:
         return None  # the time features are masked: any horizon plays like the human game
@@ -59,23 +51,6 @@ class BCAgent(MLPPolicyAgent):
     @classmethod
     def observe_batch(cls, agents: Sequence[MLPPolicyAgent], histories: Sequence[History]) -> torch.Tensor:
         return torch.from_numpy(mask_time(super().observe_batch(agents, histories).numpy()))
-
-    def stuck_actions(self) -> set[int]:
-        """The actions not to repeat now: those of the last `STUCK_STEPS` steps, if the agent did not move or turn."""
-        if not self.unstuck or len(self.recent) <= STUCK_STEPS or len(set(self.recent[-STUCK_STEPS - 1:])) > 1:
-            return set()
-        return set(self.taken[-STUCK_STEPS:])
-
-    def decide(self, logits: torch.Tensor, history: History) -> int:
-        me = history.snapshots[-1]["players"][self.seat]
-        self.recent.append((int(me["pos"][0]), int(me["pos"][1]), int(me["orient"])))
-        banned = self.stuck_actions()
-        if banned and len(banned) < logits.shape[-1]:
-            logits = logits.clone()
-            logits[sorted(banned)] = -torch.inf
-        action = self.choose(logits)
-        self.taken.append(action)
-        return action
 
 
 def load_bc(directory: Path) -> BCAgent:

@@ -154,14 +154,26 @@ def fingerprint(directory: Path) -> str:
     return json.dumps([(directory / "meta.json").read_text(), stats])
 
 
-class MLPPolicyAgent:
-    """A trained actor played through the agent interface: snapshot -> vector features -> sampled action."""
+STUCK_STEPS = 3
+"""The unstuck rule's window: an agent whose position and facing were the same in its last STUCK_STEPS + 1 states."""
 
-    def __init__(self, directory: Path, deterministic: bool = False) -> None:
+
+class MLPPolicyAgent:
+    """A trained actor played through the agent interface: snapshot -> vector features -> sampled action.
+
+    The unstuck rule (meta.json `unstuck`: on for the behaviour-cloned models, off unless a card says so for every
+    trained policy; the `unstuck` argument overrides it): an agent whose position and facing were the same in its
+    last `STUCK_STEPS` + 1 states does not repeat any action it took in those steps, and samples from the rest of
+    its distribution. It is our reading of the rule of Carroll et al.'s BC agent, which otherwise walks into a wall
+    or presses INTERACT at a counter forever when its partner does not do what it expects.
+    """
+
+    def __init__(self, directory: Path, deterministic: bool = False, unstuck: bool | None = None) -> None:
         self.directory = directory
         read_meta(directory)  # a clear error for a missing or broken meta.json
         self.meta, self.actors = _cached_actors(str(directory.resolve()), fingerprint(directory))
         self.deterministic = deterministic
+        self.unstuck = bool(self.meta.get("unstuck", False)) if unstuck is None else unstuck
 
     def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int, rules: RulesConfig) -> None:
         """Take `seat` of a game played under `rules`; warn (`HorizonWarning`) outside the trained horizons.
@@ -183,6 +195,8 @@ class MLPPolicyAgent:
             raise PolicyError(f"{self.directory}: no actor for seat {seat} (has {sorted(self.actors)})")
         self.actor, self.layout, self.seat, self.rules = self.actors[prefix], layout, seat, rules
         self.generator = torch.Generator().manual_seed(seed)
+        self.recent: list[tuple[int, int, int]] = []  # (x, y, facing) of this agent, oldest first (unstuck rule)
+        self.taken: list[int] = []
         self.rules_warning = self.horizon_note(rules)
         if self.rules_warning is not None:
             warnings.warn(self.rules_warning, HorizonWarning, stacklevel=2)
@@ -226,9 +240,25 @@ class MLPPolicyAgent:
             logits = agents[0].actor(obs[None])[0]  # (1, N, F) -> (N, 6)
         return [agent.decide(row, history) for agent, row, history in zip(agents, logits, histories, strict=True)]
 
+    def stuck_actions(self) -> set[int]:
+        """The actions not to repeat now: those of the last `STUCK_STEPS` steps, if the agent did not move or turn."""
+        if not self.unstuck or len(self.recent) <= STUCK_STEPS or len(set(self.recent[-STUCK_STEPS - 1:])) > 1:
+            return set()
+        return set(self.taken[-STUCK_STEPS:])
+
     def decide(self, logits: torch.Tensor, history: History) -> int:
-        """This agent's action from its logits (6,) in its game; a subclass may bend the choice (`agents.bc`)."""
-        return self.choose(logits)
+        """This agent's action from its logits (6,) in its game: `choose`, under the unstuck rule where it is on."""
+        if not self.unstuck:
+            return self.choose(logits)
+        me = history.snapshots[-1]["players"][self.seat]
+        self.recent.append((int(me["pos"][0]), int(me["pos"][1]), int(me["orient"])))
+        banned = self.stuck_actions()
+        if banned and len(banned) < logits.shape[-1]:
+            logits = logits.clone()
+            logits[sorted(banned)] = -torch.inf
+        action = self.choose(logits)
+        self.taken.append(action)
+        return action
 
 
 def encode_seats(agents: Sequence[MLPPolicyAgent], states: Sequence[State]) -> np.ndarray:

@@ -72,13 +72,14 @@ def _cached_bundle(directory: str,
 class IBTSAgent(MLPPolicyAgent):
     """The IBTS student playing one seat; the predictor's window is rebuilt incrementally from the history."""
 
-    def __init__(self, directory: Path, deterministic: bool = False) -> None:
+    def __init__(self, directory: Path, deterministic: bool = False, unstuck: bool | None = None) -> None:
         self.directory = directory
         read_meta(directory)
         self.meta, student, self.predictor, self.token_table = _cached_bundle(str(directory.resolve()),
                                                                               fingerprint(directory))
         self.actors = {"any": student}
         self.deterministic = deterministic
+        self.unstuck = bool(self.meta.get("unstuck", False)) if unstuck is None else unstuck
 
     def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int, rules: RulesConfig) -> None:
         """Take `seat` of a game under `rules` (as `MLPPolicyAgent.reset`) with an empty predictor window."""
@@ -144,7 +145,7 @@ class IBTSAgent(MLPPolicyAgent):
             c, _ = first.predictor.encode(tokens, valid)  # (N, d_model)
             obs = torch.from_numpy(encode_seats(agents, states))
             logits = first.actor(torch.cat([obs, c], dim=1)[None])[0]  # (1, N, F + d_model) -> (N, 6)
-        return [agent.choose(row) for agent, row in zip(agents, logits, strict=True)]
+        return [agent.decide(row, history) for agent, row, history in zip(agents, logits, histories, strict=True)]
 
 
 def load_ibts(directory: Path) -> IBTSAgent:

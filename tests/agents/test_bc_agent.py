@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import json
+import shutil
 import warnings
 from pathlib import Path
 
 import pytest
 import torch
 
-from agents.bc import STUCK_STEPS, BCAgent
-from agents.checkpoints import save_policy
+from agents.bc import BCAgent
+from agents.checkpoints import STUCK_STEPS, save_policy
 from agents.match import play_game
 from agents.networks import StackedMLP
 from agents.policy import History
@@ -97,3 +98,26 @@ def test_batched_and_single_calls_choose_the_same_actions(tmp_path):
         b.reset(layout=FC, seat=0, n_agents=2, seed=k, rules=rules)
     history = History(snapshots=[to_snapshot(FC, reset(FC, 1), rules)])
     assert BCAgent.act_batch(agents, [history] * 3) == [b.act(history) for b in singles]
+
+
+@pytest.mark.parametrize("name", ["mep", "ibts"])
+def test_a_trained_policy_whose_card_turns_the_unstuck_rule_on_obeys_it(tmp_path, name):
+    """The rule is the loaders' (`MLPPolicyAgent`, `IBTSAgent`): in no state that repeats the last STUCK_STEPS ones
+    does such an agent play an action it played in them; without `unstuck` in meta.json it plays as before."""
+    shipped = Path(__file__).parents[2] / "agents" / "zoo" / "forced_coordination" / name
+    policy = shutil.copytree(shipped, tmp_path / name)
+    meta = json.loads((policy / "meta.json").read_text())
+    (policy / "meta.json").write_text(json.dumps({**meta, "unstuck": True}))
+    rules = RulesConfig(horizon=120)
+    plain = play_game(FC, [_Stay(), load_agent(str(shipped))], rules=rules, seed=3).history
+    freed = play_game(FC, [_Stay(), load_agent(str(policy))], rules=rules, seed=3).history
+    assert plain.actions == play_game(FC, [_Stay(), load_agent(str(shipped))], rules=rules, seed=3).history.actions
+    places = [(tuple(s["players"][1]["pos"]), s["players"][1]["orient"]) for s in freed.snapshots]
+    mine = [joint[1] for joint in freed.actions]
+    stuck = [t for t in range(STUCK_STEPS, len(mine)) if len(set(places[t - STUCK_STEPS: t + 1])) == 1]
+    assert stuck, "the partner never moves, so the agent must get stuck somewhere in 120 steps"
+    assert all(mine[t] not in mine[t - STUCK_STEPS: t] for t in stuck)
+    plain_places = [(tuple(s["players"][1]["pos"]), s["players"][1]["orient"]) for s in plain.snapshots]
+    plain_mine = [joint[1] for joint in plain.actions]
+    assert any(plain_mine[t] in plain_mine[t - STUCK_STEPS: t] for t in range(STUCK_STEPS, len(plain_mine))
+               if len(set(plain_places[t - STUCK_STEPS: t + 1])) == 1)  # the rule is what differs
