@@ -11,7 +11,7 @@ from agents.specs import AgentSpecError, load_agent
 from overcooked.layouts import LAYOUTS
 from overcooked.rules import RulesConfig
 from training.algorithms.best_response import BestResponseConfig, load_pool, train
-from training.algorithms.export import ExportConfig, export, run_actors
+from training.algorithms.export import UNSTUCK_NOTE, ExportConfig, export, run_actors
 from training.algorithms.mappo import PRESETS
 from training.algorithms.mappo import train as train_mappo
 
@@ -84,6 +84,17 @@ def test_exported_policies_load_play_and_refuse_damage(sp_run, tmp_path):
     weights.unlink()
     with pytest.raises(AgentSpecError, match="missing weight file"):
         load_agent(str(out))
+
+
+def test_an_unstuck_export_plays_and_says_so(sp_run, tmp_path):
+    """`--unstuck` (the study's zoo): meta.json turns the rule on, the card lists it, the loader plays by it."""
+    out = export(ExportConfig(run=str(sp_run), out=str(tmp_path / "zoo" / "sp"), episodes=1, unstuck=True))
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["unstuck"] is True and meta["outside_the_paper"] == [UNSTUCK_NOTE]
+    assert f"Outside the paper: {UNSTUCK_NOTE}" in (out / "README.md").read_text()
+    assert load_agent(str(out)).unstuck
+    plain = export(ExportConfig(run=str(sp_run), out=str(tmp_path / "zoo" / "sp-plain"), episodes=1))
+    assert not load_agent(str(plain)).unstuck and "unstuck" not in json.loads((plain / "meta.json").read_text())
 
 
 def test_a_per_seat_export_plays_each_seat_s_own_best_response(sp_run, tmp_path):

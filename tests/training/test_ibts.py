@@ -21,6 +21,7 @@ from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
 from training.algorithms.best_response import BestResponseConfig, outside_the_paper, train
 from training.algorithms.distill import DistillConfig, distill
+from training.algorithms.export import UNSTUCK_NOTE
 from training.algorithms.mappo import PRESETS, MappoConfig
 from training.algorithms.mappo import train as train_mappo
 from training.algorithms.predictor import PredictorConfig
@@ -140,7 +141,7 @@ def test_no_steering_reward_with_partners_from_outside_the_pool_when_asked(ibts_
 def bundle(ibts_runs):
     root, _, _, teachers = ibts_runs
     out = distill(DistillConfig(teacher=[str(t[1]) for t in teachers], out=str(root / "zoo" / "ibts"), episodes=1,
-                                epochs=3, hidden=16, threads=1, eval_episodes=1))
+                                epochs=3, hidden=16, threads=1, eval_episodes=1, unstuck=True))
     return out
 
 
@@ -155,6 +156,7 @@ def test_distillation_writes_a_bundle_that_plays_any_seat(bundle):
     assert d["heldout_accuracy"] == pytest.approx((by_teacher["0"] + by_teacher["1"]) / 2)
     assert d["heldout_accuracy"] > 1 / 6, d
     assert set(meta["evaluation"]["partners"]) == {"itself", "greedy", "random"}
+    assert meta["unstuck"] and UNSTUCK_NOTE in meta["outside_the_paper"] and load_agent(str(bundle)).unstuck
     layout = LAYOUTS["cramped_room"]
     for seat in (0, 1):
         seats = [load_agent("greedy"), load_agent("greedy")]

@@ -34,7 +34,7 @@ from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
 from training.algorithms.best_response import BestResponseConfig, make_partners, outside_the_paper_by_seat, shown_run
-from training.algorithms.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta
+from training.algorithms.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta, with_unstuck
 from training.algorithms.ppo import adam
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
 from training.algorithms.steering import Steering
@@ -63,6 +63,8 @@ class DistillConfig:
     """Evaluation episodes per partner and seat for meta.json and the card."""
     command: str = ""
     """The command that reproduces the bundle, recorded in the card."""
+    unstuck: bool = False
+    """Play the bundle with the unstuck rule (meta.json `unstuck`; `training.algorithms.export.with_unstuck`)."""
 
 
 @dataclass
@@ -191,6 +193,8 @@ def distill(config: DistillConfig) -> Path:
         outside_the_paper=outside_the_paper_by_seat(
             [json.loads((run / "config.json").read_text())["config"] for run in runs]))
     member = student.member(0)
+    if config.unstuck:
+        meta = with_unstuck(meta)
     save_policy(out, {"any": member}, meta, card="(evaluating)\n", extra_files=(PREDICTOR_FILE,))
     meta["evaluation"] = {"episodes": config.eval_episodes,
                           "partners": evaluate_partners(out, layout.name, config.eval_episodes)}

@@ -50,6 +50,19 @@ class ExportConfig:
     """Evaluation episodes per partner for meta.json and the card."""
     command: str = ""
     """The command that reproduces the run, recorded in the card."""
+    unstuck: bool = False
+    """Play the policy with the unstuck rule (`agents.checkpoints.MLPPolicyAgent`; meta.json `unstuck`), as the
+    study's zoo does (outside the paper); its card's evaluation is played with it too."""
+
+
+UNSTUCK_NOTE = "plays with the unstuck rule (agents.checkpoints): never repeats an action while it stands stuck"
+"""How a card lists the unstuck rule among its departures from the paper."""
+
+
+def with_unstuck(meta: dict[str, Any]) -> dict[str, Any]:
+    """The meta.json turning the unstuck rule on, and listing it on the card (`outside_the_paper`)."""
+    changes = [change for change in meta.get("outside_the_paper") or [] if change != UNSTUCK_NOTE]
+    return {**meta, "unstuck": True, "outside_the_paper": [*changes, UNSTUCK_NOTE]}
 
 
 def run_actors(run: Path, team: int, n_agents: int) -> dict[str, dict[str, torch.Tensor]]:
@@ -101,6 +114,8 @@ def _run_files(run: Path) -> tuple[dict[str, Any], dict[str, Any]]:
 
 def _write(out: Path, actors: dict[str, dict[str, torch.Tensor]], meta: dict[str, Any], config: ExportConfig) -> Path:
     """Write the policy directory, evaluate it with its partners, then write it again with the card."""
+    if config.unstuck:
+        meta = with_unstuck(meta)
     save_policy(out, actors, meta, card="(evaluating)\n")
     meta["evaluation"] = {"episodes": config.episodes,
                           "partners": evaluate_partners(out, meta["layout"], config.episodes)}
