@@ -15,7 +15,7 @@ import tyro
 from overcooked.layouts import get_layout
 from training.algorithms.best_response import BestResponseConfig, outside_the_paper_by_seat
 from training.algorithms.distill import DistillConfig
-from training.algorithms.export import ExportConfig
+from training.algorithms.export import UNSTUCK_NOTE, ExportConfig
 from training.algorithms.gamma import GammaConfig
 from training.algorithms.mappo import PRESETS, MappoConfig
 from training.experiments.experiment import ExperimentError, Node, load, parse, select, topological
@@ -107,6 +107,8 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             assert (vae.episodes, vae.chunk, vae.z_dim, vae.hidden) == (
                 meta["vae"]["episodes_per_team"], meta["vae"]["chunk"], meta["vae"]["shape"]["z_dim"],
                 meta["vae"]["shape"]["hidden"]), meta_file
+        writer = nodes[f"distill/{setting}"] if meta["method"] == "ibts" else export  # the node that writes meta.json
+        assert bool(meta.get("unstuck")) == ("--unstuck" in writer.argv), meta_file  # the zoo's play rule, as shipped
         card = (meta_file.parent / "README.md").read_text()
         reproduce = f"Reproduce: `python -m training.experiments.sweep experiments/study.toml --only {export.id}`"
         assert reproduce in card, meta_file
@@ -140,7 +142,8 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
             teachers = [dataclasses.asdict(parsed(nodes[t])) for t in nodes if t.startswith(f"teacher/{setting}/")]
             # the same departures, in order (their words name runs whose files this test's runs root lacks)
-            kinds = [" ".join(change.split()[:2]) for change in outside_the_paper_by_seat(teachers)]
+            unstuck = [UNSTUCK_NOTE] if "--unstuck" in nodes[f"distill/{setting}"].argv else []
+            kinds = [" ".join(change.split()[:2]) for change in [*outside_the_paper_by_seat(teachers), *unstuck]]
             assert kinds == [" ".join(change.split()[:2]) for change in meta.get("outside_the_paper", [])], meta_file
             checked += 1
     assert checked >= 30
