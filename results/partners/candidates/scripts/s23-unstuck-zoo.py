@@ -1,7 +1,9 @@
-"""Session 23: turn the unstuck rule on for every trained policy of the shipped zoo, as experiments/study.toml's
-export and distill stages now do (`--unstuck`), without training anything again: meta.json gets `unstuck` and the
-rule in `outside_the_paper`, the card its "Outside the paper" line. Weights and hashes are untouched. Then
-`python -m training.evaluation.cards --partners itself greedy random` plays every card's table again.
+"""Session 23: turn the unstuck rule on for every trained policy of the shipped zoo, without training again.
+
+experiments/study.toml's export and distill stages now pass `--unstuck`; this gives the zoo shipped before it
+the same: meta.json gets `unstuck` and the rule in `outside_the_paper`, the card its "Outside the paper" line.
+Weights and hashes are untouched. Then `python -m training.evaluation.cards --partners itself greedy random`
+plays every card's table again.
 
     python results/partners/candidates/scripts/s23-unstuck-zoo.py agents/zoo
 """
@@ -29,4 +31,4 @@ for meta_file in sorted(zoo.glob("*/*/meta.json")):
         reproduce = next(i for i, text in enumerate(lines) if text.startswith("Reproduce: "))
         lines[reproduce:reproduce] = [line, ""]
     card_file.write_text("\n".join(lines))
-    print(meta_file.parent)
+    sys.stdout.write(f"{meta_file.parent}\n")
