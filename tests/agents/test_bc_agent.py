@@ -104,14 +104,15 @@ def test_batched_and_single_calls_choose_the_same_actions(tmp_path):
 def test_a_trained_policy_whose_card_turns_the_unstuck_rule_on_obeys_it(tmp_path, name):
     """The rule is the loaders' (`MLPPolicyAgent`, `IBTSAgent`): in no state that repeats the last STUCK_STEPS ones
     does such an agent play an action it played in them; without `unstuck` in meta.json it plays as before."""
-    shipped = Path(__file__).parents[2] / "agents" / "zoo" / "forced_coordination" / name
-    policy = shutil.copytree(shipped, tmp_path / name)
+    zoo = Path(__file__).parents[2] / "agents" / "zoo" / "forced_coordination" / name
+    policy, without = (shutil.copytree(zoo, tmp_path / label) for label in (name, "without"))
     meta = json.loads((policy / "meta.json").read_text())
     (policy / "meta.json").write_text(json.dumps({**meta, "unstuck": True}))
+    (without / "meta.json").write_text(json.dumps({k: v for k, v in meta.items() if k != "unstuck"}))
     rules = RulesConfig(horizon=120)
-    plain = play_game(FC, [_Stay(), load_agent(str(shipped))], rules=rules, seed=3).history
+    plain = play_game(FC, [_Stay(), load_agent(str(without))], rules=rules, seed=3).history
     freed = play_game(FC, [_Stay(), load_agent(str(policy))], rules=rules, seed=3).history
-    assert plain.actions == play_game(FC, [_Stay(), load_agent(str(shipped))], rules=rules, seed=3).history.actions
+    assert plain.actions == play_game(FC, [_Stay(), load_agent(str(without))], rules=rules, seed=3).history.actions
     places = [(tuple(s["players"][1]["pos"]), s["players"][1]["orient"]) for s in freed.snapshots]
     mine = [joint[1] for joint in freed.actions]
     stuck = [t for t in range(STUCK_STEPS, len(mine)) if len(set(places[t - STUCK_STEPS: t + 1])) == 1]

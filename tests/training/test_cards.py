@@ -47,7 +47,8 @@ def test_a_card_whose_rows_no_longer_replay_is_found_and_played_again(zoo, capsy
     for policy in (sp, bc):
         meta = json.loads((policy / "meta.json").read_text())
         replayed = meta["evaluation"].pop("replayed")
-        assert replayed[0]["partners"] == ["greedy"] and replayed[0]["git_commit"]
+        before = true[policy]["evaluation"].pop("replayed", [])  # the shipped card's own earlier replays, if any
+        assert replayed[:-1] == before and replayed[-1]["partners"] == ["greedy"] and replayed[-1]["git_commit"]
         assert meta == true[policy]  # the true scores again, every other field as it was
         assert (policy / "README.md").read_text() == readmes[policy]
         assert (policy / "actor.safetensors").read_bytes() == weights[policy]
