@@ -5,9 +5,9 @@ A BC policy directory is an MLP policy directory (`agents.checkpoints`) whose me
 since the human game lasted 180 s and these are 400-step games). The agent masks the same features, so
 its play does not depend on the horizon, and it has no trained horizons to warn about.
 
-The unstuck rule (`agents.checkpoints.MLPPolicyAgent`; meta.json `unstuck`, on for the shipped BC models, and on
-unless meta.json says otherwise; `BCAgent(directory, unstuck=False)` turns it off) is Carroll et al.'s: their
-BC agent otherwise walks into a wall or waits forever when its partner does not do what a person would.
+The unstuck rule (`agents.checkpoints.MLPPolicyAgent`) is on for a BC model unless its meta.json says otherwise
+(`BCAgent(directory, unstuck=False)` turns it off). It is Carroll et al.'s: their BC agent otherwise walks into a
+wall or waits forever when its partner does not do what a person would.
 """
 
 from __future__ import annotations
@@ -36,14 +36,14 @@ def mask_time(features: np.ndarray) -> np.ndarray:
 class BCAgent(MLPPolicyAgent):
     """A cloned human model: masked time features, sampled actions, the unstuck rule."""
 
+    unstuck_default = True
+
     def __init__(self, directory: Path, deterministic: bool = False, unstuck: bool | None = None) -> None:
         super().__init__(directory, deterministic, unstuck)
         masked = self.meta["encoder"].get("masked")
         if masked is None or sorted(masked) != sorted(TIME_FEATURES):
             raise ValueError(f"{directory}: a BC policy's encoder must list masked features {list(TIME_FEATURES)}, "
                              f"got {masked!r}")
-        if unstuck is None:
-            self.unstuck = bool(self.meta.get("unstuck", True))
 
     def horizon_note(self, rules: RulesConfig) -> str | None:
         return None  # the time features are masked: any horizon plays like the human game

@@ -168,12 +168,19 @@ class MLPPolicyAgent:
     or presses INTERACT at a counter forever when its partner does not do what it expects.
     """
 
+    unstuck_default = False
+    """The rule where meta.json does not say (`agents.bc.BCAgent`: on)."""
+
     def __init__(self, directory: Path, deterministic: bool = False, unstuck: bool | None = None) -> None:
         self.directory = directory
         read_meta(directory)  # a clear error for a missing or broken meta.json
         self.meta, self.actors = _cached_actors(str(directory.resolve()), fingerprint(directory))
         self.deterministic = deterministic
-        self.unstuck = bool(self.meta.get("unstuck", False)) if unstuck is None else unstuck
+        self.unstuck = self.unstuck_rule(unstuck)
+
+    def unstuck_rule(self, unstuck: bool | None) -> bool:
+        """Whether it plays by the unstuck rule: `unstuck` if given, else meta.json's, else the class default."""
+        return bool(self.meta.get("unstuck", self.unstuck_default)) if unstuck is None else unstuck
 
     def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int, rules: RulesConfig) -> None:
         """Take `seat` of a game played under `rules`; warn (`HorizonWarning`) outside the trained horizons.

@@ -79,7 +79,7 @@ class IBTSAgent(MLPPolicyAgent):
                                                                               fingerprint(directory))
         self.actors = {"any": student}
         self.deterministic = deterministic
-        self.unstuck = bool(self.meta.get("unstuck", False)) if unstuck is None else unstuck
+        self.unstuck = self.unstuck_rule(unstuck)
 
     def reset(self, *, layout: Layout, seat: int, n_agents: int, seed: int, rules: RulesConfig) -> None:
         """Take `seat` of a game under `rules` (as `MLPPolicyAgent.reset`) with an empty predictor window."""

@@ -224,11 +224,13 @@ def train(config: BCConfig) -> Path:
     return out
 
 
-def evaluate_bc(policy: Path, layout_name: str, episodes: int) -> dict[str, dict[str, float]]:
-    """Team scores at the project's rules (400 steps, 20 a soup): with itself, greedy and random, each seat."""
+def evaluate_bc(policy: Path, layout_name: str, episodes: int,
+                partners: tuple[str, ...] = ("itself", "greedy", "random")) -> dict[str, dict[str, float]]:
+    """Team scores at the project's rules (400 steps, 20 a soup): with each of `partners`, each seat."""
     n_agents = get_layout(layout_name).n_agents
     rows = {}
-    for partner, spec in {"itself": str(policy), "greedy": "greedy", "random": "random"}.items():
+    for partner in partners:
+        spec = str(policy) if partner == "itself" else partner
         for seat in range(n_agents if partner != "itself" else 1):
             seats = [spec] * n_agents
             seats[seat] = str(policy)
@@ -239,11 +241,16 @@ def evaluate_bc(policy: Path, layout_name: str, episodes: int) -> dict[str, dict
     return rows
 
 
+def card_rows(meta: dict) -> str:
+    """The team-play table's rows of a BC model's card."""
+    return "\n".join(f"| {name} | {r['score_mean']:.1f} ± {r['score_std']:.1f} | {r['deliveries_mean']:.1f} |"
+                     for name, r in meta["evaluation"].items() if name != "replayed")
+
+
 def card(meta: dict) -> str:
     acc, data = meta["accuracy"]["held_out"], meta["data"]
     humans = meta["humans"][data["split"]]
-    rows = "\n".join(f"| {name} | {r['score_mean']:.1f} ± {r['score_std']:.1f} | {r['deliveries_mean']:.1f} |"
-                     for name, r in meta["evaluation"].items())
+    rows = card_rows(meta)
     use = ("a partner for training (cloned from the train split)" if meta["method"] == "bc" else
            "a human proxy for evaluation only (cloned from the test split; never train against it)")
     return f"""# {meta['method'].upper()} on {meta['layout']} (behaviour cloning of human play)

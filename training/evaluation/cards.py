@@ -25,8 +25,8 @@ from typing import Any
 
 import tyro
 
+from training.algorithms import bc
 from training.algorithms.export import CARD_PARTNERS, evaluate_partners, model_card_rows
-from training.evaluate import evaluate
 from training.tracking import git_commit
 
 
@@ -61,26 +61,14 @@ def replay(policy: Path, meta: dict[str, Any], partners: tuple[str, ...]) -> dic
         played = evaluate_partners(policy, meta["layout"], evaluation["episodes"], chosen)
         evaluation["partners"] = {name: played.get(name, rows) for name, rows in evaluation["partners"].items()}
         return evaluation
-    episodes = meta["train_config"]["episodes"]  # bc's cards: {"itself" | "<partner>, seat <k>": row}
-    for key in evaluation:
-        name, _, seat = key.partition(", seat ")
-        if name not in partners:
-            continue
-        seats = [str(policy) if name == "itself" else name] * meta["n_agents"]
-        seats[int(seat or 0)] = str(policy)
-        result = evaluate(meta["layout"], seats, episodes)
-        evaluation[key] = {"score_mean": result.score_mean, "score_std": result.score_std,
-                           "deliveries_mean": result.deliveries_mean}
-    return evaluation
+    # bc's cards: {"itself" | "<partner>, seat <k>": row}
+    rows = bc.evaluate_bc(policy, meta["layout"], meta["train_config"]["episodes"], partners)
+    return {key: rows.get(key, row) for key, row in evaluation.items()}
 
 
 def card_rows(meta: dict[str, Any]) -> list[str]:
     """The rows of the card's evaluation table for meta's `evaluation`."""
-    evaluation = meta["evaluation"]
-    if "partners" in evaluation:
-        return model_card_rows(meta).splitlines()
-    return [f"| {name} | {r['score_mean']:.1f} ± {r['score_std']:.1f} | {r['deliveries_mean']:.1f} |"
-            for name, r in evaluation.items() if isinstance(r, dict)]
+    return (model_card_rows(meta) if "partners" in meta["evaluation"] else bc.card_rows(meta)).splitlines()
 
 
 def with_rows(card: str, rows: list[str]) -> str:
