@@ -4,11 +4,13 @@
 call: Gymnasium's `AutoresetMode.SAME_STEP`. A game ends only by truncation at the horizon (the
 reference MDP has no terminal states), so `terminated` is always False. The returned observation of a
 game that just ended is already the first observation of its next episode; the state it ended in is
-`final_state`. The standard start is deterministic, so the environment holds no random generator.
+`final_state`. The standard start is deterministic, so the environment holds no random generator; a
+`starts` sampler (`overcooked.state.RandomStarts`) holds its own.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -54,8 +56,10 @@ class VectorEnv:
     """
 
     def __init__(
-        self, layout: Layout, num_games: int, rules: RulesConfig | None = None, encoding: Encoding = "grid"
+        self, layout: Layout, num_games: int, rules: RulesConfig | None = None, encoding: Encoding = "grid",
+        starts: Callable[[int], State] | None = None,
     ) -> None:
+        """`starts(num_games)`, where given, draws every episode's start states instead of the standard start."""
         if num_games < 1:
             raise ValueError(f"num_games must be at least 1, got {num_games}")
         if encoding not in ("grid", "vector", "none"):
@@ -63,7 +67,8 @@ class VectorEnv:
         self.layout, self.num_games, self.encoding = layout, num_games, encoding
         self.rules = rules or RulesConfig()
         self._start = reset(layout, num_games)
-        self.state = self._start
+        self.starts = starts
+        self.state = self._start if starts is None else starts(num_games)
 
     def observe(self) -> np.ndarray | None:
         """Observations of the current state in the configured encoding."""
@@ -74,15 +79,19 @@ class VectorEnv:
         return None
 
     def reset(self) -> np.ndarray | None:
-        """Put every game at the standard start and return the observations."""
-        self.state = self._start
+        """Put every game at its start (the standard one, or a fresh draw of `starts`) and return the observations."""
+        self.state = self._start if self.starts is None else self.starts(self.num_games)
         return self.observe()
 
     def step(self, actions: np.ndarray) -> Transition:
         """Step every game with (B, A) actions; games reaching the horizon restart at once."""
         final, events = step(self.layout, self.state, actions, self.rules)
         truncated = final.t >= self.rules.horizon
-        self.state = where(truncated, self._start, final) if truncated.any() else final
+        if truncated.any():
+            start = self._start if self.starts is None else self.starts(self.num_games)
+            self.state = where(truncated, start, final)
+        else:
+            self.state = final
         return Transition(
             observation=self.observe(),
             rewards=compute_rewards(events, self.rules),

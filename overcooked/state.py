@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from overcooked.enums import Direction, Item
-from overcooked.layouts import Layout
+from overcooked.enums import Direction, Item, Tile
+from overcooked.layouts import Layout, agent_regions
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,72 @@ def reset(layout: Layout, num_games: int) -> State:
         pot_tick=np.full((b, p), -1, dtype=np.int64),
         t=np.zeros(b, dtype=np.int64),
     )
+
+
+START_ITEMS = np.array([Item.ONION, Item.DISH, Item.SOUP], dtype=np.int8)
+START_ITEM_WEIGHTS = (0.6, 0.2, 0.2)
+"""What a randomised start puts in a hand or on a counter: overcooked-ai's draw for a held object."""
+
+
+def hand_off_counters(layout: Layout) -> np.ndarray:
+    """(K,) flat cells of the plain counters that two or more seats can reach (where items change hands), sorted."""
+    reach = agent_regions(layout)
+    shared = {cell for i, tiles in enumerate(reach) for cell in tiles if any(cell in other for other in reach[i + 1:])}
+    cells = [y * layout.width + x for x, y in shared if layout.terrain[y, x] == Tile.COUNTER]
+    return np.array(sorted(cells), dtype=np.int64)
+
+
+class RandomStarts:
+    """Start states with items placed at random, each episode a fresh draw (a training variant; docs/engine.md).
+
+    Agents start on their start cells, facing north, at t = 0, as in `reset`. Then, each independently with
+    probability `prob`: every hand holds an onion, a dish or a ready soup (0.6 / 0.2 / 0.2, as overcooked-ai's
+    `get_random_start_state_fn` draws a held object); every pot holds 1-3 onions, a full one already cooking at a
+    uniform tick in 1..cook_time (a full pot's tick is never below 1 after a step); and for every seat one item of the
+    same draw lies on a hand-off counter (`hand_off_counters`), distinct counters. Every state drawn is one the
+    dynamics could reach. `prob = 0` gives `reset`'s start. Draws come from the sampler's own numpy generator.
+
+    Examples:
+        >>> from overcooked.layouts import LAYOUTS
+        >>> starts = RandomStarts(LAYOUTS["forced_coordination"], 0.5, cook_time=20, seed=0)
+        >>> state = starts(4)
+        >>> state.batch_size, int(state.t.max())
+        (4, 0)
+    """
+
+    def __init__(self, layout: Layout, prob: float, *, cook_time: int, seed: int) -> None:
+        if not 0.0 <= prob <= 1.0:
+            raise ValueError(f"random start probability must be in [0, 1], got {prob}")
+        if cook_time < 1:
+            raise ValueError(f"cook_time must be at least 1, got {cook_time}")
+        self.layout, self.prob, self.cook_time = layout, prob, cook_time
+        self.counters = hand_off_counters(layout)
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, num_games: int) -> State:
+        start, rng, p = reset(self.layout, num_games), self.rng, self.prob
+        b, a = start.cell.shape
+        held = np.where(rng.random((b, a)) < p, self._items((b, a)), Item.NOTHING).astype(np.int8)
+        onions = np.where(rng.random(start.pot_onions.shape) < p, rng.integers(1, 4, start.pot_onions.shape), 0)
+        tick = np.where(onions == 3, rng.integers(1, self.cook_time + 1, onions.shape), -1)
+        counter = start.counter.copy()
+        if len(self.counters):
+            k = min(a, len(self.counters))  # one item per seat at most, on distinct counters
+            cells = self.counters[np.argsort(rng.random((b, len(self.counters))), axis=1)[:, :k]]  # (B, k)
+            items = np.where(rng.random((b, k)) < p, self._items((b, k)), Item.NOTHING).astype(np.int8)
+            np.put_along_axis(counter, cells, items, axis=1)
+        return State(cell=start.cell, facing=start.facing, held=held, counter=counter,
+                     pot_onions=onions.astype(np.int64), pot_tick=tick.astype(np.int64), t=start.t)
+
+    def _items(self, shape: tuple[int, ...]) -> np.ndarray:
+        return START_ITEMS[self.rng.choice(len(START_ITEMS), size=shape, p=START_ITEM_WEIGHTS)]
+
+    def state_dict(self) -> dict[str, object]:
+        """The generator's state, so that a resumed run draws the starts it would have drawn."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, payload: dict[str, object]) -> None:
+        self.rng.bit_generator.state = payload["rng"]
 
 
 def stack(states: list[State]) -> State:

@@ -44,6 +44,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
+from overcooked.state import RandomStarts
 from training.algorithms.gamma import load_decoder
 from training.algorithms.loop import CHECKPOINT_FILE, Iteration, LoopPlan, train_loop
 from training.algorithms.partners import (
@@ -168,6 +169,10 @@ class BestResponseConfig(ExtraPartnerSettings, SteeringSettings, PoolSettings, P
     starts from: a fresh run copies their weights, the inputs the source lacked (a teacher's c_t) start at zero, so
     the learner first ignores them (a named extra variant outside the paper, `warm_start`; docs/partners.md).
     A resumed run continues from its own checkpoint."""
+    random_starts: float = 0.0
+    """Start every episode from a randomised state: each hand, each pot and one hand-off counter per seat holds an
+    item with this probability (`overcooked.state.RandomStarts`; a named extra variant outside the paper, so that
+    the learner meets items where its partners never left them; docs/partners.md). 0: the paper's standard start."""
 
 
 def shown_run(path: str | Path) -> str:
@@ -227,6 +232,8 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
                    f"`{shown_run(config['mix_pool_run'])}`")
     if config.get("self_play_share"):
         out.append(f"{config['self_play_share']:.0%} of its slots with copies of itself")
+    if config.get("random_starts"):
+        out.append(f"episodes start with items placed at random (probability {config['random_starts']})")
     return out
 
 
@@ -498,13 +505,17 @@ class BestResponse:
 
     def state_dict(self) -> dict[str, Any]:
         # The games themselves are not kept: a resumed best response starts fresh episodes.
+        starts = self.env.starts
         return {"partners": self.partners.state_dict(),
-                "steering": self.steering.state_dict() if self.steering else None}
+                "steering": self.steering.state_dict() if self.steering else None,
+                **({"starts": starts.state_dict()} if isinstance(starts, RandomStarts) else {})}
 
     def load_state_dict(self, payload: dict[str, Any]) -> None:
         self.partners.load_state_dict(payload["partners"])
         if self.steering:
             self.steering.load_state_dict(payload["steering"])
+        if isinstance(self.env.starts, RandomStarts) and "starts" in payload:
+            self.env.starts.load_state_dict(payload["starts"])
 
 
 class Result(NamedTuple):
@@ -513,6 +524,18 @@ class Result(NamedTuple):
     run_dir: Path
     actors: StackedMLP
     metrics: list[dict[str, float]]
+
+
+def start_sampler(config: BestResponseConfig, layout: Layout) -> RandomStarts | None:
+    """`--random-starts`'s sampler, seeded from the run's seed apart from the training generator; None: standard."""
+    if not config.random_starts:
+        return None
+    if not 0.0 < config.random_starts <= 1.0:
+        raise ValueError(f"--random-starts {config.random_starts}: a probability, in (0, 1] (0: the standard start)")
+    if config.scripted_partners:
+        raise ValueError(f"--random-starts {config.random_starts} with --scripted-partners: scripted partners follow "
+                         "their games from the standard start; use one or the other")
+    return RandomStarts(layout, config.random_starts, cook_time=RulesConfig().cook_time, seed=config.seed + 7919)
 
 
 def train(config: BestResponseConfig) -> Result:
@@ -530,9 +553,10 @@ def train(config: BestResponseConfig) -> Result:
         raise ValueError("--predictor (a steering teacher) needs a fixed --seat")
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
+    starts = start_sampler(config, layout)  # before any pool is loaded: a bad flag fails fast
     copy = LearnerCopy()
     partners = make_partners(config, layout, generator, copy)
-    env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
+    env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none", starts=starts)
     steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta) if config.predictor else None
     context = steering.context_size if steering else 0
     actors = StackedMLP(1, [vector_size(layout) + context, config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
