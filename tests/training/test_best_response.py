@@ -2,6 +2,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from safetensors.torch import load_file
@@ -421,3 +422,44 @@ def test_distillation_rolls_teachers_out_with_the_method_s_own_partners(monkeypa
     (own,) = seen
     assert (own.scripted_partners, own.scripted_mix, own.warmup_env_steps) == ("", 0.0, 0)
     assert dataclasses.replace(own, scripted_partners="greedy", scripted_mix=0.5, warmup_env_steps=10) == teacher
+
+
+def test_random_starts_train_from_drawn_states_resume_the_draws_and_say_so(sp_run, tmp_path, monkeypatch):
+    from overcooked.state import RandomStarts
+    from training.algorithms.best_response import outside_the_paper
+
+    drawn = []
+    real_call = RandomStarts.__call__
+    monkeypatch.setattr(RandomStarts, "__call__", lambda self, n: drawn.append(real_call(self, n)) or drawn[-1])
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=1,
+                                run_dir=str(tmp_path / "br"), progress=False, checkpoint_every=1, random_starts=0.5)
+    run, _, metrics = train(config)
+    assert len(metrics) == 2 and len(drawn) == 1  # 100 steps a game: one episode, one draw
+    assert (drawn[0].held != 0).any() or (drawn[0].pot_onions != 0).any()
+    saved = torch.load(run / "checkpoint.pt", weights_only=False)["starts"]
+    info = json.loads((run / "config.json").read_text())["config"]
+    assert info["random_starts"] == 0.5
+    assert outside_the_paper(info) == ["episodes start with items placed at random (probability 0.5)"]
+
+    expected = RandomStarts(LAYOUTS["cramped_room"], 0.5, cook_time=RulesConfig().cook_time, seed=0)
+    expected.load_state_dict(saved)
+    drawn.clear()
+    _, _, rows = train(dataclasses.replace(config, total_env_steps=1200))  # resumes, and its episodes start anew
+    assert [int(r["update"]) for r in rows] == [3, 4]
+    resumed = drawn[-1]  # drawn at construction from the seed, then again from the restored generator
+    np.testing.assert_array_equal(resumed.held, expected(resumed.batch_size).held)
+
+
+@pytest.mark.parametrize(("flags", "message"), [
+    ({"random_starts": 1.5}, r"--random-starts 1.5: a probability, in \(0, 1\]"),
+    ({"random_starts": 0.3, "scripted_partners": "greedy", "scripted_mix": 0.5},
+     "--random-starts 0.3 with --scripted-partners"),
+])
+def test_bad_random_starts_are_refused(sp_run, tmp_path, flags, message):
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=300, hidden=16, run_dir=str(tmp_path / "bad"),
+                                progress=False, **flags)
+    with pytest.raises(ValueError, match=message):
+        train(config)
+    assert not (tmp_path / "bad").exists()

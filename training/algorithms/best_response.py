@@ -516,6 +516,7 @@ class BestResponse:
             self.steering.load_state_dict(payload["steering"])
         if isinstance(self.env.starts, RandomStarts) and "starts" in payload:
             self.env.starts.load_state_dict(payload["starts"])
+            self.env.reset()  # the resumed run's fresh episodes start from the restored draws
 
 
 class Result(NamedTuple):
