@@ -74,7 +74,8 @@ def test_the_draws_are_seeded_and_resume_from_their_state():
     assert not np.array_equal(a(16).held, first.held)  # a fresh draw each call
 
 
-@pytest.mark.parametrize("name", ["forced_coordination", "pipeline_3", "asymmetric_advantages_3", "cramped_room"])
+@pytest.mark.parametrize("name", ["forced_coordination", "pipeline_3", "asymmetric_advantages_3", "cramped_room",
+                                  "forced_coordination_4"])
 def test_a_random_start_is_a_state_the_engine_plays_and_snapshots(name):
     layout, rules = LAYOUTS[name], RulesConfig()
     state = RandomStarts(layout, 0.5, cook_time=rules.cook_time, seed=2)(8)
