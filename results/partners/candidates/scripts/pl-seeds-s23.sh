@@ -21,7 +21,7 @@ for s in 1 2; do
     --pool-run $S/mep_pool/$L --method mep --run-dir $D/pl-mep-seed$s --total-env-steps 5000000 --pool-teams 5 \
     --warmup-env-steps 2000000 --seed $s
 done
-wait_for $S/gamma_vae/$L/done.json
+wait_for $S/gamma_vae/$L/result.json
 for s in 1 2; do
   [ -f $D/pl-gamma-seed$s/done.json ] || nice -n 19 python -m training.algorithms.best_response --no-progress --threads 1 \
     --pool-run $S/mep_pool/$L --method gamma --gamma-vae $S/gamma_vae/$L --run-dir $D/pl-gamma-seed$s \
