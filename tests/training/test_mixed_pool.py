@@ -200,3 +200,39 @@ def test_a_behaviour_cloned_model_plays_the_mixed_slots_and_the_human_proxy_is_r
     other = zoo.parent / "asymmetric_advantages" / "bc"
     with pytest.raises(ValueError, match="made on 'asymmetric_advantages', the pool plays 'forced_coordination'"):
         make_partners(dataclasses.replace(config, mix_pool_run=str(other)), layout, torch.Generator())
+
+
+def test_several_runs_join_into_one_second_pool_in_order(tmp_path, monkeypatch):
+    """`--mix-pool-run A,B`: A's first teams, then B's (and a bc directory's one entry), each named by its place."""
+    from pathlib import Path
+
+    from overcooked.layouts import get_layout
+    from training.algorithms.best_response import BestResponseConfig, make_partners, outside_the_paper
+    from training.algorithms.mappo import PRESETS
+    from training.algorithms.mappo import train as train_mappo
+
+    runs = []
+    for seed in (0, 1):
+        run = tmp_path / f"pool{seed}"
+        train_mappo(dataclasses.replace(PRESETS["smoke"][1], run_dir=str(run), teams=2, total_env_steps=400,
+                                        seed=seed, layout="forced_coordination", hidden=64))  # as the bc model
+        runs.append(run)
+    bc = Path(__file__).parents[2] / "agents" / "zoo" / "forced_coordination" / "bc"
+    config = BestResponseConfig(pool_run=str(runs[0]), method="mep", pool_teams=2, mix_pool_teams=2,
+                                mix_pool_run=",".join(str(r) for r in [*runs, bc]), mix_pool_share=0.5)
+    partners = make_partners(config, get_layout("forced_coordination"), torch.Generator().manual_seed(0))
+    assert isinstance(partners, MixedPool)
+    assert partners.pool.entries == ["run0/team0:final", "run0/team1:final", "run1/team0:final", "run1/team1:final",
+                                     "run2/bc#0"]
+    first = torch.load(runs[1] / "checkpoint.pt", weights_only=False)["actors"]
+    joined = partners.pool.actors.member(2 * 2 + 1)  # run1's team 0, seat 1
+    assert torch.equal(joined["weight_0"], StackedMLP.from_state_dict(first).member(1)["weight_0"])
+    monkeypatch.setenv("IBTS_RUNS_DIR", str(tmp_path))
+    assert outside_the_paper({"mix_pool_run": f"{runs[0]},{runs[1]}", "mix_pool_share": 0.5}) == [
+        "50% of its slots with the teams of `pool0`, `pool1`"]
+    small = tmp_path / "small"
+    train_mappo(dataclasses.replace(PRESETS["smoke"][1], run_dir=str(small), teams=2, total_env_steps=400,
+                                    layout="forced_coordination", hidden=16))
+    with pytest.raises(ValueError, match="networks differ in shape and cannot play as one pool"):
+        make_partners(dataclasses.replace(config, mix_pool_run=f"{runs[0]},{small}"),
+                      get_layout("forced_coordination"), torch.Generator())

@@ -139,11 +139,13 @@ class ExtraPartnerSettings:
     """A population run (training.algorithms.mappo) whose final teams play every partner seat of a --mix-pool-share of
     the slots, such as HSP's hidden-utility pool, or the policy directory of a behaviour-cloned human model (the
     train split's `agents/zoo/<layout>/bc`), which then plays them (a named extra variant outside the paper,
-    `training.algorithms.partners.MixedPool`; docs/partners.md). Empty: the method's partners only."""
+    `training.algorithms.partners.MixedPool`; docs/partners.md). Several, separated by commas, join into one pool
+    (say three HSP pools of different seeds). Empty: the method's partners only."""
     mix_pool_share: float = 0.0
     """Fraction of the slots that play --mix-pool-run's teams, drawn per episode (rounded half up, at least one)."""
     mix_pool_teams: int = 5
-    """How many of --mix-pool-run's teams are partners (its first ones); a bc model is one entry whatever this says."""
+    """How many of each --mix-pool-run's teams are partners (its first ones); a bc model is one entry whatever this
+    says."""
     self_play_share: float = 0.0
     """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
     (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
@@ -228,8 +230,8 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
     if config.get("scripted_partners"):
         out.append(f"{config.get('scripted_mix', 0.0):.0%} of its slots with `{config['scripted_partners']}`")
     if config.get("mix_pool_run"):
-        out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of "
-                   f"`{shown_run(config['mix_pool_run'])}`")
+        runs = ", ".join(f"`{shown_run(run)}`" for run in config["mix_pool_run"].split(",") if run.strip())
+        out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of {runs}")
     if config.get("self_play_share"):
         out.append(f"{config['self_play_share']:.0%} of its slots with copies of itself")
     if config.get("random_starts"):
@@ -394,11 +396,7 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
         raise ValueError(f"--method {config.method!r}: partners come from one of {', '.join(PARTNER_SOURCES)}")
     partners = PARTNER_SOURCES[config.method](config, layout, generator)
     if config.mix_pool_run:
-        mixed = Path(config.mix_pool_run)
-        if (made_on := source_layout(mixed)) != layout.name:
-            raise ValueError(f"--mix-pool-run {mixed}: made on {made_on!r}, the pool plays {layout.name!r}")
-        pool = bc_pool(mixed, 1, layout.n_agents) if is_policy_directory(mixed) else \
-            final_pool(mixed, config.mix_pool_teams, layout.n_agents)
+        pool = mixed_pool(config, layout)
         partners = MixedPool(partners, pool, config.mix_pool_share, n_agents=layout.n_agents,
                              games_per_slot=config.games_per_slot, generator=generator)
     if config.scripted_partners:  # plays the rules of `train`'s VectorEnv, the defaults
@@ -417,6 +415,30 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
                             partners.slots * config.games_per_slot,
                             learner if config.warmup_partners == "self" else None)
     return partners
+
+
+def mixed_pool(config: BestResponseConfig, layout: Layout) -> Pool:
+    """`--mix-pool-run`'s partners: each run's first `mix_pool_teams` teams (a bc directory: one entry), in order.
+
+    With several runs, each entry is named by its run's place in the list (`run1/team0:final`).
+    """
+    runs = [Path(part) for part in config.mix_pool_run.split(",") if part.strip()]
+    pools = []
+    for run in runs:
+        if (made_on := source_layout(run)) != layout.name:
+            raise ValueError(f"--mix-pool-run {run}: made on {made_on!r}, the pool plays {layout.name!r}")
+        pools.append(bc_pool(run, 1, layout.n_agents) if is_policy_directory(run) else
+                     final_pool(run, config.mix_pool_teams, layout.n_agents))
+    if len(pools) == 1:
+        return pools[0]
+    shapes = {run: [tuple(w.shape[1:]) for w in pool.actors.weights] for run, pool in zip(runs, pools, strict=True)}
+    if len(set(map(tuple, shapes.values()))) > 1:
+        raise ValueError("--mix-pool-run: its runs' networks differ in shape and cannot play as one pool: " +
+                         "; ".join(f"{run}: {' -> '.join(str(s[0]) for s in shape)} -> {shape[-1][1]}"
+                                   for run, shape in shapes.items()))
+    members = [pool.actors.member(k) for pool in pools for k in range(pool.actors.members)]
+    entries = [f"run{i}/{entry}" for i, pool in enumerate(pools) for entry in pool.entries]
+    return Pool(StackedMLP.from_members(members).requires_grad_(False), entries)
 
 
 def pool_partners(config: BestResponseConfig, layout: Layout, generator: torch.Generator) -> PoolPartners:
