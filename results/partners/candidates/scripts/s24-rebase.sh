@@ -11,6 +11,6 @@ for s in 1 2; do for m in mep gamma; do
   [ -f $B/$m-seed$s/evaluation.json ] || nice -n 5 python -m training.evaluation.fair_eval --layout forced_coordination_3 \
     --policy $d/policies/policy --method $m --partner sp-heldout-3=$d/policies/sp-heldout-3 \
     --partner sp-heldout-4=$d/policies/sp-heldout-4 --partner greedy --partner random --partner persona:agreeable \
-    --partner persona:extraverted --partner persona:neurotic --episodes 5 --seed 900 --out $B/$m-seed$s/evaluation.json
+    --partner persona:extraverted --partner persona:neurotic --episodes 5 --seed $((1000 * s + 900)) --out $B/$m-seed$s/evaluation.json
 done; done
 echo REBASE DONE
