@@ -6,7 +6,7 @@
 #   * the partner check (greedy, personas) in the shipped agent's place.
 # The question: does the validation score rank the seeds as the check does? Resumable: every step skips what exists.
 set -euo pipefail
-cd /work/s23-frozen
+cd /work/s24b-frozen
 source /work/main/.venv/bin/activate
 R=$HOME/.cache/ibts/runs
 S=$R/study

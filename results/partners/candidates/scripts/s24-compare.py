@@ -53,9 +53,9 @@ def main() -> None:
     lines = [f"**{args.title}**" if args.title else "", "", header, "|" + "---|" * (2 + len(GROUPS) * len(seats))]
     for name, n, groups in rows:
         lines.append(f"| {name} | {n} | " + " | ".join(cell(groups[g][s]) for g in GROUPS for s in seats) + " |")
-    lines += ["", "Mean over seeds of each seed's mean score at the seat (5 games per partner and seat, seeds "
-              "900-904), ± the standard error over seeds; personas: the mean of agreeable, extraverted and "
-              "neurotic; SP held-out: the mean of the replicate's teams 3 and 4.", ""]
+    lines += ["", "Mean over seeds of each seed's mean score at the seat (5 games per partner and seat, from each "
+              "evaluation's own first game seed), ± the standard error over seeds; personas: the mean of agreeable, "
+              "extraverted and neurotic; SP held-out: the mean of the replicate's teams 3 and 4.", ""]
     Path(args.out).write_text("\n".join(lines))
     sys.stdout.write("\n".join(lines) + "\n")
 
