@@ -9,6 +9,7 @@ floor cell is always inside the grid and flat offsets (-W, +W, +1, -1) never wra
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -127,11 +128,11 @@ class RandomStarts:
     def _items(self, shape: tuple[int, ...]) -> np.ndarray:
         return START_ITEMS[self.rng.choice(len(START_ITEMS), size=shape, p=START_ITEM_WEIGHTS)]
 
-    def state_dict(self) -> dict[str, object]:
+    def state_dict(self) -> dict[str, Any]:
         """The generator's state, so that a resumed run draws the starts it would have drawn."""
         return {"rng": self.rng.bit_generator.state}
 
-    def load_state_dict(self, payload: dict[str, object]) -> None:
+    def load_state_dict(self, payload: dict[str, Any]) -> None:
         self.rng.bit_generator.state = payload["rng"]
 
 
