@@ -43,6 +43,8 @@ SELFPLAY = {"pipeline": ["mep-selfplay", "mep-selfwarmup", "ibts-warmup-gentle",
 """Variants run on pipeline only: MEP with copies of its learner in part of the slots or as the warm-up's partners
 (test_self_copy.py), IBTS with a gentler steering reward, the warm-up and HSP's teams together, and IBTS's shared
 warm-up (test_shared_warmup.py)."""
+RANDSTART = {"pipeline": [], "forced_coordination_3": ["mep-randstart", "gamma-randstart", "ibts-randstart"]}
+"""Variants run on FC-3 only: each method with random start states (test_variants.py)."""
 
 
 @pytest.fixture
@@ -130,7 +132,7 @@ def test_the_fair_file_gives_every_method_the_same_budget(fair):
         for seed in (0, 1, 2):
             scope = f"{setting}/seed{seed}"
             by_method = budgets[scope]
-            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting] + SELFPLAY[setting]
+            outside = VARIANTS + OUTSIDE[setting] + MIXED[setting] + SELFPLAY[setting] + RANDSTART[setting]
             assert {m: b.total for m, b in by_method.items()} == {"sp": None, "fcp": env_steps, "mep": env_steps,
                                                                  "gamma": env_steps, "ibts": env_steps,
                                                                  **{v: env_steps for v in outside}}
