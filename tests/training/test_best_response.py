@@ -359,8 +359,11 @@ def test_scripted_mix_draws_its_number_of_slots_uniformly_and_keeps_them_from_th
     ({"scripted_partners": "greedy", "scripted_mix": 1.5}, r"--scripted-mix 1.5: must be in \[0, 1\]"),
     ({"scripted_partners": "greedy", "scripted_mix": -0.1}, r"--scripted-mix -0.1: must be in \[0, 1\]"),
     ({"scripted_partners": "nonsense", "scripted_mix": 0.5}, "--scripted-partners: unknown agent spec 'nonsense'"),
+    ({"random_starts": 1.5}, r"--random-starts 1.5: a probability, in \(0, 1\]"),
+    ({"random_starts": 0.3, "scripted_partners": "greedy", "scripted_mix": 0.5},
+     "--random-starts 0.3 with --scripted-partners"),
 ])
-def test_bad_scripted_flags_are_refused(sp_run, tmp_path, flags, message):
+def test_bad_scripted_and_random_start_flags_are_refused(sp_run, tmp_path, flags, message):
     config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
                                 rollout_steps=50, total_env_steps=300, hidden=16, run_dir=str(tmp_path / "bad"),
                                 progress=False, **flags)
@@ -449,17 +452,3 @@ def test_random_starts_train_from_drawn_states_resume_the_draws_and_say_so(sp_ru
     assert [int(r["update"]) for r in rows] == [3, 4]
     resumed = drawn[-1]  # drawn at construction from the seed, then again from the restored generator
     np.testing.assert_array_equal(resumed.held, expected(resumed.batch_size).held)
-
-
-@pytest.mark.parametrize(("flags", "message"), [
-    ({"random_starts": 1.5}, r"--random-starts 1.5: a probability, in \(0, 1\]"),
-    ({"random_starts": 0.3, "scripted_partners": "greedy", "scripted_mix": 0.5},
-     "--random-starts 0.3 with --scripted-partners"),
-])
-def test_bad_random_starts_are_refused(sp_run, tmp_path, flags, message):
-    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
-                                rollout_steps=50, total_env_steps=300, hidden=16, run_dir=str(tmp_path / "bad"),
-                                progress=False, **flags)
-    with pytest.raises(ValueError, match=message):
-        train(config)
-    assert not (tmp_path / "bad").exists()
