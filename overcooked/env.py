@@ -68,7 +68,7 @@ class VectorEnv:
         self.rules = rules or RulesConfig()
         self._start = reset(layout, num_games)
         self.starts = starts
-        self.state = self._start if starts is None else starts(num_games)
+        self.state = self._fresh_start()
 
     def observe(self) -> np.ndarray | None:
         """Observations of the current state in the configured encoding."""
@@ -80,18 +80,18 @@ class VectorEnv:
 
     def reset(self) -> np.ndarray | None:
         """Put every game at its start (the standard one, or a fresh draw of `starts`) and return the observations."""
-        self.state = self._start if self.starts is None else self.starts(self.num_games)
+        self.state = self._fresh_start()
         return self.observe()
+
+    def _fresh_start(self) -> State:
+        """Every game's next start: the standard one, or a fresh draw of `starts`."""
+        return self._start if self.starts is None else self.starts(self.num_games)
 
     def step(self, actions: np.ndarray) -> Transition:
         """Step every game with (B, A) actions; games reaching the horizon restart at once."""
         final, events = step(self.layout, self.state, actions, self.rules)
         truncated = final.t >= self.rules.horizon
-        if truncated.any():
-            start = self._start if self.starts is None else self.starts(self.num_games)
-            self.state = where(truncated, start, final)
-        else:
-            self.state = final
+        self.state = where(truncated, self._fresh_start(), final) if truncated.any() else final
         return Transition(
             observation=self.observe(),
             rewards=compute_rewards(events, self.rules),

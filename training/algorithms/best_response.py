@@ -177,6 +177,16 @@ class BestResponseConfig(ExtraPartnerSettings, SteeringSettings, PoolSettings, P
     the learner meets items where its partners never left them; docs/partners.md). 0: the paper's standard start."""
 
 
+def mix_pool_runs(value: str) -> list[str]:
+    """The runs a `--mix-pool-run` value names, separated by commas.
+
+    Examples:
+        >>> mix_pool_runs("runs/hsp0,runs/hsp1"), mix_pool_runs("")
+        (['runs/hsp0', 'runs/hsp1'], [])
+    """
+    return [part.strip() for part in value.split(",") if part.strip()]
+
+
 def shown_run(path: str | Path) -> str:
     """A run directory as a card names it: below the runs root where it lies there (`study/hsp_pool/pipeline`).
 
@@ -230,7 +240,7 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
     if config.get("scripted_partners"):
         out.append(f"{config.get('scripted_mix', 0.0):.0%} of its slots with `{config['scripted_partners']}`")
     if config.get("mix_pool_run"):
-        runs = ", ".join(f"`{shown_run(run)}`" for run in config["mix_pool_run"].split(",") if run.strip())
+        runs = ", ".join(f"`{shown_run(run)}`" for run in mix_pool_runs(config["mix_pool_run"]))
         out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of {runs}")
     if config.get("self_play_share"):
         out.append(f"{config['self_play_share']:.0%} of its slots with copies of itself")
@@ -422,7 +432,7 @@ def mixed_pool(config: BestResponseConfig, layout: Layout) -> Pool:
 
     With several runs, each entry is named by its run's place in the list (`run1/team0:final`).
     """
-    runs = [Path(part) for part in config.mix_pool_run.split(",") if part.strip()]
+    runs = [Path(run) for run in mix_pool_runs(config.mix_pool_run)]
     pools = []
     for run in runs:
         if (made_on := source_layout(run)) != layout.name:
