@@ -51,6 +51,7 @@ from training.algorithms.partners import (
     GammaPartners,
     LearnerCopy,
     MixedPool,
+    PartnerNoise,
     Partners,
     Pool,
     PoolPartners,
@@ -150,6 +151,10 @@ class ExtraPartnerSettings:
     """Fraction of the slots whose partner seats the learner's own current weights play, drawn per episode
     (rounded half up, at least one slot): it must cook there, as in self-play (a named extra variant outside the
     paper, `training.algorithms.partners.SelfCopy`; docs/partners.md). 0: the method's partners only."""
+    partner_noise: float = 0.0
+    """Replace each partner's action by a uniformly random one with this probability at every step, in every slot
+    and after the warm-up (a named extra variant outside the paper, `training.algorithms.partners.PartnerNoise`;
+    docs/partners.md). 0: the partners' own actions."""
 
 
 # The fields stay flat (one CLI flag and one config.json key each), grouped by concern in the bases: PPO's, the pool,
@@ -244,6 +249,8 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
         out.append(f"{config.get('mix_pool_share', 0.0):.0%} of its slots with the teams of {runs}")
     if config.get("self_play_share"):
         out.append(f"{config['self_play_share']:.0%} of its slots with copies of itself")
+    if config.get("partner_noise"):
+        out.append(f"each partner's action uniformly random with probability {config['partner_noise']}")
     if config.get("random_starts"):
         out.append(f"episodes start with items placed at random (probability {config['random_starts']})")
     return out
@@ -396,7 +403,7 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
 
     Wrappers, inside out: the method's partners, a second pool's teams in part of the slots, the scripted ones in
     part of the slots, the learner's copies in part of the slots (`learner`, bound by the trainer once its actor
-    exists), then the warm-up.
+    exists), the partners' action noise, then the warm-up.
     """
     check_scripted_flags(config.scripted_partners, config.scripted_mix)  # before any pool is loaded
     if bool(config.mix_pool_run) != bool(config.mix_pool_share):
@@ -418,6 +425,8 @@ def make_partners(config: BestResponseConfig, layout: Layout, generator: torch.G
                              "copies of its learner")
         partners = SelfCopy(partners, learner, config.self_play_share, n_agents=layout.n_agents,
                             games_per_slot=config.games_per_slot, generator=generator)
+    if config.partner_noise:
+        partners = PartnerNoise(partners, config.partner_noise)
     if config.warmup_env_steps:
         if config.warmup_partners == "self" and learner is None:
             raise ValueError("--warmup-partners self: only a trainer's own partners can hold copies of its learner")

@@ -13,10 +13,12 @@ the learner takes one seat of every game (`seat`, (B,)). Implementations:
   fraction of the slots (`--mix-pool-run`, `--mix-pool-share`);
 * `SelfCopy`: the learner's own current weights at the partner seats of a fraction of the slots
   (`--self-play-share`);
+* `PartnerNoise`: any of the above, each partner's action replaced by a uniformly random one with a probability at
+  every step (`--partner-noise`);
 * `RandomWarmup`: uniformly random partners for the first env-steps of the budget, then any of the above
   (`--warmup-env-steps`). Warm-up wraps the scripted partners, not the other way round: during warm-up every
   slot plays random partners.
-The last four are named extra variants outside the paper (docs/partners.md). The first two share
+The last five are named extra variants outside the paper (docs/partners.md). The first two share
 `SlotPartners`: the learner's seat draw, the running return of each entry, and the pool's forward pass.
 """
 
@@ -496,6 +498,43 @@ class SelfCopy(_Wrapper):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.inner.load_state_dict(state["inner"])
         self.copied = state["copied"]
+
+
+class PartnerNoise(_Wrapper):
+    """`inner`'s partners, each partner's action replaced by a uniformly random one with probability `prob` a step.
+
+    A named extra variant outside the paper (`--partner-noise P`, docs/partners.md): partners who now and then
+    wander, wait or turn away, as people do, so that the learner meets a full hand-off counter, an onion left
+    lying and a partner late to a pot, and does not learn to wait on a convention. Every partner seat of every
+    slot is noised alike, whoever plays it; the draws come from the training generator after the inner partners'
+    (so a checkpoint of that generator resumes them). Scores and running returns are the inner partners' own.
+    """
+
+    def __init__(self, inner: Partners, prob: float) -> None:
+        if not 0 < prob <= 1:
+            raise ValueError(f"--partner-noise {prob}: a probability in (0, 1] (0: the partners' own actions)")
+        self.inner, self.prob = inner, prob
+
+    def draw(self) -> None:
+        self.inner.draw()
+
+    def act(self, obs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        actions = self.inner.act(obs, generator)
+        noised = torch.rand(actions.shape, generator=generator) < self.prob
+        random = torch.randint(0, N_ACTIONS, actions.shape, generator=generator, dtype=actions.dtype)
+        return torch.where(noised, random, actions)
+
+    def observe(self, joint: torch.Tensor, state: State) -> None:
+        self.inner.observe(joint, state)
+
+    def record(self, scores: np.ndarray, played: np.ndarray | None = None) -> None:
+        self.inner.record(scores, played)
+
+    def state_dict(self) -> dict[str, Any]:
+        return self.inner.state_dict()
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.inner.load_state_dict(state)
 
 
 def check_scripted_flags(spec: str, mix: float) -> None:
