@@ -417,14 +417,15 @@ def test_distillation_rolls_teachers_out_with_the_method_s_own_partners(monkeypa
         raise Stop
 
     teacher = BestResponseConfig(pool_run="pool", predictor="predictor", seat=0, warmup_env_steps=10,
-                                 scripted_partners="greedy", scripted_mix=0.5)
+                                 scripted_partners="greedy", scripted_mix=0.5, partner_noise=0.3)
     monkeypatch.setattr(distill, "load_teacher", lambda run: (teacher, None, {"layout": "cramped_room"}))
     monkeypatch.setattr(distill, "make_partners", capture)
     with pytest.raises(Stop):
         distill.demonstrations([Path("teacher")], episodes=1, seed=0)
     (own,) = seen
-    assert (own.scripted_partners, own.scripted_mix, own.warmup_env_steps) == ("", 0.0, 0)
-    assert dataclasses.replace(own, scripted_partners="greedy", scripted_mix=0.5, warmup_env_steps=10) == teacher
+    assert (own.scripted_partners, own.scripted_mix, own.warmup_env_steps, own.partner_noise) == ("", 0.0, 0, 0.0)
+    assert dataclasses.replace(own, scripted_partners="greedy", scripted_mix=0.5, warmup_env_steps=10,
+                               partner_noise=0.3) == teacher
 
 
 def test_random_starts_train_from_drawn_states_resume_the_draws_and_say_so(sp_run, tmp_path, monkeypatch):

@@ -105,7 +105,7 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
         layout = get_layout(info["layout"])
         generator = torch.Generator().manual_seed(seed + index)
         own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0, mix_pool_run="",
-                                  mix_pool_share=0.0, self_play_share=0.0)
+                                  mix_pool_share=0.0, self_play_share=0.0, partner_noise=0.0)
         partners = make_partners(own, layout, generator)  # its pool: the method's own partners, no variant's
         env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)
