@@ -43,8 +43,9 @@ SELFPLAY = {"pipeline": ["mep-selfplay", "mep-selfwarmup", "ibts-warmup-gentle",
 """Variants run on pipeline only: MEP with copies of its learner in part of the slots or as the warm-up's partners
 (test_self_copy.py), IBTS with a gentler steering reward, the warm-up and HSP's teams together, and IBTS's shared
 warm-up (test_shared_warmup.py)."""
-RANDSTART = {"pipeline": [], "forced_coordination_3": ["mep-randstart", "gamma-randstart", "ibts-randstart"]}
-"""Variants run on FC-3 only: each method with random start states (test_variants.py)."""
+RANDSTART = {"pipeline": [], "forced_coordination_3": ["mep-randstart", "gamma-randstart", "ibts-randstart",
+                                                        "mep-noise", "gamma-noise", "ibts-noise"]}
+"""Variants run on FC-3 only: each method with random start states, and with noisy partners (test_variants.py)."""
 
 
 @pytest.fixture
