@@ -10,7 +10,7 @@ S=$HOME/.cache/ibts/runs/study
 D=$HOME/.cache/ibts/runs/s25
 L=forced_coordination
 OUT=/work/main/results/partners/candidates
-while pgrep -f "aa-combo.sh" >/dev/null; do sleep 30; done
+# (waited for aa-combo.sh)
 nice -n 19 python -m training.experiments.sweep experiments/study.toml --only mep/$L/seat0 mep/$L/seat1 --cpus 2 --no-progress
 seat() {  # seat flags...
   s=$1; shift; run=$D/fc-mep-noise30/seat$s
