@@ -44,6 +44,7 @@ from overcooked.state import stack
 from overcooked.trace import Trace, read_trace
 from training.algorithms.ppo import adam
 from training.algorithms.rollout import N_ACTIONS
+from training.cli import run_cli
 from training.evaluate import evaluate
 from training.tracking import head
 
@@ -320,4 +321,4 @@ def main(config: BCConfig) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(tyro.cli(BCConfig)))
+    sys.exit(run_cli(lambda: main(tyro.cli(BCConfig))))

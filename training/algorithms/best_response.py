@@ -30,6 +30,7 @@ Named extra variants outside the paper (docs/partners.md): `--warmup-env-steps` 
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,6 +64,7 @@ from training.algorithms.partners import (
 from training.algorithms.ppo import Population, PPOSettings, ValueNorm, adam, update
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, Rollout, SeatPlay, play
 from training.algorithms.steering import Steering
+from training.cli import run_cli
 from training.tracking import runs_root, write_config
 
 Reward = Literal["team", "own-shaping"]
@@ -619,4 +621,4 @@ def train(config: BestResponseConfig) -> Result:
 
 
 if __name__ == "__main__":
-    train(tyro.cli(BestResponseConfig))
+    sys.exit(run_cli(lambda: train(tyro.cli(BestResponseConfig))))

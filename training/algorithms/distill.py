@@ -38,6 +38,7 @@ from training.algorithms.export import evaluate_partners, model_card_rows, outsi
 from training.algorithms.ppo import adam
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
 from training.algorithms.steering import Steering
+from training.cli import run_cli
 
 
 @dataclass(frozen=True)
@@ -228,4 +229,4 @@ Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all spars
 
 
 if __name__ == "__main__":
-    sys.stderr.write(f"{distill(tyro.cli(DistillConfig))}\n")
+    sys.exit(run_cli(lambda: sys.stderr.write(f"{distill(tyro.cli(DistillConfig))}\n")))

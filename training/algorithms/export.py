@@ -27,6 +27,7 @@ from agents.networks import StackedMLP
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import VECTOR_ENCODER_VERSION, vector_size
 from training.algorithms.best_response import outside_the_paper, outside_the_paper_by_seat, shown_run
+from training.cli import run_cli
 from training.evaluate import evaluate
 
 
@@ -295,4 +296,4 @@ Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all spars
 
 
 if __name__ == "__main__":
-    print(export(tyro.cli(ExportConfig)), file=sys.stderr)
+    sys.exit(run_cli(lambda: print(export(tyro.cli(ExportConfig)), file=sys.stderr)))

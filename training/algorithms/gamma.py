@@ -41,6 +41,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import vector_size
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, TeamPlay, episode_scores, play
+from training.cli import run_cli
 
 VAE_FILE = "vae.json"
 
@@ -338,4 +339,4 @@ def main(config: GammaConfig) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(tyro.cli(GammaConfig)))
+    sys.exit(run_cli(lambda: main(tyro.cli(GammaConfig))))

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +39,7 @@ from training.algorithms.influence import InfluenceConfig, InfluenceModel, label
 from training.algorithms.loop import Iteration, LoopPlan, train_loop
 from training.algorithms.ppo import Population, PPOSettings, ValueNorm, adam, update
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, Observer, Rollout, TeamPlay, play, team_scores
+from training.cli import run_cli
 from training.tracking import write_config
 
 
@@ -422,4 +424,4 @@ PRESETS = {
 
 
 if __name__ == "__main__":
-    train(tyro.extras.overridable_config_cli(PRESETS))
+    sys.exit(run_cli(lambda: train(tyro.extras.overridable_config_cli(PRESETS))))

@@ -36,6 +36,7 @@ from overcooked.layouts import Layout, get_layout
 from overcooked.observe import vector_size
 from overcooked.state import State
 from training.algorithms.rollout import EpisodeTracker, TeamPlay, episode_scores, play
+from training.cli import run_cli
 
 
 @dataclass(frozen=True)
@@ -236,4 +237,4 @@ def main(config: PredictorConfig) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(tyro.cli(PredictorConfig)))
+    sys.exit(run_cli(lambda: main(tyro.cli(PredictorConfig))))

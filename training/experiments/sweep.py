@@ -226,9 +226,11 @@ def _run_stage(node: Node, repo: Path, use_gpu: bool) -> None:
         with (node.run_dir / LOG_FILE).open("a") as log:
             log.write(f"# {datetime.now(UTC).isoformat()} on {socket.gethostname()}: {shlex.join(argv)}\n")
             log.flush()
-            # the trainer inherits the lock: it stays held for as long as the trainer lives
+            # the trainer inherits the lock: it stays held for as long as the trainer lives; its log keeps the
+            # traceback of a failure (training.cli), which a one-line error would drop
+            env = {**os.environ, "PYTHONUNBUFFERED": "1", "IBTS_TRACEBACK": "1"}
             process = subprocess.Popen(argv, cwd=repo, stdout=log, stderr=subprocess.STDOUT, pass_fds=(lock,),
-                                       preexec_fn=_die_with_parent, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                       preexec_fn=_die_with_parent, env=env)
             task = {"node": node.id, "trainer_pid": process.pid, "worker_pid": os.getpid(),
                     "host": socket.gethostname(), "started_at": time.time()}
             (node.run_dir / TASK_FILE).write_text(json.dumps(task) + "\n")
