@@ -23,7 +23,7 @@ USAGE_ERROR = 2
 def run_cli(command: Callable[[], object]) -> int:
     """Run `command`; an input error becomes `error: <message>` on stderr and exit status 2.
 
-    Otherwise the status is the command's own where it returns an int, else 0.
+    Otherwise an int the command returns is its exit status (a `main`), and anything else means 0.
     """
     try:
         result = command()

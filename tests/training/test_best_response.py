@@ -426,6 +426,13 @@ def test_distillation_rolls_teachers_out_with_the_method_s_own_partners(monkeypa
     assert (own.scripted_partners, own.scripted_mix, own.warmup_env_steps, own.partner_noise) == ("", 0.0, 0, 0.0)
     assert dataclasses.replace(own, scripted_partners="greedy", scripted_mix=0.5, warmup_env_steps=10,
                                partner_noise=0.3) == teacher
+    seen.clear()
+    copies = dataclasses.replace(teacher, self_play_share=0.25)
+    monkeypatch.setattr(distill, "load_teacher", lambda run: (copies, None, {"layout": "cramped_room"}))
+    with pytest.raises(Stop):
+        distill.demonstrations([Path("teacher")], episodes=1, seed=0, met="training")
+    (met,) = seen  # the partners it trained with after its warm-up, less its own copies (there is no learner)
+    assert dataclasses.replace(met, warmup_env_steps=10, self_play_share=0.25) == copies
 
 
 def test_random_starts_train_from_drawn_states_resume_the_draws_and_say_so(sp_run, tmp_path, monkeypatch):

@@ -166,6 +166,29 @@ def test_distillation_writes_a_bundle_that_plays_any_seat(bundle):
         assert len(result.history.actions) == 60
 
 
+def test_a_student_can_learn_from_the_games_with_the_teacher_s_variant_partners(ibts_runs, monkeypatch):
+    """`--partners training`: the teacher's demonstrations are played with the partners it trained with."""
+    from training.algorithms import distill as distill_module
+
+    root, pool, predictor, teachers = ibts_runs
+    config = dataclasses.replace(teachers[0][0], scripted_partners="random", scripted_mix=1.0,
+                                 run_dir=str(root / "random_partners"))
+    run = train(config)[0]
+    partners = []
+    make = distill_module.make_partners
+    monkeypatch.setattr(distill_module, "make_partners", lambda *a, **k: partners.append(make(*a, **k)) or partners[-1])
+    own, _ = distill_module.demonstrations([run], episodes=1, seed=0)
+    met, _ = distill_module.demonstrations([run], episodes=1, seed=0, met="training")
+    assert [type(p).__name__ for p in partners] == ["PoolPartners", "ScriptedPartners"]
+    assert own.inputs.shape == met.inputs.shape and not torch.equal(own.inputs, met.inputs)
+    out = distill(DistillConfig(teacher=[str(run)], out=str(root / "zoo" / "ibts_met"), episodes=1, epochs=1,
+                                hidden=16, threads=1, eval_episodes=1, partners="training"))
+    meta = json.loads((out / "meta.json").read_text())
+    assert "the student distilled from its teachers' games with the partners they trained with" in (
+        meta["outside_the_paper"])
+    assert meta["distillation"]["config"]["partners"] == "training"
+
+
 def test_the_agent_sees_the_same_window_as_training(bundle):
     """The student's c_t, rebuilt incrementally from the history, equals the predictor on `windows`."""
     layout, rules = LAYOUTS["cramped_room"], RulesConfig(horizon=45)

@@ -4,11 +4,12 @@ r"""IBTS stage 3b: distil the seat teachers into one shared student and write th
         --out agents/zoo/pipeline/ibts
 
 Every teacher plays its seat with pool partners (a pool team drawn uniformly per slot and episode, as
-in its training) and the frozen predictor giving c_t; each step records (o^i_t, c_t, pi_teacher(. | o, c))
-into one dataset. The student pi(a | o, c) has no seat input and is trained by cross-entropy on the
-teachers' action distributions (soft targets: the same minimiser as the sampled actions, less noise).
-Each teacher's games are split 0.9/0.1; the report gives the held-out accuracy (student argmax = teacher argmax)
-overall and per teacher. The bundle (`agents.ibts`) = student + the teachers' predictor + S(m).
+in its training; `--partners training` adds the partners of its variant) and the frozen predictor giving c_t;
+each step records (o^i_t, c_t, pi_teacher(. | o, c)) into one dataset. The student pi(a | o, c) has no seat
+input and is trained by cross-entropy on the teachers' action distributions (soft targets: the same minimiser
+as the sampled actions, less noise). Each teacher's games are split 0.9/0.1; the report gives the held-out
+accuracy (student argmax = teacher argmax) overall and per teacher. The bundle (`agents.ibts`) = student + the
+teachers' predictor + S(m).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -66,6 +67,10 @@ class DistillConfig:
     """The command that reproduces the bundle, recorded in the card."""
     unstuck: bool = False
     """Play the bundle with the unstuck rule (meta.json `unstuck`; `training.algorithms.export.with_unstuck`)."""
+    partners: Literal["pool", "training"] = "pool"
+    """Whom each teacher plays while its demonstrations are recorded. pool: its pool's teams alone (the paper).
+    training: the partners it trained with after its warm-up, its variant's scripted, second-pool and noisy
+    partners included (not its own copies), so that the student sees the states those partners lead to."""
 
 
 @dataclass
@@ -89,11 +94,13 @@ def load_teacher(run: Path) -> tuple[BestResponseConfig, StackedMLP, dict]:
     return config, actor.requires_grad_(False), info
 
 
-def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstrations, BestResponseConfig]:
-    """Roll out every teacher at its seat with pool partners and record its inputs and distributions.
+def demonstrations(runs: list[Path], episodes: int, seed: int,
+                   met: str = "pool") -> tuple[Demonstrations, BestResponseConfig]:
+    """Roll out every teacher at its seat and record its inputs and distributions.
 
     Each teacher plays `episodes` whole episodes in one `training.algorithms.rollout.play`, its partners drawn (and
-    their returns recorded) per episode as in its training.
+    their returns recorded) per episode as in its training: its pool's teams alone, or (`met="training"`)
+    every partner it met after its warm-up but its own copies (`DistillConfig.partners`).
     """
     parts: dict[str, list[torch.Tensor]] = {"inputs": [], "probs": [], "teacher": [], "game": []}
     first: BestResponseConfig | None = None
@@ -105,9 +112,12 @@ def demonstrations(runs: list[Path], episodes: int, seed: int) -> tuple[Demonstr
             raise ValueError(f"{run}: teachers must share the pool and predictor of {runs[0]}")
         layout = get_layout(info["layout"])
         generator = torch.Generator().manual_seed(seed + index)
-        own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0, mix_pool_run="",
-                                  mix_pool_share=0.0, self_play_share=0.0, partner_noise=0.0)
-        partners = make_partners(own, layout, generator)  # its pool: the method's own partners, no variant's
+        if met == "training":  # what it met after the warm-up, less its own copies (no learner here)
+            own = dataclasses.replace(config, warmup_env_steps=0, self_play_share=0.0)
+        else:  # its pool: the method's own partners, no variant's
+            own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0,
+                                      mix_pool_run="", mix_pool_share=0.0, self_play_share=0.0, partner_noise=0.0)
+        partners = make_partners(own, layout, generator)
         env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)
         teacher = SeatPlay(actor, partners, layout.n_agents, env.num_games, context=steering,
@@ -171,7 +181,7 @@ def distill(config: DistillConfig) -> Path:
     torch.set_num_threads(config.threads)
     began = time.perf_counter()
     runs = [Path(t) for t in config.teacher]
-    data, teacher_config = demonstrations(runs, config.episodes, config.seed)
+    data, teacher_config = demonstrations(runs, config.episodes, config.seed, config.partners)
     student, report = fit_student(data, config)
     predictor_dir = Path(teacher_config.predictor)
     predictor_meta = json.loads((predictor_dir / "predictor.json").read_text())
@@ -192,7 +202,9 @@ def distill(config: DistillConfig) -> Path:
         distillation={**report, "config": dataclasses.asdict(config), "wall_time_s": time.perf_counter() - began},
         teachers=[str(run) for run in runs],
         outside_the_paper=outside_the_paper_by_seat(
-            [json.loads((run / "config.json").read_text())["config"] for run in runs]))
+            [json.loads((run / "config.json").read_text())["config"] for run in runs]) + (
+            ["the student distilled from its teachers' games with the partners they trained with"]
+            if config.partners == "training" else []))
     member = student.member(0)
     if config.unstuck:
         meta = with_unstuck(meta)
@@ -228,5 +240,10 @@ Evaluation ({meta['evaluation']['episodes']} episodes per row; score = all spars
 """
 
 
+def main(config: DistillConfig) -> int:
+    sys.stderr.write(f"{distill(config)}\n")
+    return 0
+
+
 if __name__ == "__main__":
-    sys.exit(run_cli(lambda: sys.stderr.write(f"{distill(tyro.cli(DistillConfig))}\n")))
+    sys.exit(run_cli(lambda: main(tyro.cli(DistillConfig))))
