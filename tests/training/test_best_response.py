@@ -430,7 +430,7 @@ def test_distillation_rolls_teachers_out_with_the_method_s_own_partners(monkeypa
     copies = dataclasses.replace(teacher, self_play_share=0.25)
     monkeypatch.setattr(distill, "load_teacher", lambda run: (copies, None, {"layout": "cramped_room"}))
     with pytest.raises(Stop):
-        distill.demonstrations([Path("teacher")], episodes=1, seed=0, met="training")
+        distill.demonstrations([Path("teacher")], episodes=1, seed=0, training_partners=True)
     (met,) = seen  # the partners it trained with after its warm-up, less its own copies (there is no learner)
     assert dataclasses.replace(met, warmup_env_steps=10, self_play_share=0.25) == copies
 

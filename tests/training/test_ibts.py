@@ -167,7 +167,7 @@ def test_distillation_writes_a_bundle_that_plays_any_seat(bundle):
 
 
 def test_a_student_can_learn_from_the_games_with_the_teacher_s_variant_partners(ibts_runs, monkeypatch):
-    """`--partners training`: the teacher's demonstrations are played with the partners it trained with."""
+    """`--training-partners`: the teacher's demonstrations are played with the partners it trained with."""
     from training.algorithms import distill as distill_module
 
     root, pool, predictor, teachers = ibts_runs
@@ -178,15 +178,15 @@ def test_a_student_can_learn_from_the_games_with_the_teacher_s_variant_partners(
     make = distill_module.make_partners
     monkeypatch.setattr(distill_module, "make_partners", lambda *a, **k: partners.append(make(*a, **k)) or partners[-1])
     own, _ = distill_module.demonstrations([run], episodes=1, seed=0)
-    met, _ = distill_module.demonstrations([run], episodes=1, seed=0, met="training")
+    met, _ = distill_module.demonstrations([run], episodes=1, seed=0, training_partners=True)
     assert [type(p).__name__ for p in partners] == ["PoolPartners", "ScriptedPartners"]
     assert own.inputs.shape == met.inputs.shape and not torch.equal(own.inputs, met.inputs)
     out = distill(DistillConfig(teacher=[str(run)], out=str(root / "zoo" / "ibts_met"), episodes=1, epochs=1,
-                                hidden=16, threads=1, eval_episodes=1, partners="training"))
+                                hidden=16, threads=1, eval_episodes=1, training_partners=True))
     meta = json.loads((out / "meta.json").read_text())
     assert "the student distilled from its teachers' games with the partners they trained with" in (
         meta["outside_the_paper"])
-    assert meta["distillation"]["config"]["partners"] == "training"
+    assert meta["distillation"]["config"]["training_partners"]
 
 
 def test_the_agent_sees_the_same_window_as_training(bundle):

@@ -4,7 +4,7 @@ r"""IBTS stage 3b: distil the seat teachers into one shared student and write th
         --out agents/zoo/pipeline/ibts
 
 Every teacher plays its seat with pool partners (a pool team drawn uniformly per slot and episode, as
-in its training; `--partners training` adds the partners of its variant) and the frozen predictor giving c_t;
+in its training; `--training-partners` adds the partners of its variant) and the frozen predictor giving c_t;
 each step records (o^i_t, c_t, pi_teacher(. | o, c)) into one dataset. The student pi(a | o, c) has no seat
 input and is trained by cross-entropy on the teachers' action distributions (soft targets: the same minimiser
 as the sampled actions, less noise). Each teacher's games are split 0.9/0.1; the report gives the held-out
@@ -21,7 +21,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
@@ -67,10 +67,10 @@ class DistillConfig:
     """The command that reproduces the bundle, recorded in the card."""
     unstuck: bool = False
     """Play the bundle with the unstuck rule (meta.json `unstuck`; `training.algorithms.export.with_unstuck`)."""
-    partners: Literal["pool", "training"] = "pool"
-    """Whom each teacher plays while its demonstrations are recorded. pool: its pool's teams alone (the paper).
-    training: the partners it trained with after its warm-up, its variant's scripted, second-pool and noisy
-    partners included (not its own copies), so that the student sees the states those partners lead to."""
+    training_partners: bool = False
+    """Record each teacher's demonstrations with the partners it trained with after its warm-up: its variant's
+    scripted, second-pool and noisy partners besides its pool's teams (not its own copies), so that the student
+    sees the states those partners lead to. Off: its pool's teams alone (the paper)."""
 
 
 @dataclass
@@ -95,12 +95,12 @@ def load_teacher(run: Path) -> tuple[BestResponseConfig, StackedMLP, dict]:
 
 
 def demonstrations(runs: list[Path], episodes: int, seed: int,
-                   met: str = "pool") -> tuple[Demonstrations, BestResponseConfig]:
+                   training_partners: bool = False) -> tuple[Demonstrations, BestResponseConfig]:
     """Roll out every teacher at its seat and record its inputs and distributions.
 
     Each teacher plays `episodes` whole episodes in one `training.algorithms.rollout.play`, its partners drawn (and
-    their returns recorded) per episode as in its training: its pool's teams alone, or (`met="training"`)
-    every partner it met after its warm-up but its own copies (`DistillConfig.partners`).
+    their returns recorded) per episode as in its training: its pool's teams alone, or (`training_partners`)
+    every partner it met after its warm-up but its own copies.
     """
     parts: dict[str, list[torch.Tensor]] = {"inputs": [], "probs": [], "teacher": [], "game": []}
     first: BestResponseConfig | None = None
@@ -112,7 +112,7 @@ def demonstrations(runs: list[Path], episodes: int, seed: int,
             raise ValueError(f"{run}: teachers must share the pool and predictor of {runs[0]}")
         layout = get_layout(info["layout"])
         generator = torch.Generator().manual_seed(seed + index)
-        if met == "training":  # what it met after the warm-up, less its own copies (no learner here)
+        if training_partners:  # what it met after the warm-up, less its own copies (no learner here)
             own = dataclasses.replace(config, warmup_env_steps=0, self_play_share=0.0)
         else:  # its pool: the method's own partners, no variant's
             own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0,
@@ -181,7 +181,7 @@ def distill(config: DistillConfig) -> Path:
     torch.set_num_threads(config.threads)
     began = time.perf_counter()
     runs = [Path(t) for t in config.teacher]
-    data, teacher_config = demonstrations(runs, config.episodes, config.seed, config.partners)
+    data, teacher_config = demonstrations(runs, config.episodes, config.seed, config.training_partners)
     student, report = fit_student(data, config)
     predictor_dir = Path(teacher_config.predictor)
     predictor_meta = json.loads((predictor_dir / "predictor.json").read_text())
@@ -204,7 +204,7 @@ def distill(config: DistillConfig) -> Path:
         outside_the_paper=outside_the_paper_by_seat(
             [json.loads((run / "config.json").read_text())["config"] for run in runs]) + (
             ["the student distilled from its teachers' games with the partners they trained with"]
-            if config.partners == "training" else []))
+            if config.training_partners else []))
     member = student.member(0)
     if config.unstuck:
         meta = with_unstuck(meta)
