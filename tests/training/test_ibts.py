@@ -182,7 +182,8 @@ def test_a_student_can_learn_from_the_games_with_the_teacher_s_variant_partners(
     assert [type(p).__name__ for p in partners] == ["PoolPartners", "ScriptedPartners"]
     assert own.inputs.shape == met.inputs.shape and not torch.equal(own.inputs, met.inputs)
     plain = teachers[0][1]  # a teacher with its pool alone: the same games either way, draw for draw
-    same = [distill_module.demonstrations([plain], episodes=1, seed=0, training_partners=flag)[0] for flag in (False, True)]
+    same = [distill_module.demonstrations([plain], episodes=1, seed=0, training_partners=flag)[0]
+            for flag in (False, True)]
     assert torch.equal(same[0].inputs, same[1].inputs) and torch.equal(same[0].probs, same[1].probs)
     out = distill(DistillConfig(teacher=[str(run)], out=str(root / "zoo" / "ibts_met"), episodes=1, epochs=1,
                                 hidden=16, threads=1, eval_episodes=1, training_partners=True))
