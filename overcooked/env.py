@@ -5,7 +5,8 @@ call: Gymnasium's `AutoresetMode.SAME_STEP`. A game ends only by truncation at t
 reference MDP has no terminal states), so `terminated` is always False. The returned observation of a
 game that just ended is already the first observation of its next episode; the state it ended in is
 `final_state`. The standard start is deterministic, so the environment holds no random generator; a
-`starts` sampler (`overcooked.state.RandomStarts`) holds its own.
+`starts` sampler (`overcooked.state.RandomStarts`) and a `shuffle` (`overcooked.state.CounterShuffle`) hold
+their own.
 """
 
 from __future__ import annotations
@@ -57,9 +58,14 @@ class VectorEnv:
 
     def __init__(
         self, layout: Layout, num_games: int, rules: RulesConfig | None = None, encoding: Encoding = "grid",
-        starts: Callable[[int], State] | None = None,
+        starts: Callable[[int], State] | None = None, shuffle: Callable[[State], State] | None = None,
     ) -> None:
-        """`starts(num_games)`, where given, draws every episode's start states instead of the standard start."""
+        """Hold `num_games` games of `layout` at their start.
+
+        `starts(num_games)`, where given, draws every episode's start states instead of the standard start;
+        `shuffle(state)`, where given, changes every state a step leads to before it is observed (a training
+        variant: `overcooked.state.CounterShuffle`).
+        """
         if num_games < 1:
             raise ValueError(f"num_games must be at least 1, got {num_games}")
         if encoding not in ("grid", "vector", "none"):
@@ -67,7 +73,7 @@ class VectorEnv:
         self.layout, self.num_games, self.encoding = layout, num_games, encoding
         self.rules = rules or RulesConfig()
         self._start = reset(layout, num_games)
-        self.starts = starts
+        self.starts, self.shuffle = starts, shuffle
         self.state = self._fresh_start()
 
     def observe(self) -> np.ndarray | None:
@@ -90,6 +96,8 @@ class VectorEnv:
     def step(self, actions: np.ndarray) -> Transition:
         """Step every game with (B, A) actions; games reaching the horizon restart at once."""
         final, events = step(self.layout, self.state, actions, self.rules)
+        if self.shuffle is not None:
+            final = self.shuffle(final)
         truncated = final.t >= self.rules.horizon
         self.state = where(truncated, self._fresh_start(), final) if truncated.any() else final
         return Transition(

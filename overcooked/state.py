@@ -136,6 +136,68 @@ class RandomStarts:
         self.rng.bit_generator.state = payload["rng"]
 
 
+class CounterShuffle:
+    """Items moved from one hand-off counter to another between steps (a training variant; docs/engine.md).
+
+    After every step, in each game with probability `prob`: one item lying on a hand-off counter
+    (`hand_off_counters`), drawn uniformly, moves to an empty hand-off counter drawn uniformly among those the same
+    seats can reach, if there is one. So an item handed over never stays on the cell its giver chose, and a learner
+    meets hand-offs on every cell of a shared counter, not only where its pool's teams put them. Items elsewhere,
+    hands and pots are left alone; every state it makes is one the dynamics could reach. Draws come from the
+    shuffle's own numpy generator.
+
+    Examples:
+        >>> from overcooked.layouts import LAYOUTS
+        >>> layout = LAYOUTS["forced_coordination"]
+        >>> state = reset(layout, 1)
+        >>> counter = state.counter.copy()
+        >>> counter[0, 1 * layout.width + 2] = Item.ONION  # an onion on (2, 1)
+        >>> moved = CounterShuffle(layout, 1.0, seed=0)(State(**{**vars(state), "counter": counter}))
+        >>> [(int(c) % layout.width, int(c) // layout.width) for c in np.flatnonzero(moved.counter[0])]
+        [(2, 3)]
+    """
+
+    def __init__(self, layout: Layout, prob: float, *, seed: int) -> None:
+        if not 0.0 <= prob <= 1.0:
+            raise ValueError(f"counter shuffle probability must be in [0, 1], got {prob}")
+        self.prob = prob
+        self.counters = hand_off_counters(layout)
+        reach = agent_regions(layout)
+        seats = [frozenset(i for i, tiles in enumerate(reach) if (c % layout.width, c // layout.width) in tiles)
+                 for c in self.counters]
+        self.group = np.array([sorted(set(seats)).index(s) for s in seats] if seats else [], dtype=np.int64)
+        """(K,) which counters the same seats reach: an item moves only within its group."""
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, state: State) -> State:
+        if not len(self.counters):
+            return state
+        games = np.flatnonzero(self.rng.random(state.batch_size) < self.prob)
+        counter = state.counter
+        for b in games:
+            items = counter[b, self.counters]
+            full = np.flatnonzero(items != Item.NOTHING)
+            if not len(full):
+                continue
+            source = full[self.rng.integers(len(full))]
+            free = np.flatnonzero((items == Item.NOTHING) & (self.group == self.group[source]))
+            if not len(free):
+                continue
+            target = free[self.rng.integers(len(free))]
+            if counter is state.counter:
+                counter = counter.copy()  # State arrays are never written
+            counter[b, self.counters[target]] = counter[b, self.counters[source]]
+            counter[b, self.counters[source]] = Item.NOTHING
+        return state if counter is state.counter else State(**{**vars(state), "counter": counter})
+
+    def state_dict(self) -> dict[str, Any]:
+        """The generator's state, so that a resumed run draws the moves it would have drawn."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, payload: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = payload["rng"]
+
+
 def stack(states: list[State]) -> State:
     """Concatenate single games or batches of the same layout along the batch dimension."""
     return State(**{name: np.concatenate([getattr(s, name) for s in states]) for name in _FIELDS})

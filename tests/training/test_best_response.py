@@ -362,6 +362,7 @@ def test_scripted_mix_draws_its_number_of_slots_uniformly_and_keeps_them_from_th
     ({"random_starts": 1.5}, r"--random-starts 1.5: a probability, in \(0, 1\]"),
     ({"random_starts": 0.3, "scripted_partners": "greedy", "scripted_mix": 0.5},
      "--random-starts 0.3 with --scripted-partners"),
+    ({"counter_shuffle": 1.5}, r"--counter-shuffle 1.5: a probability a step, in \(0, 1\]"),
 ])
 def test_bad_scripted_and_random_start_flags_are_refused(sp_run, tmp_path, flags, message):
     config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
@@ -460,3 +461,32 @@ def test_random_starts_train_from_drawn_states_resume_the_draws_and_say_so(sp_ru
     assert [int(r["update"]) for r in rows] == [3, 4]
     resumed = drawn[-1]  # drawn at construction from the seed, then again from the restored generator
     np.testing.assert_array_equal(resumed.held, expected(resumed.batch_size).held)
+
+
+def test_counter_shuffle_moves_items_in_training_resumes_its_draws_and_says_so(sp_run, tmp_path, monkeypatch):
+    from overcooked.state import CounterShuffle
+    from training.algorithms.best_response import outside_the_paper
+
+    moves = []
+    real_call = CounterShuffle.__call__
+
+    def watch(self, state):
+        after = real_call(self, state)
+        moves.append(int((after.counter != state.counter).any(axis=1).sum()))
+        return after
+
+    monkeypatch.setattr(CounterShuffle, "__call__", watch)
+    config = BestResponseConfig(threads=1, pool_run=str(sp_run), method="mep", pool_teams=3, games_per_slot=2,
+                                rollout_steps=50, total_env_steps=600, hidden=16, minibatch=100, epochs=1,
+                                run_dir=str(tmp_path / "br"), progress=False, checkpoint_every=1, counter_shuffle=0.5)
+    run, _, metrics = train(config)
+    assert len(metrics) == 2 and len(moves) == 100  # one call a step
+    info = json.loads((run / "config.json").read_text())["config"]
+    assert outside_the_paper(info) == ["items on hand-off counters moved to another free one (probability 0.5 a step)"]
+    saved = torch.load(run / "checkpoint.pt", weights_only=False)["shuffle"]
+    resumed = {}
+    real_load = CounterShuffle.load_state_dict
+    monkeypatch.setattr(CounterShuffle, "load_state_dict",
+                        lambda self, payload: resumed.update(payload) or real_load(self, payload))
+    _, _, rows = train(dataclasses.replace(config, total_env_steps=1200))  # resumes with the saved generator
+    assert [int(r["update"]) for r in rows] == [3, 4] and resumed["rng"] == saved["rng"]

@@ -45,7 +45,7 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import Layout, get_layout
 from overcooked.observe import global_vector_size, vector_size
 from overcooked.rules import RulesConfig
-from overcooked.state import RandomStarts
+from overcooked.state import CounterShuffle, RandomStarts, hand_off_counters
 from training.algorithms.gamma import load_decoder
 from training.algorithms.loop import CHECKPOINT_FILE, Iteration, LoopPlan, train_loop
 from training.algorithms.partners import (
@@ -182,6 +182,11 @@ class BestResponseConfig(ExtraPartnerSettings, SteeringSettings, PoolSettings, P
     """Start every episode from a randomised state: each hand, each pot and one hand-off counter per seat holds an
     item with this probability (`overcooked.state.RandomStarts`; a named extra variant outside the paper, so that
     the learner meets items where its partners never left them; docs/partners.md). 0: the paper's standard start."""
+    counter_shuffle: float = 0.0
+    """After every step, in each game with this probability, move one item lying on a hand-off counter to another
+    empty hand-off counter that the same seats reach (`overcooked.state.CounterShuffle`; a named extra variant
+    outside the paper, so that the learner finds hand-offs on every cell, not only where its pool puts them;
+    docs/partners.md). 0: items stay where they were put."""
 
 
 def mix_pool_runs(value: str) -> list[str]:
@@ -255,6 +260,9 @@ def outside_the_paper(config: dict[str, Any]) -> list[str]:
         out.append(f"each partner's action uniformly random with probability {config['partner_noise']}")
     if config.get("random_starts"):
         out.append(f"episodes start with items placed at random (probability {config['random_starts']})")
+    if config.get("counter_shuffle"):
+        out.append(f"items on hand-off counters moved to another free one (probability {config['counter_shuffle']} "
+                   "a step)")
     return out
 
 
@@ -548,15 +556,18 @@ class BestResponse:
 
     def state_dict(self) -> dict[str, Any]:
         # The games themselves are not kept: a resumed best response starts fresh episodes.
-        starts = self.env.starts
+        starts, shuffle = self.env.starts, self.env.shuffle
         return {"partners": self.partners.state_dict(),
                 "steering": self.steering.state_dict() if self.steering else None,
-                **({"starts": starts.state_dict()} if isinstance(starts, RandomStarts) else {})}
+                **({"starts": starts.state_dict()} if isinstance(starts, RandomStarts) else {}),
+                **({"shuffle": shuffle.state_dict()} if isinstance(shuffle, CounterShuffle) else {})}
 
     def load_state_dict(self, payload: dict[str, Any]) -> None:
         self.partners.load_state_dict(payload["partners"])
         if self.steering:
             self.steering.load_state_dict(payload["steering"])
+        if isinstance(self.env.shuffle, CounterShuffle) and "shuffle" in payload:
+            self.env.shuffle.load_state_dict(payload["shuffle"])
         if isinstance(self.env.starts, RandomStarts) and "starts" in payload:
             self.env.starts.load_state_dict(payload["starts"])
             self.env.reset()  # the resumed run's fresh episodes start from the restored draws
@@ -582,6 +593,17 @@ def start_sampler(config: BestResponseConfig, layout: Layout) -> RandomStarts | 
     return RandomStarts(layout, config.random_starts, cook_time=RulesConfig().cook_time, seed=config.seed + 7919)
 
 
+def counter_shuffle(config: BestResponseConfig, layout: Layout) -> CounterShuffle | None:
+    """`--counter-shuffle`'s mover, seeded from the run's seed apart from the training generator; None: off."""
+    if not config.counter_shuffle:
+        return None
+    if not 0.0 < config.counter_shuffle <= 1.0:
+        raise ValueError(f"--counter-shuffle {config.counter_shuffle}: a probability a step, in (0, 1] (0: off)")
+    if not len(hand_off_counters(layout)):
+        raise ValueError(f"--counter-shuffle {config.counter_shuffle}: {layout.name} has no hand-off counters")
+    return CounterShuffle(layout, config.counter_shuffle, seed=config.seed + 104729)
+
+
 def train(config: BestResponseConfig) -> Result:
     """Train the best response; resumes from `run_dir/checkpoint.pt` when present."""
     torch.set_num_threads(config.threads)
@@ -598,9 +620,11 @@ def train(config: BestResponseConfig) -> Result:
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
     starts = start_sampler(config, layout)  # before any pool is loaded: a bad flag fails fast
+    shuffle = counter_shuffle(config, layout)
     copy = LearnerCopy()
     partners = make_partners(config, layout, generator, copy)
-    env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none", starts=starts)
+    env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none", starts=starts,
+                    shuffle=shuffle)
     steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta) if config.predictor else None
     context = steering.context_size if steering else 0
     actors = StackedMLP(1, [vector_size(layout) + context, config.hidden, config.hidden, N_ACTIONS], out_gain=0.01)
