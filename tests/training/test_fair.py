@@ -44,8 +44,10 @@ SELFPLAY = {"pipeline": ["mep-selfplay", "mep-selfwarmup", "ibts-warmup-gentle",
 (test_self_copy.py), IBTS with a gentler steering reward, the warm-up and HSP's teams together, and IBTS's shared
 warm-up (test_shared_warmup.py)."""
 RANDSTART = {"pipeline": [], "forced_coordination_3": ["mep-randstart", "gamma-randstart", "ibts-randstart",
-                                                        "mep-noise", "gamma-noise", "ibts-noise"]}
-"""Variants run on FC-3 only: each method with random start states, and with noisy partners (test_variants.py)."""
+                                                        "mep-noise", "gamma-noise", "ibts-noise", "mep-shuffle",
+                                                        "gamma-shuffle", "ibts-shuffle"]}
+"""Variants run on FC-3 only: each method with random start states, with noisy partners and with the counter shuffle
+(test_variants.py)."""
 
 
 @pytest.fixture

@@ -62,7 +62,7 @@ def paper_only() -> str:
     text = text[:start] + text[end:]
     start, end = text.index("# ---- HSP"), text.index("[stages.evaluate]")  # a method outside the paper
     outside = (r',\s*"(?:(?:[a-z]+-)?(?:warmup-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle|'
-               r'ibts-shared-warmup|ibts-hsp-own|[a-z]+-randstart|[a-z]+-noise)"')  # the other variants' names
+               r'ibts-shared-warmup|ibts-hsp-own|[a-z]+-(?:randstart|noise|shuffle))"')  # the other variants' names
     text = re.sub(outside, "", text[:start] + text[end:])
     text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
     assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
@@ -83,7 +83,8 @@ def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, var
     shipped = load(FAIR, runs=tmp_path)
     # HSP and the variants that play its pool (tests/training/test_mixed_pool.py) or copies of their learner
     # (tests/training/test_self_copy.py)
-    others = ("-hsp", "-hsp-own", "-selfplay", "-selfwarmup", "-gentle", "-shared-warmup", "-randstart", "-noise")
+    others = ("-hsp", "-hsp-own", "-selfplay", "-selfwarmup", "-gentle", "-shared-warmup", "-randstart", "-noise",
+              "-shuffle")
     hsp = {node_id for node_id, node in shipped.nodes.items() if node.stage in ("hsp_pool", "hsp")
            or node_id.endswith("/hsp") or (node.variant or "").endswith(others)}
     assert [n for n in shipped.nodes if n not in hsp] == list(varied.nodes)
@@ -93,9 +94,11 @@ def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, var
                                                          shipped.nodes[node_id].flags), node_id
 
 
-@pytest.mark.parametrize(("suffix", "flag"), [("-randstart", "--random-starts"), ("-noise", "--partner-noise")])
-def test_the_fc3_variants_are_their_method_with_one_flag_only(tmp_path, suffix, flag):
-    """fair.toml's *-randstart and *-noise nodes: the method's own best response, plus one flag at 0.3 (FC-3 only)."""
+@pytest.mark.parametrize(("suffix", "flag", "value"), [("-randstart", "--random-starts", "0.3"),
+                                                       ("-noise", "--partner-noise", "0.3"),
+                                                       ("-shuffle", "--counter-shuffle", "0.1")])
+def test_the_fc3_variants_are_their_method_with_one_flag_only(tmp_path, suffix, flag, value):
+    """fair.toml's *-randstart, *-noise and *-shuffle nodes: the method's own best response plus one flag (FC-3)."""
     shipped = load(FAIR, runs=tmp_path)
     variants = {node_id: node for node_id, node in shipped.nodes.items() if (node.variant or "").endswith(suffix)
                 and node.stage in ("mep", "gamma", "teacher")}
@@ -105,7 +108,7 @@ def test_the_fc3_variants_are_their_method_with_one_flag_only(tmp_path, suffix, 
         plain = shipped.nodes[node_id.replace(f"/{node.variant}", "")]
         argv, base = list(node.argv), list(plain.argv)
         at = argv.index(flag)
-        assert argv[at + 1] == "0.3"
+        assert argv[at + 1] == value
         del argv[at:at + 2]
         run = argv.index("--run-dir") + 1
         assert argv[run] == base[run].replace(plain.id.split("/", 1)[1], node.id.split("/", 1)[1])
