@@ -14,7 +14,7 @@ cd /work/main
   --layouts $L --replace IBTS=$S/distill/$L/bundle --out $OUT/s26-fc-ibts-base
 B=$D/fc-ibts-distill-training/bundle
 [ -f $B/meta.json ] || nice -n 19 python -m training.algorithms.distill --teacher $S/teacher/$L/seat0 \
-  --teacher $S/teacher/$L/seat1 --out $B --command "bash $D/fc-chain.sh" --threads 1 --unstuck --partners training
+  --teacher $S/teacher/$L/seat1 --out $B --command "bash $D/fc-chain.sh" --threads 1 --unstuck --training-partners
 [ -f $OUT/s26-fc-ibts-distill-training.json ] || nice -n 19 python -m training.evaluation.partner_check \
   --layouts $L --replace IBTS=$B --out $OUT/s26-fc-ibts-distill-training
 echo FC CHAIN DONE
