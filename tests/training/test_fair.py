@@ -39,7 +39,8 @@ earn no r_steer there (test_ibts.py)."""
 VARIANTS = ["fcp-warmup", "mep-warmup", "gamma-warmup", "ibts-warmup"]
 """experiments/fair.toml's named variants, outside the paper: each method with random partners first."""
 SELFPLAY = {"pipeline": ["mep-selfplay", "mep-selfwarmup", "ibts-warmup-gentle", "mep-warmup-hsp", "gamma-warmup-hsp",
-                         "ibts-shared-warmup", "ibts-warmup-hsp"], "forced_coordination_3": []}
+                         "ibts-shared-warmup", "ibts-warmup-hsp", "mep-warmup-noisy", "gamma-warmup-noisy",
+                         "ibts-warmup-noisy"], "forced_coordination_3": []}
 """Variants run on pipeline only: MEP with copies of its learner in part of the slots or as the warm-up's partners
 (test_self_copy.py), IBTS with a gentler steering reward, the warm-up and HSP's teams together, and IBTS's shared
 warm-up (test_shared_warmup.py)."""
@@ -228,8 +229,9 @@ def test_the_teachers_derived_budget_is_equal_when_stated_by_hand(tmp_path):
         totals = {m: b.total for m, b in methods.items() if m != "sp"}
         shared = 2_000_000 + 2 * 2_436_000 + 128_000 if scope.startswith("pipeline") else None
         assert totals.pop("ibts-shared-warmup", None) == totals.pop("ibts-warmup-hsp", None) == shared
+        assert totals.pop("ibts-warmup-noisy", None) == shared
         assert set(totals.values()) == {SETTINGS[scope.split("/")[0]]}, scope
-    assert all("ibts-shared-warmup" in problem or "ibts-warmup-hsp" in problem
+    assert all(any(v in problem for v in ("ibts-shared-warmup", "ibts-warmup-hsp", "ibts-warmup-noisy"))
                for problem in budget_problems(experiment))
 
 

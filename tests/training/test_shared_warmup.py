@@ -53,7 +53,7 @@ def test_the_variant_warms_up_once_and_every_teacher_starts_from_it(fair):
             assert own.seed == derived_seed(seed, "teacher", seat)  # the same teachers' seeds as IBTS's own
         budget = method_budgets(fair)[scope]["ibts-shared-warmup"]
         assert budget.total == 5_000_000 == 2_000_000 + 2 * 1_436_000 + 128_000
-    shared = ("ibts-shared-warmup", "ibts-warmup-hsp")  # the latter: the same warm-up, then HSP's teams too
+    shared = ("ibts-shared-warmup", "ibts-warmup-hsp", "ibts-warmup-noisy")  # the same warm-up, then more partners
     assert not any(n.stage == "teacher_warmup" and n.variant not in shared for n in fair.nodes.values())
     assert not any(n.startswith("teacher_warmup/forced_coordination_3") for n in fair.nodes)  # pipeline only
     assert budget_problems(fair) == []

@@ -61,8 +61,8 @@ def paper_only() -> str:
     start, end = text.index("# ---- named variants"), text.index("# ---- the settings where")
     text = text[:start] + text[end:]
     start, end = text.index("# ---- HSP"), text.index("[stages.evaluate]")  # a method outside the paper
-    outside = (r',\s*"(?:(?:[a-z]+-)?(?:warmup-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle|'
-               r'ibts-shared-warmup|ibts-hsp-own|[a-z]+-(?:randstart|noise|shuffle))"')  # the other variants' names
+    outside = (r',\s*"(?:(?:[a-z]+-)?(?:warmup-)?hsp|[a-z]+-self(?:play|warmup)|ibts-warmup-gentle|'  # the other
+               r'ibts-shared-warmup|ibts-hsp-own|[a-z]+-(?:randstart|noise|shuffle|warmup-noisy))"')  # variants' names
     text = re.sub(outside, "", text[:start] + text[end:])
     text = re.sub(r"\n\[settings\.[a-z_0-9]+\.variants\][^\n]*\n(?:[^\n\[]+\n)*", "\n", text)
     assert text.count(f"methods = {WITH_VARIANTS}") == 2 and "variants" not in text.split("# ---- the settings")[1]
@@ -84,7 +84,7 @@ def test_the_shipped_file_runs_the_warmup_variants_of_every_method(tmp_path, var
     # HSP and the variants that play its pool (tests/training/test_mixed_pool.py) or copies of their learner
     # (tests/training/test_self_copy.py)
     others = ("-hsp", "-hsp-own", "-selfplay", "-selfwarmup", "-gentle", "-shared-warmup", "-randstart", "-noise",
-              "-shuffle")
+              "-shuffle", "-warmup-noisy")
     hsp = {node_id for node_id, node in shipped.nodes.items() if node.stage in ("hsp_pool", "hsp")
            or node_id.endswith("/hsp") or (node.variant or "").endswith(others)}
     assert [n for n in shipped.nodes if n not in hsp] == list(varied.nodes)
