@@ -14,7 +14,7 @@ import tyro
 
 from overcooked.layouts import get_layout
 from training.algorithms.best_response import BestResponseConfig, outside_the_paper_by_seat
-from training.algorithms.distill import DistillConfig
+from training.algorithms.distill import TRAINING_PARTNERS_NOTE, DistillConfig
 from training.algorithms.export import UNSTUCK_NOTE, ExportConfig
 from training.algorithms.gamma import GammaConfig
 from training.algorithms.mappo import PRESETS, MappoConfig
@@ -142,8 +142,10 @@ def test_the_study_trains_the_shipped_zoo_as_it_was_made(study):
             assert meta["env_steps"] == sum(2_992_000 for _ in seeds)  # 3M per teacher, whole updates
             teachers = [dataclasses.asdict(parsed(nodes[t])) for t in nodes if t.startswith(f"teacher/{setting}/")]
             # the same departures, in order (their words name runs whose files this test's runs root lacks)
-            unstuck = [UNSTUCK_NOTE] if "--unstuck" in nodes[f"distill/{setting}"].argv else []
-            kinds = [" ".join(change.split()[:2]) for change in [*outside_the_paper_by_seat(teachers), *unstuck]]
+            distill_argv = nodes[f"distill/{setting}"].argv
+            unstuck = [UNSTUCK_NOTE] if "--unstuck" in distill_argv else []
+            met = [TRAINING_PARTNERS_NOTE] if "--training-partners" in distill_argv else []
+            kinds = [" ".join(change.split()[:2]) for change in [*outside_the_paper_by_seat(teachers), *met, *unstuck]]
             assert kinds == [" ".join(change.split()[:2]) for change in meta.get("outside_the_paper", [])], meta_file
             checked += 1
     assert checked >= 30

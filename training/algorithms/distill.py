@@ -41,6 +41,9 @@ from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, pla
 from training.algorithms.steering import Steering
 from training.cli import run_cli
 
+TRAINING_PARTNERS_NOTE = "the student distilled from its teachers' games with the partners they trained with"
+"""The card's "Outside the paper" line of `--training-partners`."""
+
 
 @dataclass(frozen=True)
 class DistillConfig:
@@ -203,8 +206,7 @@ def distill(config: DistillConfig) -> Path:
         teachers=[str(run) for run in runs],
         outside_the_paper=outside_the_paper_by_seat(
             [json.loads((run / "config.json").read_text())["config"] for run in runs]) + (
-            ["the student distilled from its teachers' games with the partners they trained with"]
-            if config.training_partners else []))
+            [TRAINING_PARTNERS_NOTE] if config.training_partners else []))
     member = student.member(0)
     if config.unstuck:
         meta = with_unstuck(meta)
