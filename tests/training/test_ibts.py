@@ -20,7 +20,7 @@ from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
 from overcooked.snapshot import from_snapshot
 from training.algorithms.best_response import BestResponseConfig, outside_the_paper, train
-from training.algorithms.distill import DistillConfig, distill
+from training.algorithms.distill import TRAINING_SHUFFLE_NOTE, DistillConfig, distill
 from training.algorithms.export import UNSTUCK_NOTE
 from training.algorithms.mappo import PRESETS, MappoConfig
 from training.algorithms.mappo import train as train_mappo
@@ -191,6 +191,31 @@ def test_a_student_can_learn_from_the_games_with_the_teacher_s_variant_partners(
     assert "the student distilled from its teachers' games with the partners they trained with" in (
         meta["outside_the_paper"])
     assert meta["distillation"]["config"]["training_partners"]
+
+
+def test_a_student_can_learn_from_the_teacher_s_shuffled_games(ibts_runs, monkeypatch):
+    """`--training-shuffle`: the demonstrations are played under the teacher's counter shuffle; else as before."""
+    from overcooked.state import CounterShuffle
+    from training.algorithms import distill as distill_module
+
+    root, pool, predictor, teachers = ibts_runs
+    run = train(dataclasses.replace(teachers[0][0], counter_shuffle=1.0, run_dir=str(root / "shuffled")))[0]
+    calls = []
+    real_call = CounterShuffle.__call__
+    monkeypatch.setattr(CounterShuffle, "__call__", lambda self, state: calls.append(1) or real_call(self, state))
+    still, _ = distill_module.demonstrations([run], episodes=1, seed=0)
+    assert not calls
+    moved, _ = distill_module.demonstrations([run], episodes=1, seed=0, training_shuffle=True)
+    assert len(calls) == 400  # one call a step of the one episode
+    assert still.inputs.shape == moved.inputs.shape
+    plain = teachers[0][1]  # a teacher that never shuffled: the same games either way
+    same = [distill_module.demonstrations([plain], episodes=1, seed=0, training_shuffle=flag)[0]
+            for flag in (False, True)]
+    assert torch.equal(same[0].inputs, same[1].inputs)
+    out = distill(DistillConfig(teacher=[str(run)], out=str(root / "zoo" / "ibts_shuffled"), episodes=1, epochs=1,
+                                hidden=16, threads=1, eval_episodes=1, training_shuffle=True))
+    meta = json.loads((out / "meta.json").read_text())
+    assert TRAINING_SHUFFLE_NOTE in meta["outside_the_paper"]
 
 
 def test_the_agent_sees_the_same_window_as_training(bundle):

@@ -4,12 +4,12 @@ r"""IBTS stage 3b: distil the seat teachers into one shared student and write th
         --out agents/zoo/pipeline/ibts
 
 Every teacher plays its seat with pool partners (a pool team drawn uniformly per slot and episode, as
-in its training; `--training-partners` adds the partners of its variant) and the frozen predictor giving c_t;
-each step records (o^i_t, c_t, pi_teacher(. | o, c)) into one dataset. The student pi(a | o, c) has no seat
-input and is trained by cross-entropy on the teachers' action distributions (soft targets: the same minimiser
-as the sampled actions, less noise). Each teacher's games are split 0.9/0.1; the report gives the held-out
-accuracy (student argmax = teacher argmax) overall and per teacher. The bundle (`agents.ibts`) = student + the
-teachers' predictor + S(m).
+in its training; `--training-partners` adds the partners of its variant, `--training-shuffle` its counter
+shuffle) and the frozen predictor giving c_t; each step records (o^i_t, c_t, pi_teacher(. | o, c)) into one
+dataset. The student pi(a | o, c) has no seat input and is trained by cross-entropy on the teachers' action
+distributions (soft targets: the same minimiser as the sampled actions, less noise). Each teacher's games are
+split 0.9/0.1; the report gives the held-out accuracy (student argmax = teacher argmax) overall and per
+teacher. The bundle (`agents.ibts`) = student + the teachers' predictor + S(m).
 """
 
 from __future__ import annotations
@@ -34,7 +34,13 @@ from overcooked.env import VectorEnv
 from overcooked.layouts import get_layout
 from overcooked.observe import vector_size
 from overcooked.rules import RulesConfig
-from training.algorithms.best_response import BestResponseConfig, make_partners, outside_the_paper_by_seat, shown_run
+from training.algorithms.best_response import (
+    BestResponseConfig,
+    counter_shuffle,
+    make_partners,
+    outside_the_paper_by_seat,
+    shown_run,
+)
 from training.algorithms.export import evaluate_partners, model_card_rows, outside_paragraph, policy_meta, with_unstuck
 from training.algorithms.ppo import adam
 from training.algorithms.rollout import N_ACTIONS, EpisodeTracker, SeatPlay, play
@@ -43,6 +49,8 @@ from training.cli import run_cli
 
 TRAINING_PARTNERS_NOTE = "the student distilled from its teachers' games with the partners they trained with"
 """The card's "Outside the paper" line of `--training-partners`."""
+TRAINING_SHUFFLE_NOTE = "the student distilled from its teachers' games with their counter shuffle"
+"""The card's "Outside the paper" line of `--training-shuffle`."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +82,9 @@ class DistillConfig:
     """Record each teacher's demonstrations with the partners it trained with after its warm-up: its variant's
     scripted, second-pool and noisy partners besides its pool's teams (not its own copies), so that the student
     sees the states those partners lead to. Off: its pool's teams alone (the paper)."""
+    training_shuffle: bool = False
+    """Record each teacher's demonstrations with the counter shuffle it trained with (`--counter-shuffle`), so that
+    the student sees hand-offs on every cell as its teachers did. Off: items stay where they are put (the paper)."""
 
 
 @dataclass
@@ -97,13 +108,13 @@ def load_teacher(run: Path) -> tuple[BestResponseConfig, StackedMLP, dict]:
     return config, actor.requires_grad_(False), info
 
 
-def demonstrations(runs: list[Path], episodes: int, seed: int,
-                   training_partners: bool = False) -> tuple[Demonstrations, BestResponseConfig]:
+def demonstrations(runs: list[Path], episodes: int, seed: int, training_partners: bool = False,
+                   training_shuffle: bool = False) -> tuple[Demonstrations, BestResponseConfig]:
     """Roll out every teacher at its seat and record its inputs and distributions.
 
     Each teacher plays `episodes` whole episodes in one `training.algorithms.rollout.play`, its partners drawn (and
     their returns recorded) per episode as in its training: its pool's teams alone, or (`training_partners`)
-    every partner it met after its warm-up but its own copies.
+    every partner it met after its warm-up but its own copies; with `training_shuffle`, under its counter shuffle.
     """
     parts: dict[str, list[torch.Tensor]] = {"inputs": [], "probs": [], "teacher": [], "game": []}
     first: BestResponseConfig | None = None
@@ -121,7 +132,8 @@ def demonstrations(runs: list[Path], episodes: int, seed: int,
             own = dataclasses.replace(config, warmup_env_steps=0, scripted_partners="", scripted_mix=0.0,
                                       mix_pool_run="", mix_pool_share=0.0, self_play_share=0.0, partner_noise=0.0)
         partners = make_partners(own, layout, generator)
-        env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none")
+        shuffle = counter_shuffle(config, layout) if training_shuffle else None
+        env = VectorEnv(layout, partners.slots * config.games_per_slot, encoding="none", shuffle=shuffle)
         steering = Steering(Path(config.predictor), layout, env.num_games, config.steer_delta)
         teacher = SeatPlay(actor, partners, layout.n_agents, env.num_games, context=steering,
                            obs_size=vector_size(layout))
@@ -184,7 +196,8 @@ def distill(config: DistillConfig) -> Path:
     torch.set_num_threads(config.threads)
     began = time.perf_counter()
     runs = [Path(t) for t in config.teacher]
-    data, teacher_config = demonstrations(runs, config.episodes, config.seed, config.training_partners)
+    data, teacher_config = demonstrations(runs, config.episodes, config.seed, config.training_partners,
+                                          config.training_shuffle)
     student, report = fit_student(data, config)
     predictor_dir = Path(teacher_config.predictor)
     predictor_meta = json.loads((predictor_dir / "predictor.json").read_text())
@@ -205,8 +218,9 @@ def distill(config: DistillConfig) -> Path:
         distillation={**report, "config": dataclasses.asdict(config), "wall_time_s": time.perf_counter() - began},
         teachers=[str(run) for run in runs],
         outside_the_paper=outside_the_paper_by_seat(
-            [json.loads((run / "config.json").read_text())["config"] for run in runs]) + (
-            [TRAINING_PARTNERS_NOTE] if config.training_partners else []))
+            [json.loads((run / "config.json").read_text())["config"] for run in runs])
+        + ([TRAINING_PARTNERS_NOTE] if config.training_partners else [])
+        + ([TRAINING_SHUFFLE_NOTE] if config.training_shuffle else []))
     member = student.member(0)
     if config.unstuck:
         meta = with_unstuck(meta)
