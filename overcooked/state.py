@@ -8,6 +8,7 @@ floor cell is always inside the grid and flat offsets (-W, +W, +1, -1) never wra
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -147,12 +148,13 @@ class CounterShuffle:
     shuffle's own numpy generator.
 
     Examples:
+        >>> import dataclasses
         >>> from overcooked.layouts import LAYOUTS
         >>> layout = LAYOUTS["forced_coordination"]
         >>> state = reset(layout, 1)
         >>> counter = state.counter.copy()
         >>> counter[0, 1 * layout.width + 2] = Item.ONION  # an onion on (2, 1)
-        >>> moved = CounterShuffle(layout, 1.0, seed=0)(State(**{**vars(state), "counter": counter}))
+        >>> moved = CounterShuffle(layout, 1.0, seed=0)(dataclasses.replace(state, counter=counter))
         >>> [(int(c) % layout.width, int(c) // layout.width) for c in np.flatnonzero(moved.counter[0])]
         [(2, 3)]
     """
@@ -165,7 +167,8 @@ class CounterShuffle:
         reach = agent_regions(layout)
         seats = [frozenset(i for i, tiles in enumerate(reach) if (c % layout.width, c // layout.width) in tiles)
                  for c in self.counters]
-        self.group = np.array([sorted(set(seats)).index(s) for s in seats] if seats else [], dtype=np.int64)
+        ids = {reached: i for i, reached in enumerate(dict.fromkeys(seats))}
+        self.group = np.array([ids[reached] for reached in seats], dtype=np.int64)
         """(K,) which counters the same seats reach: an item moves only within its group."""
         self.rng = np.random.default_rng(seed)
 
@@ -188,7 +191,7 @@ class CounterShuffle:
                 counter = counter.copy()  # State arrays are never written
             counter[b, self.counters[target]] = counter[b, self.counters[source]]
             counter[b, self.counters[source]] = Item.NOTHING
-        return state if counter is state.counter else State(**{**vars(state), "counter": counter})
+        return state if counter is state.counter else dataclasses.replace(state, counter=counter)
 
     def state_dict(self) -> dict[str, Any]:
         """The generator's state, so that a resumed run draws the moves it would have drawn."""

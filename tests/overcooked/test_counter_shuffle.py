@@ -1,12 +1,14 @@
 """Items moved between hand-off counters mid-game (`overcooked.state.CounterShuffle`), `--counter-shuffle`."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from overcooked.enums import Action, Item
 from overcooked.env import VectorEnv
 from overcooked.layouts import LAYOUTS
-from overcooked.state import CounterShuffle, State, hand_off_counters, reset
+from overcooked.state import CounterShuffle, hand_off_counters, reset
 
 
 def with_items(layout, games, items):
@@ -15,7 +17,7 @@ def with_items(layout, games, items):
     counter = start.counter.copy()
     for (x, y), item in items.items():
         counter[:, y * layout.width + x] = item
-    return State(**{**vars(start), "counter": counter})
+    return dataclasses.replace(start, counter=counter)
 
 
 def cells(layout, counter):
